@@ -1,0 +1,85 @@
+cmake_minimum_required(VERSION 3.22)
+project(impactkit VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Verification-oriented toolkit for mechanical systems with impacts")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(IMPACTKIT_BUILD_TESTS "Build the Boost.Test suite" ON)
+option(IMPACTKIT_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
+option(IMPACTKIT_WARNINGS_AS_ERRORS "Treat warnings as errors" OFF)
+
+include(GNUInstallDirs)
+
+# Dependencies: Debian packages only, found by CMake, never vendored.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6.4 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Boost 1.74 REQUIRED)  # header-only Boost.Math root finding and quadrature
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+# Warnings for our own targets only.
+add_library(impactkit_warnings INTERFACE)
+target_compile_options(impactkit_warnings INTERFACE -Wall -Wextra -Wpedantic
+  $<$<BOOL:${IMPACTKIT_WARNINGS_AS_ERRORS}>:-Werror>)
+
+# impactkit_add_library(name SOURCES ... DEPS ...): one library per module, public headers in
+# <module>/include/impactkit/<module>/, exported as impactkit::<name>.
+function(impactkit_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(impactkit_${name} ${ARG_SOURCES})
+  add_library(impactkit::${name} ALIAS impactkit_${name})
+  set_target_properties(impactkit_${name} PROPERTIES EXPORT_NAME ${name} OUTPUT_NAME impactkit_${name})
+  target_include_directories(impactkit_${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(impactkit_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS}
+    $<BUILD_INTERFACE:impactkit_warnings>)
+  target_compile_features(impactkit_${name} PUBLIC cxx_std_20)
+  install(TARGETS impactkit_${name} EXPORT impactkitTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endfunction()
+
+configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/impactkit/version.hpp @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/impactkit/version.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/impactkit)
+
+add_subdirectory(laws)
+add_subdirectory(core)
+add_subdirectory(analysis)
+add_subdirectory(proofs_checks)
+add_subdirectory(cli)
+
+if(IMPACTKIT_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(benchmarks)
+endif()
+
+if(IMPACTKIT_BUILD_TESTS)
+  enable_testing()
+  find_package(Boost 1.74 REQUIRED COMPONENTS unit_test_framework)
+  add_subdirectory(tests)
+endif()
+
+# Exported CMake package: find_package(impactkit) in a downstream project.
+include(CMakePackageConfigHelpers)
+install(EXPORT impactkitTargets NAMESPACE impactkit:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/impactkit)
+configure_package_config_file(cmake/impactkitConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/impactkitConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/impactkit)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/impactkitConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/impactkitConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/impactkitConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/impactkit)

@@ -1,0 +1,102 @@
+#include "cli_support.hpp"
+
+#include <cctype>
+#include <charconv>
+#include <cmath>
+
+#include "impactkit/core/examples.hpp"
+#include "impactkit/core/system_file.hpp"
+
+namespace impactkit::cli {
+
+void SystemSource::addOptions(CLI::App& app) {
+  auto* sys = app.add_option("--system", file, "System file (YAML or JSON, docs/system-file.md)");
+  auto* ex = app.add_option("--example", example, "Built-in example: double-mass | beam");
+  sys->excludes(ex);
+  ex->excludes(sys);
+}
+
+core::SystemDescription SystemSource::loadDescription() const {
+  if (file.empty() && example.empty()) throw BadInput("one of --system FILE or --example NAME is required");
+  try {
+    if (!file.empty()) return core::readSystemFile(file);
+    return core::exampleByName(example);
+  } catch (const core::SystemFileError& e) {
+    throw BadInput(e.what());
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(std::string("--example: ") + e.what());
+  }
+}
+
+core::LinearLagrangianSystem SystemSource::load() const {
+  auto d = loadDescription();
+  try {
+    return core::LinearLagrangianSystem(std::move(d));
+  } catch (const core::ValidationError& e) {
+    throw BadInput((file.empty() ? "example " + example : file) + ": " + e.what());
+  }
+}
+
+Eigen::VectorXd parseVector(const std::string& text, const std::string& option) {
+  std::vector<double> values;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = text.find(',', start);
+    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    double v = 0.0;
+    const char* first = item.data();
+    const char* last = item.data() + item.size();
+    while (first < last && std::isspace(static_cast<unsigned char>(*first))) ++first;
+    if (first < last && *first == '+') ++first;
+    const auto [ptr, ec] = std::from_chars(first, last, v);
+    if (item.empty() || ec != std::errc() || ptr != last) {
+      throw BadInput(option + ": '" + item + "' is not a number (expected v1,v2,...)");
+    }
+    if (!std::isfinite(v)) throw BadInput(option + ": '" + item + "' is not finite");
+    values.push_back(v);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+std::vector<int> parseIndexList(const std::string& text, const std::string& option) {
+  std::vector<int> out;
+  if (text.empty()) return out;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = text.find(',', start);
+    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    int v = 0;
+    const auto [ptr, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
+    if (item.empty() || ec != std::errc() || ptr != item.data() + item.size() || v < 0) {
+      throw BadInput(option + ": '" + item + "' is not a contact index (expected i,j,... from 0)");
+    }
+    out.push_back(v);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+std::vector<std::string> joinNegativeValues(int argc, char** argv) {
+  std::vector<std::string> args(argv, argv + argc);
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const auto& a = args[i];
+    const bool is_long_option = a.size() > 2 && a.rfind("--", 0) == 0 && a.find('=') == std::string::npos;
+    if (is_long_option && i + 1 < args.size()) {
+      const auto& next = args[i + 1];
+      if (next.size() >= 2 && next[0] == '-' &&
+          (std::isdigit(static_cast<unsigned char>(next[1])) || next[1] == '.')) {
+        out.push_back(a + "=" + next);
+        ++i;
+        continue;
+      }
+    }
+    out.push_back(a);
+  }
+  return out;
+}
+
+}  // namespace impactkit::cli

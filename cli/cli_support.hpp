@@ -1,0 +1,43 @@
+#pragma once
+// Shared plumbing of the impactkit subcommands: exit codes, the --system/--example choice,
+// vector options. Not part of any library's public API.
+
+#include <CLI/CLI.hpp>
+#include <Eigen/Core>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "impactkit/core/linear_lagrangian_system.hpp"
+
+namespace impactkit::cli {
+
+/// Exit codes of every subcommand (DESIGN.md).
+enum ExitCode : int { kOk = 0, kCheckFailed = 1, kBadInput = 2, kNumericalFailure = 3 };
+
+/// Bad input found by a subcommand after parsing: reported as one line, exit code 2.
+class BadInput : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// --system FILE | --example NAME, mutually exclusive, one required.
+struct SystemSource {
+  std::string file;
+  std::string example;
+  void addOptions(CLI::App& app);
+  /// Loads and validates; throws BadInput with the file/field in the message.
+  [[nodiscard]] core::LinearLagrangianSystem load() const;
+  [[nodiscard]] core::SystemDescription loadDescription() const;
+};
+
+/// Parses "v1,v2,..." into a vector; throws BadInput naming the option.
+[[nodiscard]] Eigen::VectorXd parseVector(const std::string& text, const std::string& option);
+/// Parses "i,j,..." into non-negative indices; throws BadInput naming the option.
+[[nodiscard]] std::vector<int> parseIndexList(const std::string& text, const std::string& option);
+
+/// Rewrites "--opt -0.5,0.2" into "--opt=-0.5,0.2" so that a vector value may start with '-'.
+[[nodiscard]] std::vector<std::string> joinNegativeValues(int argc, char** argv);
+
+}  // namespace impactkit::cli

@@ -1,0 +1,191 @@
+#include "impactkit/core/system_file.hpp"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace impactkit::core {
+namespace {
+
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void fail(const YAML::Node& node, const std::string& field,
+                         const std::string& message) const {
+    const auto mark = node.Mark();
+    if (mark.line >= 0) {
+      throw SystemFileError(fmt::format("{}:{}: {}: {}", source_, mark.line + 1, field, message));
+    }
+    throw SystemFileError(fmt::format("{}: {}: {}", source_, field, message));
+  }
+
+  void requireKeys(const YAML::Node& map, const std::string& where,
+                   const std::set<std::string>& allowed) const {
+    if (!map.IsMap()) fail(map, where, "expected a mapping of keys");
+    for (const auto& kv : map) {
+      const auto key = kv.first.as<std::string>();
+      if (!allowed.contains(key)) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        fail(kv.first, where.empty() ? key : where + "." + key,
+             "unknown key (allowed: " + list + ")");
+      }
+    }
+  }
+
+  double number(const YAML::Node& node, const std::string& field) const {
+    if (!node.IsScalar()) fail(node, field, "expected a number");
+    double v = 0.0;
+    try {
+      v = node.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(node, field, "'" + node.Scalar() + "' is not a number");
+    }
+    if (!std::isfinite(v)) fail(node, field, "'" + node.Scalar() + "' is not finite");
+    return v;
+  }
+
+  Eigen::VectorXd vector(const YAML::Node& node, const std::string& field) const {
+    if (!node.IsSequence()) fail(node, field, "expected a list of numbers");
+    Eigen::VectorXd v(static_cast<Eigen::Index>(node.size()));
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      v(static_cast<Eigen::Index>(i)) = number(node[i], fmt::format("{}[{}]", field, i));
+    }
+    return v;
+  }
+
+  Eigen::MatrixXd matrix(const YAML::Node& node, const std::string& field) const {
+    if (!node.IsSequence() || node.size() == 0) fail(node, field, "expected a non-empty list of rows");
+    const auto rows = static_cast<Eigen::Index>(node.size());
+    Eigen::Index cols = -1;
+    Eigen::MatrixXd A;
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      const auto row = vector(node[i], fmt::format("{}[{}]", field, i));
+      if (cols < 0) {
+        cols = row.size();
+        A.resize(rows, cols);
+      } else if (row.size() != cols) {
+        fail(node[i], fmt::format("{}[{}]", field, i),
+             fmt::format("row has {} entries, row 0 has {}", row.size(), cols));
+      }
+      A.row(static_cast<Eigen::Index>(i)) = row.transpose();
+    }
+    return A;
+  }
+
+  Harmonic harmonic(const YAML::Node& node, const std::string& field) const {
+    requireKeys(node, field, {"type", "amplitude", "omega", "phase"});
+    if (!node["type"]) fail(node, field + ".type", "missing (expected 'harmonic')");
+    if (node["type"].as<std::string>() != "harmonic") {
+      fail(node["type"], field + ".type", "'" + node["type"].as<std::string>() + "' is not a known signal type (expected 'harmonic')");
+    }
+    if (!node["amplitude"]) fail(node, field + ".amplitude", "missing");
+    Harmonic h;
+    h.amplitude = vector(node["amplitude"], field + ".amplitude");
+    h.omega = node["omega"] ? number(node["omega"], field + ".omega") : 0.0;
+    h.phase = node["phase"] ? number(node["phase"], field + ".phase") : 0.0;
+    return h;
+  }
+
+  HarmonicSignal signal(const YAML::Node& node, const std::string& field, int dimension) const {
+    std::vector<Harmonic> terms;
+    if (node.IsSequence()) {
+      for (std::size_t k = 0; k < node.size(); ++k) {
+        terms.push_back(harmonic(node[k], fmt::format("{}[{}]", field, k)));
+      }
+    } else {
+      terms.push_back(harmonic(node, field));
+    }
+    for (std::size_t k = 0; k < terms.size(); ++k) {
+      if (terms[k].amplitude.size() != dimension) {
+        fail(node, field, fmt::format("amplitude has {} entries, expected {}", terms[k].amplitude.size(), dimension));
+      }
+    }
+    return HarmonicSignal(dimension, std::move(terms));
+  }
+
+  InitialState state(const YAML::Node& node, const std::string& field) const {
+    requireKeys(node, field, {"q0", "u0"});
+    if (!node["q0"]) fail(node, field + ".q0", "missing");
+    if (!node["u0"]) fail(node, field + ".u0", "missing");
+    return {vector(node["q0"], field + ".q0"), vector(node["u0"], field + ".u0")};
+  }
+
+  const YAML::Node required(const YAML::Node& root, const std::string& key) const {
+    if (!root[key]) fail(root, key, "missing (required)");
+    return root[key];
+  }
+
+ private:
+  std::string source_;
+};
+
+}  // namespace
+
+SystemDescription parseSystemFile(const std::string& text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw SystemFileError(fmt::format("{}:{}: malformed YAML/JSON: {}", source, e.mark.line + 1, e.msg));
+  }
+  const Reader r(source);
+  if (!root.IsMap()) throw SystemFileError(source + ": expected a mapping of keys at the top level");
+  r.requireKeys(root, "", {"name", "M", "C", "K", "W", "g_r", "forcing", "gap_offset",
+                           "impact_law", "master", "slave", "allow_undamped"});
+  SystemDescription s;
+  s.name = root["name"] ? root["name"].as<std::string>() : std::string("unnamed");
+  s.M = r.matrix(r.required(root, "M"), "M");
+  s.C = r.matrix(r.required(root, "C"), "C");
+  s.K = r.matrix(r.required(root, "K"), "K");
+  s.W = r.matrix(r.required(root, "W"), "W");
+  const int f = static_cast<int>(s.M.rows());
+  const int m = static_cast<int>(s.W.cols());
+  s.g_r = root["g_r"] ? r.vector(root["g_r"], "g_r") : Eigen::VectorXd::Zero(m);
+  s.forcing = root["forcing"] ? r.signal(root["forcing"], "forcing", f) : HarmonicSignal(f);
+  s.gap_offset = root["gap_offset"] ? r.signal(root["gap_offset"], "gap_offset", m) : HarmonicSignal(m);
+  const auto law = r.required(root, "impact_law");
+  r.requireKeys(law, "impact_law", {"type", "restitution"});
+  if (!law["type"]) r.fail(law, "impact_law.type", "missing (newton or poisson)");
+  try {
+    s.impact_law.kind = laws::impactLawKindFromString(law["type"].as<std::string>());
+  } catch (const std::invalid_argument& e) {
+    r.fail(law["type"], "impact_law.type", e.what());
+  }
+  s.impact_law.restitution = r.vector(r.required(law, "restitution"), "impact_law.restitution");
+  if (root["master"]) s.master = r.state(root["master"], "master");
+  if (root["slave"]) s.slave = r.state(root["slave"], "slave");
+  if (root["allow_undamped"]) {
+    try {
+      s.allow_undamped = root["allow_undamped"].as<bool>();
+    } catch (const YAML::Exception&) {
+      r.fail(root["allow_undamped"], "allow_undamped", "expected true or false");
+    }
+  }
+  return s;
+}
+
+SystemDescription readSystemFile(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw SystemFileError(path.string() + ": cannot open system file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw SystemFileError(path.string() + ": read error");
+  return parseSystemFile(text.str(), path.string());
+}
+
+LinearLagrangianSystem loadSystemFile(const std::filesystem::path& path) {
+  auto description = readSystemFile(path);
+  try {
+    return LinearLagrangianSystem(std::move(description));
+  } catch (const ValidationError& e) {
+    throw SystemFileError(path.string() + ": " + e.what());
+  }
+}
+
+}  // namespace impactkit::core

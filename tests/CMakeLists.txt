@@ -1,0 +1,26 @@
+# One Boost.Test module per unit; tests/ mirrors the module folders. Every file
+# tests/<module>/test_<unit>.cpp is a Boost.Test module registered with ctest as <module>.<unit>.
+file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
+foreach(src IN LISTS test_sources)
+  get_filename_component(unit ${src} NAME_WE)
+  string(REGEX REPLACE "^test_" "" unit ${unit})
+  get_filename_component(dir ${src} DIRECTORY)
+  get_filename_component(module ${dir} NAME)
+  set(name ${module}.${unit})
+  add_executable(test_${name} ${src})
+  target_link_libraries(test_${name} PRIVATE impactkit::proofs_checks impactkit::analysis
+    impactkit::core impactkit::laws Boost::unit_test_framework Boost::headers
+    nlohmann_json::nlohmann_json fmt::fmt impactkit_warnings)
+  target_include_directories(test_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+  target_compile_definitions(test_${name} PRIVATE BOOST_TEST_DYN_LINK
+    IMPACTKIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" IMPACTKIT_CLI="$<TARGET_FILE:impactkit>")
+  add_dependencies(test_${name} impactkit)  # CLI tests run the real executable
+  add_test(NAME ${name} COMMAND test_${name} --report_level=short)
+  set_tests_properties(${name} PROPERTIES LABELS ${module})
+endforeach()
+
+# A downstream project built against the installed tree: find_package(impactkit) must work.
+add_test(NAME package.downstream
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run.cmake)
+set_tests_properties(package.downstream PROPERTIES LABELS package)
