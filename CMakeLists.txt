@@ -6,6 +6,9 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# Shared libraries: a downstream project links impactkit::<module> without re-linking our private
+# dependencies (yaml-cpp, SUNDIALS, Ipopt, ...).
+set(BUILD_SHARED_LIBS ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -16,6 +19,7 @@ option(IMPACTKIT_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
 option(IMPACTKIT_WARNINGS_AS_ERRORS "Treat warnings as errors" OFF)
 
 include(GNUInstallDirs)
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 # Dependencies: Debian packages only, found by CMake, never vendored.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -43,17 +47,24 @@ function(impactkit_add_library name)
   target_include_directories(impactkit_${name} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(impactkit_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS}
+  target_link_libraries(impactkit_${name} PUBLIC impactkit_version ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS}
     $<BUILD_INTERFACE:impactkit_warnings>)
   target_compile_features(impactkit_${name} PUBLIC cxx_std_20)
   install(TARGETS impactkit_${name} EXPORT impactkitTargets
-    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endfunction()
 
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/impactkit/version.hpp @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/impactkit/version.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/impactkit)
+# impactkit/version.hpp for every module.
+add_library(impactkit_version INTERFACE)
+target_include_directories(impactkit_version INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(impactkit_version PROPERTIES EXPORT_NAME version)
+install(TARGETS impactkit_version EXPORT impactkitTargets)
 
 add_subdirectory(laws)
 add_subdirectory(core)

@@ -10,5 +10,6 @@ namespace impactkit::cli {
 using Runner = std::function<int()>;
 
 Runner addImpactCommand(CLI::App& app);
+Runner addExampleCommand(CLI::App& app);
 
 }  // namespace impactkit::cli

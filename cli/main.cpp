@@ -17,7 +17,17 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::map<std::string, Runner> runners;
   runners["impact"] = addImpactCommand(app);
+  runners["example"] = addExampleCommand(app);
 
+  if (argc > 1 && argv[1][0] != '-' && !runners.contains(argv[1])) {
+    std::string known;
+    for (const auto& [name, runner] : runners) {
+      if (!known.empty()) known += ", ";
+      known += name;
+    }
+    std::cerr << "impactkit: error: unknown subcommand '" << argv[1] << "' (known: " << known << ")\n";
+    return kBadInput;
+  }
   auto args = joinNegativeValues(argc, argv);
   std::vector<char*> cargs;
   for (auto& a : args) cargs.push_back(a.data());

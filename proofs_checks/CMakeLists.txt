@@ -1,5 +1,12 @@
 # Every proofs_checks/src/*.cpp is part of impactkit::proofs_checks.
+# GLPK (Debian libglpk-dev): the small LPs deciding full-dimensionality of linear pieces.
+find_path(GLPK_INCLUDE_DIR glpk.h)
+find_library(GLPK_LIBRARY glpk)
+if(NOT GLPK_INCLUDE_DIR OR NOT GLPK_LIBRARY)
+  message(FATAL_ERROR "GLPK not found (glpk.h / libglpk): install it with apt-get install -y libglpk-dev")
+endif()
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 impactkit_add_library(proofs_checks SOURCES ${sources}
   PUBLIC_DEPS impactkit::analysis impactkit::core impactkit::laws
-  PRIVATE_DEPS PkgConfig::IPOPT nlohmann_json::nlohmann_json fmt::fmt)
+  PRIVATE_DEPS PkgConfig::IPOPT nlohmann_json::nlohmann_json fmt::fmt ${GLPK_LIBRARY})
+target_include_directories(impactkit_proofs_checks PRIVATE ${GLPK_INCLUDE_DIR})

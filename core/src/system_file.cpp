@@ -31,7 +31,10 @@ class Reader {
       const auto key = kv.first.as<std::string>();
       if (!allowed.contains(key)) {
         std::string list;
-        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        for (const auto& a : allowed) {
+          if (!list.empty()) list += ", ";
+          list += a;
+        }
         fail(kv.first, where.empty() ? key : where + "." + key,
              "unknown key (allowed: " + list + ")");
       }
@@ -167,6 +170,60 @@ SystemDescription parseSystemFile(const std::string& text, const std::string& so
       r.fail(root["allow_undamped"], "allow_undamped", "expected true or false");
     }
   }
+  return s;
+}
+
+namespace {
+
+// Shortest representation that reads back to the same double.
+std::string formatNumber(double v) { return fmt::format("{}", v); }
+
+std::string formatVector(const Eigen::VectorXd& v) {
+  std::string s = "[";
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    if (i) s += ", ";
+    s += formatNumber(v(i));
+  }
+  return s + "]";
+}
+
+std::string formatMatrix(const Eigen::MatrixXd& A) {
+  std::string s = "[";
+  for (Eigen::Index i = 0; i < A.rows(); ++i) {
+    if (i) s += ", ";
+    s += formatVector(A.row(i).transpose());
+  }
+  return s + "]";
+}
+
+std::string formatSignal(const HarmonicSignal& signal) {
+  std::string s = "[";
+  for (std::size_t k = 0; k < signal.terms().size(); ++k) {
+    const auto& h = signal.terms()[k];
+    s += fmt::format("{}{{type: harmonic, amplitude: {}, omega: {}, phase: {}}}", k ? ", " : "",
+                     formatVector(h.amplitude), formatNumber(h.omega), formatNumber(h.phase));
+  }
+  return s + "]";
+}
+
+}  // namespace
+
+std::string formatSystemFile(const SystemDescription& d) {
+  std::string s;
+  s += fmt::format("name: {}\n", d.name);
+  s += fmt::format("M: {}\nC: {}\nK: {}\nW: {}\ng_r: {}\n", formatMatrix(d.M), formatMatrix(d.C),
+                   formatMatrix(d.K), formatMatrix(d.W), formatVector(d.g_r));
+  if (!d.forcing.isZero()) s += "forcing: " + formatSignal(d.forcing) + "\n";
+  if (!d.gap_offset.isZero()) s += "gap_offset: " + formatSignal(d.gap_offset) + "\n";
+  s += fmt::format("impact_law: {{type: {}, restitution: {}}}\n", laws::toString(d.impact_law.kind),
+                   formatVector(d.impact_law.restitution));
+  if (d.master) {
+    s += fmt::format("master: {{q0: {}, u0: {}}}\n", formatVector(d.master->q0), formatVector(d.master->u0));
+  }
+  if (d.slave) {
+    s += fmt::format("slave: {{q0: {}, u0: {}}}\n", formatVector(d.slave->q0), formatVector(d.slave->u0));
+  }
+  if (d.allow_undamped) s += "allow_undamped: true\n";
   return s;
 }
 

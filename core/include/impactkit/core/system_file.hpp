@@ -24,6 +24,10 @@ class SystemFileError : public std::runtime_error {
 /// Reads and parses a file; throws SystemFileError if it is missing or unreadable.
 [[nodiscard]] SystemDescription readSystemFile(const std::filesystem::path& path);
 
+/// Writes a description as system-file YAML (every number in its shortest round-trip form, so that
+/// parseSystemFile(formatSystemFile(d)) reproduces d exactly).
+[[nodiscard]] std::string formatSystemFile(const SystemDescription& description);
+
 /// Reads, parses and validates: a ready system. Validation errors become SystemFileError
 /// "<path>: <field>: <problem>".
 [[nodiscard]] LinearLagrangianSystem loadSystemFile(const std::filesystem::path& path);

@@ -1,0 +1,108 @@
+#define BOOST_TEST_MODULE core.validation
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+#include <functional>
+#include <string>
+
+#include "impactkit/core/examples.hpp"
+#include "impactkit/core/linear_lagrangian_system.hpp"
+
+using namespace impactkit::core;
+
+namespace {
+
+// Applies `mutate` to the double-mass example and expects a ValidationError whose field is
+// `field` and whose message contains `fragment`.
+void expectInvalid(const std::function<void(SystemDescription&)>& mutate, const std::string& field,
+                   const std::string& fragment) {
+  SystemDescription d = doubleMassExample();
+  mutate(d);
+  try {
+    const LinearLagrangianSystem s(d);
+    BOOST_ERROR("expected a ValidationError for field " + field);
+  } catch (const ValidationError& e) {
+    BOOST_TEST(e.field() == field);
+    BOOST_TEST(std::string(e.what()).find(fragment) != std::string::npos, "message: " << e.what());
+    BOOST_TEST(std::string(e.what()).rfind(field + ":", 0) == 0, "message starts with the field");
+  }
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(examples_are_valid) {
+  BOOST_CHECK_NO_THROW(LinearLagrangianSystem{doubleMassExample()});
+  BOOST_CHECK_NO_THROW(LinearLagrangianSystem{beamExample()});
+}
+
+BOOST_AUTO_TEST_CASE(delassus_matrix_of_double_mass) {
+  // W = I, M = diag(2, 2): G = M^-1 = diag(1/2, 1/2), by hand.
+  const LinearLagrangianSystem s(doubleMassExample());
+  BOOST_TEST(s.delassus().isApprox(0.5 * Eigen::Matrix2d::Identity(), 1e-15));
+  BOOST_TEST(s.massInverseW().isApprox(0.5 * Eigen::Matrix2d::Identity(), 1e-15));
+  const Eigen::Vector2d q(1.6, 1.8);
+  BOOST_TEST(std::abs(s.gap(q, 0.0)(0)) < 1e-15);
+  BOOST_TEST(std::abs(s.gap(q, 0.0)(1) - 0.3) < 1e-15);
+  // V of eq. 47 for an error (dq, du) by hand: 1/2 (2*1 + 2*0) + 1/2 dq^T K dq with K = [[2,-1],[-1,1]].
+  BOOST_TEST(std::abs(s.incrementalEnergy(Eigen::Vector2d(1, 0), Eigen::Vector2d(1, 0)) - (1.0 + 1.0)) < 1e-15);
+}
+
+BOOST_AUTO_TEST_CASE(coupled_delassus_by_solve_matches_closed_form) {
+  SystemDescription d = doubleMassExample();
+  d.M << 2.0, 0.5, 0.5, 1.0;
+  d.W << 1.0, 0.0, 1.0, 1.0;
+  const LinearLagrangianSystem s(d);
+  // The 2x2 inverse in closed form, [[a, b], [b, c]]^-1 = [[c, -b], [-b, a]] / (a c - b^2).
+  Eigen::Matrix2d Minv;
+  Minv << 1.0, -0.5, -0.5, 2.0;
+  Minv /= 2.0 * 1.0 - 0.25;
+  const Eigen::Matrix2d G = d.W.transpose() * Minv * d.W;
+  BOOST_TEST(s.delassus().isApprox(G, 1e-14));
+}
+
+BOOST_AUTO_TEST_CASE(every_validation_error_names_its_field) {
+  expectInvalid([](auto& d) { d.M.resize(0, 0); }, "M", "empty");
+  expectInvalid([](auto& d) { d.C = Eigen::Matrix3d::Identity(); }, "C", "3x3");
+  expectInvalid([](auto& d) { d.K = Eigen::MatrixXd::Identity(2, 3); }, "K", "2x3");
+  expectInvalid([](auto& d) { d.W = Eigen::MatrixXd::Identity(3, 2); }, "W", "3 rows");
+  expectInvalid([](auto& d) { d.W = Eigen::MatrixXd::Zero(2, 0); }, "W", "no columns");
+  expectInvalid([](auto& d) { d.g_r = Eigen::Vector3d::Zero(); }, "g_r", "3 entries");
+  expectInvalid([](auto& d) { d.M(0, 1) = NAN; }, "M", "not finite");
+  expectInvalid([](auto& d) { d.K(1, 0) = INFINITY; }, "K", "not finite");
+  expectInvalid([](auto& d) { d.W(0, 0) = NAN; }, "W", "not finite");
+  expectInvalid([](auto& d) { d.M(0, 1) = 0.1; }, "M", "not symmetric");
+  expectInvalid([](auto& d) { d.K(0, 1) = -0.5; }, "K", "not symmetric");
+  expectInvalid([](auto& d) { d.M(1, 1) = -1.0; }, "M", "not positive definite");
+  expectInvalid([](auto& d) { d.K << 1.0, 2.0, 2.0, 1.0; }, "K", "not positive definite");
+  expectInvalid([](auto& d) { d.C.setZero(); }, "C", "allow_undamped");
+  expectInvalid([](auto& d) { d.C << 0.02, 0.0, 0.0, -0.01; }, "C", "not positive definite");
+  expectInvalid([](auto& d) { d.W << 1.0, 2.0, 1.0, 2.0; }, "W", "linearly dependent");
+  expectInvalid([](auto& d) { d.impact_law.restitution(1) = 1.2; }, "impact_law", "outside [0, 1]");
+  expectInvalid([](auto& d) { d.impact_law.restitution(0) = -0.1; }, "impact_law", "outside [0, 1]");
+  expectInvalid([](auto& d) { d.impact_law.restitution = Eigen::VectorXd::Constant(3, 0.5); },
+                "impact_law", "3 coefficients");
+  expectInvalid([](auto& d) { d.forcing = HarmonicSignal(3); }, "forcing", "dimension 3");
+  expectInvalid([](auto& d) { d.gap_offset = HarmonicSignal(1); }, "gap_offset", "dimension 1");
+  expectInvalid([](auto& d) { d.master->q0 = Eigen::Vector2d(1.5, 1.8); }, "master.q0",
+                "violates contact 0");
+  expectInvalid([](auto& d) { d.master->u0 = Eigen::Vector3d::Zero(); }, "master.u0", "3 entries");
+  expectInvalid([](auto& d) { d.slave->q0(0) = NAN; }, "slave.q0", "not finite");
+}
+
+BOOST_AUTO_TEST_CASE(allow_undamped_accepts_zero_damping_only_when_asked) {
+  SystemDescription d = doubleMassExample();
+  d.C.setZero();
+  d.allow_undamped = true;
+  BOOST_CHECK_NO_THROW(LinearLagrangianSystem{d});
+  d.C << 0.0, 0.0, 0.0, -0.1;  // an energy source is never allowed
+  BOOST_CHECK_THROW(LinearLagrangianSystem{d}, ValidationError);
+}
+
+BOOST_AUTO_TEST_CASE(symmetry_tolerance_absorbs_round_off_only) {
+  SystemDescription d = doubleMassExample();
+  d.K(0, 1) += 1e-14;  // relative 5e-15: round-off, accepted and symmetrised
+  const LinearLagrangianSystem s(d);
+  BOOST_TEST(s.K()(0, 1) == s.K()(1, 0));
+  d.K(0, 1) += 1e-6;
+  BOOST_CHECK_THROW(LinearLagrangianSystem{d}, ValidationError);
+}

@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.22)
+project(impactkit_downstream LANGUAGES CXX)
+find_package(impactkit REQUIRED)
+add_executable(downstream main.cpp)
+target_link_libraries(downstream PRIVATE impactkit::laws impactkit::core)
