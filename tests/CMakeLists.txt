@@ -20,7 +20,10 @@ foreach(src IN LISTS test_sources)
 endforeach()
 
 # A downstream project built against the installed tree: find_package(impactkit) must work.
+# (Not in sanitized trees: the downstream program is built without the sanitizer runtime.)
+if(NOT IMPACTKIT_SANITIZE)
 add_test(NAME package.downstream
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run.cmake)
 set_tests_properties(package.downstream PROPERTIES LABELS package)
+endif()

@@ -130,7 +130,26 @@ class Reader {
 
 }  // namespace
 
+namespace {
+
+SystemDescription parseChecked(const std::string& text, const std::string& source);
+
+}  // namespace
+
 SystemDescription parseSystemFile(const std::string& text, const std::string& source) {
+  try {
+    return parseChecked(text, source);
+  } catch (const YAML::Exception& e) {
+    // A value of the wrong YAML type where a scalar was expected (e.g. a list as a key or name).
+    throw SystemFileError(fmt::format("{}:{}: unexpected value: {}", source, e.mark.line + 1, e.msg));
+  } catch (const std::invalid_argument& e) {
+    throw SystemFileError(fmt::format("{}: {}", source, e.what()));
+  }
+}
+
+namespace {
+
+SystemDescription parseChecked(const std::string& text, const std::string& source) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -172,6 +191,8 @@ SystemDescription parseSystemFile(const std::string& text, const std::string& so
   }
   return s;
 }
+
+}  // namespace
 
 namespace {
 
