@@ -9,7 +9,7 @@
 namespace impactkit::core {
 
 ModeFlow::ModeFlow(const LinearLagrangianSystem& system, laws::ContactSet stuck)
-    : system_(&system), stuck_(std::move(stuck)), f_(system.dofs()), m_(system.contacts()) {
+    : stuck_(std::move(stuck)), f_(system.dofs()), m_(system.contacts()) {
   if (stuck_.requiredContacts() > m_) {
     throw std::invalid_argument("mode: stuck set " + stuck_.toString() + " names a missing contact");
   }

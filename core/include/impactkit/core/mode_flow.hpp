@@ -51,7 +51,6 @@ class ModeFlow {
   [[nodiscard]] double maxFrequency() const { return max_frequency_; }
 
  private:
-  const LinearLagrangianSystem* system_;
   laws::ContactSet stuck_;
   int f_ = 0, m_ = 0;
   struct Term {
