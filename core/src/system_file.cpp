@@ -28,6 +28,10 @@ class Reader {
                    const std::set<std::string>& allowed) const {
     if (!map.IsMap()) fail(map, where, "expected a mapping of keys");
     for (const auto& kv : map) {
+      if (!kv.first.IsScalar() || kv.first.Scalar().empty() || kv.first.Scalar() == "null" ||
+          kv.first.Scalar() == "~") {
+        fail(kv.first, where.empty() ? "(top level)" : where, "empty, null or non-scalar key (malformed mapping?)");
+      }
       const auto key = kv.first.as<std::string>();
       if (!allowed.contains(key)) {
         std::string list;

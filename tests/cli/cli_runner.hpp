@@ -20,11 +20,13 @@ struct CliResult {
   std::string err;
 };
 
-/// Runs `IMPACTKIT_CLI <args>` through the shell (args are passed verbatim: quote them).
-inline CliResult runCli(const std::string& args) {
+/// Runs `IMPACTKIT_CLI <args>` through the shell (args are passed verbatim: quote them), in
+/// `directory` when given.
+inline CliResult runCli(const std::string& args, const std::string& directory = "") {
   const auto err_file = std::filesystem::temp_directory_path() /
                         ("impactkit_cli_err_" + std::to_string(::getpid()) + ".txt");
-  const std::string command = std::string("'") + IMPACTKIT_CLI + "' " + args + " 2>'" + err_file.string() + "'";
+  const std::string cd = directory.empty() ? "" : "cd '" + directory + "' && ";
+  const std::string command = cd + "'" + IMPACTKIT_CLI + "' " + args + " 2>'" + err_file.string() + "'";
   CliResult r;
   FILE* pipe = ::popen(command.c_str(), "r");
   if (!pipe) return r;
