@@ -1,8 +1,11 @@
 #include "impactkit/laws/impact_law.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
+
+#include "lcp_kernel.hpp"
 
 namespace impactkit::laws {
 namespace {
@@ -21,26 +24,93 @@ void checkSizes(const Eigen::Ref<const Eigen::MatrixXd>& G,
                                 " restitution coefficients for " + std::to_string(m) + " contacts");
   }
   if (closed.requiredContacts() > m) {
-    throw std::invalid_argument("impact: closed set " + closed.toString() + " names a contact >= " +
-                                std::to_string(m));
+    throw std::invalid_argument("impact: closed set " + closed.toString() +
+                                " names a contact >= " + std::to_string(m));
   }
 }
 
-// G_JJ and a zeroed total impulse for the closed set.
-void gatherBlock(const Eigen::Ref<const Eigen::MatrixXd>& G, const ContactSet& J,
-                 ImpactWorkspace& ws) {
-  const int k = J.size();
-  ws.G_JJ.resize(k, k);
-  ws.q_J.resize(k);
-  for (int a = 0; a < k; ++a) {
-    for (int b = 0; b < k; ++b) ws.G_JJ(a, b) = G(J[a], J[b]);
+// Solves the LCP (G_JJ, q_J) for the closed set J, impulses into z_J (k = |J| entries).
+// G_JJ is gathered into a stack copy for k <= kSmallLcpCapacity (the workspace otherwise), and the
+// raw kernel is called directly: no Eigen temporaries, no allocation, for the small closed sets
+// of every impact in a simulation. Returns the LCP's relative residual.
+class ClosedSetLcp {
+ public:
+  ClosedSetLcp(const Eigen::Ref<const Eigen::MatrixXd>& G, const ContactSet& J, ImpactWorkspace& ws,
+               const LcpOptions& options)
+      : k_(J.size()), options_(options), method_(detail::resolveMethod(k_, options)) {
+    if (k_ <= detail::kSmallLcpCapacity) {
+      block_ = small_.data();
+    } else {
+      ws.G_JJ.resize(k_, k_);
+      block_ = ws.G_JJ.data();
+    }
+    bool finite = true;
+    for (int b = 0; b < k_; ++b) {
+      for (int a = 0; a < k_; ++a) {
+        const double v = G(J[a], J[b]);
+        finite = finite && std::isfinite(v);
+        block_[a + b * k_] = v;
+      }
+    }
+    if (!finite) throw LcpError("LCP data contain NaN or Inf (Delassus block G_JJ)");
   }
-}
 
-// gamma_out = gamma_in + G_{:,J} impulse_J, with impulse_J stored in the J entries of `impulse`.
+  // z = solution of 0 <= z ⊥ G_JJ z + q >= 0; w = G_JJ z + q.
+  double solve(const double* q, double* z, double* w) const {
+    for (int a = 0; a < k_; ++a) {
+      if (!std::isfinite(q[a])) throw LcpError("LCP data contain NaN or Inf (velocity vector)");
+    }
+    int candidates = 0;
+    return detail::solveLcpRaw(k_, block_, k_, q, z, w, options_, method_, candidates);
+  }
+
+  [[nodiscard]] double block(int a, int b) const { return block_[a + b * k_]; }
+
+ private:
+  int k_;
+  const LcpOptions& options_;
+  LcpMethod method_;
+  std::array<double, detail::kSmallLcpCapacity * detail::kSmallLcpCapacity> small_;
+  double* block_ = nullptr;
+};
+
+// Per-closed-contact scratch vectors: stack for k <= kSmallLcpCapacity, the workspace otherwise.
+class ClosedSetVectors {
+ public:
+  ClosedSetVectors(int k, int count, ImpactWorkspace& ws) {
+    if (k <= detail::kSmallLcpCapacity) {
+      data_ = small_.data();
+    } else {
+      ws.q_J.resize(static_cast<Eigen::Index>(k) * count);
+      data_ = ws.q_J.data();
+    }
+    k_ = k;
+  }
+  double* operator[](int v) { return data_ + static_cast<std::ptrdiff_t>(v) * k_; }
+
+ private:
+  std::array<double, 5 * detail::kSmallLcpCapacity> small_;  // up to 5 vectors
+  double* data_ = nullptr;
+  int k_ = 0;
+};
+
+// target = source + G_{:,J} impulse_J (impulse_J packed, k entries), over all m contacts.
 void addCoupledChange(const Eigen::Ref<const Eigen::MatrixXd>& G, const ContactSet& J,
-                      const Eigen::VectorXd& impulse, Eigen::VectorXd& gamma) {
-  for (int j : J) gamma += G.col(j) * impulse(j);
+                      const double* impulse, const double* source, double* target) {
+  const auto m = G.rows();
+  for (Eigen::Index i = 0; i < m; ++i) target[i] = source[i];
+  for (int a = 0; a < J.size(); ++a) {
+    const double* Gj = G.data() + J[a] * G.outerStride();
+    const double x = impulse[a];
+    for (Eigen::Index i = 0; i < m; ++i) target[i] += Gj[i] * x;
+  }
+}
+
+// Full-length vector equal to packed_J on J and zero elsewhere.
+void scatter(const ContactSet& J, const double* packed, Eigen::VectorXd& full) {
+  double* f = full.data();
+  for (Eigen::Index i = 0; i < full.size(); ++i) f[i] = 0.0;
+  for (int a = 0; a < J.size(); ++a) f[J[a]] = packed[a];
 }
 
 }  // namespace
@@ -75,20 +145,22 @@ void newtonImpact(const Eigen::Ref<const Eigen::MatrixXd>& G,
                   ImpactOutcome& out, ImpactWorkspace& ws, const LcpOptions& lcp) {
   checkSizes(G, restitution, gamma_minus, closed);
   const auto m = gamma_minus.size();
-  gatherBlock(G, closed, ws);
-  // q_J = (I + E) gamma-_J: xi_J = G_JJ Lambda_J + q_J.
-  for (int a = 0; a < closed.size(); ++a) {
-    ws.q_J(a) = (1.0 + restitution(closed[a])) * gamma_minus(closed[a]);
-  }
-  solveLcp(ws.G_JJ, ws.q_J, ws.lcp, lcp);
-  out.Lambda.setZero(m);
-  for (int a = 0; a < closed.size(); ++a) out.Lambda(closed[a]) = ws.lcp.z(a);
-  out.gamma_plus = gamma_minus;
-  addCoupledChange(G, closed, out.Lambda, out.gamma_plus);
+  const int k = closed.size();
+  const ClosedSetLcp problem(G, closed, ws, lcp);
+  ClosedSetVectors v(k, 3, ws);
+  double* q = v[0];
+  double* z = v[1];
+  double* w = v[2];
+  // q_J = (I + E) gamma-_J: xi_J = G_JJ Lambda_J + q_J (eq. 12).
+  for (int a = 0; a < k; ++a) q[a] = (1.0 + restitution(closed[a])) * gamma_minus(closed[a]);
+  out.complementarity_residual = problem.solve(q, z, w);
+  out.Lambda.resize(m);
+  out.gamma_plus.resize(m);
+  scatter(closed, z, out.Lambda);
+  addCoupledChange(G, closed, z, gamma_minus.data(), out.gamma_plus.data());
   out.Lambda_C.resize(0);
   out.Lambda_E.resize(0);
   out.gamma_C.resize(0);
-  out.complementarity_residual = ws.lcp.residual;
 }
 
 void poissonImpact(const Eigen::Ref<const Eigen::MatrixXd>& G,
@@ -98,29 +170,39 @@ void poissonImpact(const Eigen::Ref<const Eigen::MatrixXd>& G,
   checkSizes(G, restitution, gamma_minus, closed);
   const auto m = gamma_minus.size();
   const int k = closed.size();
-  gatherBlock(G, closed, ws);
-  // Compression (eq. 13): LCP (G_JJ, gamma-_J) in Lambda^C_J.
-  for (int a = 0; a < k; ++a) ws.q_J(a) = gamma_minus(closed[a]);
-  solveLcp(ws.G_JJ, ws.q_J, ws.lcp, lcp);
-  out.Lambda_C.setZero(m);
-  for (int a = 0; a < k; ++a) out.Lambda_C(closed[a]) = ws.lcp.z(a);
-  out.gamma_C = gamma_minus;
-  addCoupledChange(G, closed, out.Lambda_C, out.gamma_C);
-  double residual = ws.lcp.residual;
-  // Expansion (eq. 14): z = Lambda^E_J - E Lambda^C_J, gamma+_J = G_JJ z + gamma^C_J + G_JJ E Lambda^C_J.
-  out.Lambda_E.setZero(m);
-  for (int j : closed) out.Lambda_E(j) = restitution(j) * out.Lambda_C(j);
-  out.gamma_plus = out.gamma_C;
-  addCoupledChange(G, closed, out.Lambda_E, out.gamma_plus);  // gamma^C + G E Lambda^C
-  for (int a = 0; a < k; ++a) ws.q_J(a) = out.gamma_plus(closed[a]);
-  solveLcp(ws.G_JJ, ws.q_J, ws.lcp, lcp);
+  const ClosedSetLcp problem(G, closed, ws, lcp);
+  ClosedSetVectors v(k, 5, ws);
+  double* q = v[0];
+  double* LC = v[1];
+  double* w = v[2];
+  double* LE = v[3];
+  double* z = v[4];
+  out.Lambda.resize(m);
+  out.gamma_plus.resize(m);
+  out.Lambda_C.resize(m);
+  out.Lambda_E.resize(m);
+  out.gamma_C.resize(m);
+  // Compression (eq. 13): LCP (G_JJ, gamma-_J) in Lambda^C_J; gamma^C = gamma- + G_{:,J}
+  // Lambda^C_J.
+  for (int a = 0; a < k; ++a) q[a] = gamma_minus(closed[a]);
+  const double residual_C = problem.solve(q, LC, w);
+  addCoupledChange(G, closed, LC, gamma_minus.data(), out.gamma_C.data());
+  // Expansion (eq. 14) in z = Lambda^E_J - E Lambda^C_J: gamma+_J = G_JJ z + q_J with
+  // q_J = gamma^C_J + G_JJ E Lambda^C_J .
+  for (int a = 0; a < k; ++a) LE[a] = restitution(closed[a]) * LC[a];
   for (int a = 0; a < k; ++a) {
-    const int j = closed[a];
-    out.Lambda_E(j) += ws.lcp.z(a);
-    out.gamma_plus += G.col(j) * ws.lcp.z(a);
+    double s = out.gamma_C(closed[a]);
+    for (int b = 0; b < k; ++b) s += problem.block(a, b) * LE[b];
+    q[a] = s;
   }
-  out.Lambda = out.Lambda_C + out.Lambda_E;
-  out.complementarity_residual = std::max(residual, ws.lcp.residual);
+  const double residual_E = problem.solve(q, z, w);
+  for (int a = 0; a < k; ++a) LE[a] += z[a];
+  addCoupledChange(G, closed, LE, out.gamma_C.data(), out.gamma_plus.data());
+  scatter(closed, LC, out.Lambda_C);
+  scatter(closed, LE, out.Lambda_E);
+  double* L = out.Lambda.data();
+  for (Eigen::Index i = 0; i < m; ++i) L[i] = out.Lambda_C(i) + out.Lambda_E(i);
+  out.complementarity_residual = std::max(residual_C, residual_E);
 }
 
 void applyImpactLaw(const ImpactLaw& law, const Eigen::Ref<const Eigen::MatrixXd>& G,

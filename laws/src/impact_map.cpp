@@ -18,8 +18,9 @@ double constraintKineticEnergy(const Eigen::LLT<Eigen::MatrixXd>& G_factor,
 
 ConstraintVelocityMap::ConstraintVelocityMap(Eigen::MatrixXd G, ImpactLaw law, ContactSet closed,
                                              LcpOptions lcp)
-    : G_(std::move(G)), G_llt_(G_), law_(std::move(law)), closed_(std::move(closed)), lcp_(lcp) {
+    : G_(std::move(G)), law_(std::move(law)), closed_(std::move(closed)), lcp_(lcp) {
   if (G_.rows() != G_.cols()) throw std::invalid_argument("Delassus matrix is not square");
+  G_llt_.compute(G_);
   if (G_llt_.info() != Eigen::Success) {
     throw std::invalid_argument("Delassus matrix is not positive definite");
   }

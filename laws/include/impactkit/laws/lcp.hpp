@@ -19,8 +19,10 @@
 
 namespace impactkit::laws {
 
-/// Largest LCP size solved by enumeration under LcpMethod::Automatic (2^10 = 1024 active sets).
-inline constexpr int kMaxEnumerationSize = 10;
+/// Largest LCP size solved by enumeration under LcpMethod::Automatic (2^4 = 16 active sets).
+/// Above it principal pivoting is faster (docs/benchmarks.md: m = 8 Newton impact 6.3 us by
+/// enumeration vs 0.74 us by pivoting); both are exact and cross-checked up to m = 10 in tests.
+inline constexpr int kMaxEnumerationSize = 4;
 
 enum class LcpMethod { Automatic, Enumeration, PrincipalPivoting };
 
