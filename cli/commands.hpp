@@ -10,6 +10,11 @@ namespace impactkit::cli {
 using Runner = std::function<int()>;
 
 Runner addImpactCommand(CLI::App& app);
+Runner addCertifyCommand(CLI::App& app);
+Runner addSimulateCommand(CLI::App& app);
+Runner addObserveCommand(CLI::App& app);
 Runner addExampleCommand(CLI::App& app);
+Runner addMonteCarloCommand(CLI::App& app);
+Runner addCheckCommand(CLI::App& app);
 
 }  // namespace impactkit::cli

@@ -17,7 +17,12 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::map<std::string, Runner> runners;
   runners["impact"] = addImpactCommand(app);
+  runners["certify"] = addCertifyCommand(app);
+  runners["simulate"] = addSimulateCommand(app);
+  runners["observe"] = addObserveCommand(app);
   runners["example"] = addExampleCommand(app);
+  runners["montecarlo"] = addMonteCarloCommand(app);
+  runners["check"] = addCheckCommand(app);
 
   if (argc > 1 && argv[1][0] != '-' && !runners.contains(argv[1])) {
     std::string known;

@@ -1,0 +1,95 @@
+#pragma once
+/// \file
+/// \brief Monte-Carlo studies of attractive incremental stability (Definition 1, Theorem 1):
+/// many slaves, each driven by a master's event log alone, from random initial conditions.
+///
+/// Reproducible: the random stream of trial i depends only on (seed, i) (a SplitMix64 hash of
+/// the pair seeds its own generator), and `results` in summary.json is computed from the trials
+/// sorted by index, so it is identical for any thread count and completion order. Nothing is
+/// lost: every finished trial is appended to trials.jsonl as one whole, flushed line, and
+/// `resume` runs only the trials missing there.
+
+#include <Eigen/Core>
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "impactkit/core/simulation_result.hpp"
+#include "impactkit/core/slave_simulation.hpp"
+#include "impactkit/core/system_description.hpp"
+#include "impactkit/core/integrator_options.hpp"
+
+namespace impactkit::analysis {
+
+/// A master parameter drawn uniformly from [lo, hi] (`--vary KEY=lo:hi`). Keys:
+/// `restitution` (every contact), `forcing_amplitude` (a factor on f), `forcing_omega` (every
+/// harmonic of f), `damping_scale` (a factor on C), `master.q0.I`, `master.u0.I` (component I).
+struct ParameterRange {
+  std::string key;
+  double lo = 0.0, hi = 0.0;
+};
+/// Parses "KEY=lo:hi"; throws std::invalid_argument naming the text.
+[[nodiscard]] ParameterRange parseParameterRange(const std::string& text, int dofs);
+
+/// Negative controls (the report says what fails and how).
+enum class NegativeControl {
+  None,
+  NewtonSlave,  ///< the slave uses the Newton law (Section 4.1: not compatible with switched constraints)
+  HoldClosed    ///< chi breaks Assumption A1: a contact is held closed forever from a time on
+};
+
+struct MonteCarloOptions {
+  int trials = 100;
+  double t_end = 200.0;
+  std::uint64_t seed = 1;
+  int threads = 0;  ///< 0: every core
+  /// Slave initial state (q0, u0), 2f components, drawn around the center (the system's slave
+  /// state, or the master's with center_on_master): uniform in center + [lo_k, hi_k] (box), or
+  /// center + N(0, sigma_k^2) (gaussian). Exactly one of box / sigma is non-empty.
+  std::vector<std::pair<double, double>> box;
+  std::vector<double> sigma;
+  bool center_on_master = false;
+  std::vector<ParameterRange> vary;
+  /// How many consecutive trials share one master (its run and event log). 0: all of them when
+  /// nothing is varied, 1 otherwise.
+  int trials_per_master = 0;
+  /// Pairs of slaves per master followed under the same chi (Theorem 1 is about any two slave
+  /// solutions): their V must be non-increasing and tend to zero.
+  int pairs = 0;
+  /// A trial is synchronised from the first grid time after which V <= sync_tolerance * V0 holds
+  /// to the end.
+  double sync_tolerance = 1e-6;
+  NegativeControl control = NegativeControl::None;
+  int hold_contact = 0;
+  double hold_from = 0.0;
+  core::SimulationOptions simulation;
+  bool resume = false;
+  bool progress = true;  ///< progress on stderr (a bar on a terminal, periodic lines otherwise)
+  std::filesystem::path out;
+  std::string command_line;
+  /// Set from outside (e.g. a signal handler) to stop taking new trials; finished ones are kept.
+  const std::atomic<bool>* stop = nullptr;
+};
+
+struct MonteCarloOutcome {
+  int trials_done = 0;     ///< in trials.jsonl, this run and earlier ones
+  int trials_failed = 0;   ///< status "error"
+  bool complete = false;   ///< every trial is in trials.jsonl
+  double fraction_synchronized = 0.0;
+};
+
+/// Runs the study into options.out (trials.jsonl, summary.json, report.md, sync_times.png/svg,
+/// envelope.png/svg). Throws std::invalid_argument on bad options (naming the option) and
+/// std::runtime_error on I/O failures; a failing trial is recorded, not thrown.
+[[nodiscard]] MonteCarloOutcome runMonteCarlo(const core::SystemDescription& system,
+                                              const MonteCarloOptions& options);
+
+/// The SplitMix64 hash: the seed of the random stream of (seed, stream, index).
+[[nodiscard]] std::uint64_t streamSeed(std::uint64_t seed, std::uint64_t stream, std::uint64_t index);
+
+/// Wilson score interval for k successes in n trials at z (1.96: 95 %).
+[[nodiscard]] std::pair<double, double> wilsonInterval(int k, int n, double z = 1.96);
+
+}  // namespace impactkit::analysis

@@ -1,0 +1,738 @@
+#include "impactkit/analysis/monte_carlo.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "impactkit/analysis/atomic_file.hpp"
+#include "impactkit/analysis/gnuplot.hpp"
+#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/master_simulation.hpp"
+#include "impactkit/version.hpp"
+
+namespace impactkit::analysis {
+namespace {
+
+using nlohmann::json;
+
+// Random streams: 1 master parameters, 2 trial slaves, 3 pair slaves.
+constexpr std::uint64_t kMasterStream = 1, kTrialStream = 2, kPairStream = 3;
+// Below this fraction of V0 a V formed as a difference of two integrated states is dominated by
+// their integration error, so the decay-rate fit ignores it.
+constexpr double kRateFloor = 1e-14;
+constexpr int kEnvelopePoints = 101;
+// log10(V / V0) histogram for the envelope: bins of 0.05 decades on [-40, 2].
+constexpr double kHistLo = -40.0, kHistHi = 2.0, kHistBin = 0.05;
+const std::vector<double> kCheckpoints = {1, 2, 5, 10, 20, 50, 100, 200, 500, 1000};
+
+std::string timeKey(double t) { return fmt::format("{}", t); }
+
+json vectorJson(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+// The master of one group: its system, its (possibly modified) event log, its grid states.
+struct MasterRun {
+  std::unique_ptr<core::LinearLagrangianSystem> system;
+  core::EventLog log;
+  std::vector<Eigen::VectorXd> q, u;  // at grid index k (t = k dt_output)
+  json params;
+  std::string error;
+};
+
+void applyParameter(core::SystemDescription& d, const ParameterRange& p, double value) {
+  if (p.key == "restitution") {
+    d.impact_law.restitution.setConstant(value);
+  } else if (p.key == "forcing_amplitude") {
+    std::vector<core::Harmonic> terms = d.forcing.terms();
+    for (auto& h : terms) h.amplitude *= value;
+    d.forcing = core::HarmonicSignal(d.dofs(), std::move(terms));
+  } else if (p.key == "forcing_omega") {
+    std::vector<core::Harmonic> terms = d.forcing.terms();
+    for (auto& h : terms) h.omega = value;
+    d.forcing = core::HarmonicSignal(d.dofs(), std::move(terms));
+  } else if (p.key == "damping_scale") {
+    d.C *= value;
+  } else {
+    const bool is_q = p.key.rfind("master.q0.", 0) == 0;
+    const int i = std::stoi(p.key.substr(10));
+    if (!d.master) throw std::invalid_argument("--vary " + p.key + ": the system has no master state");
+    (is_q ? d.master->q0 : d.master->u0)(i) = value;
+  }
+}
+
+// chi that breaks Assumption A1: contact i is closed for ever from t_from on.
+core::EventLog holdClosed(const core::EventLog& log, int contact, double t_from) {
+  core::EventLog out(log.contacts());
+  bool inserted = log.closedAfter(contact, t_from);
+  for (const auto& e : log.events()) {
+    if (!inserted && e.t > t_from) {
+      out.append({t_from, contact, core::EventKind::Close, NAN, NAN});
+      inserted = true;
+    }
+    if (e.contact == contact && e.t > t_from) continue;
+    out.append(e);
+  }
+  if (!inserted) out.append({t_from, contact, core::EventKind::Close, NAN, NAN});
+  return out;
+}
+
+// V along one slave run against a reference on the grid, and what a trial reports of it.
+class EnergyTrack {
+ public:
+  EnergyTrack(double t_end, double dt, double sync_tolerance)
+      : t_end_(t_end), dt_(dt), sync_tol_(sync_tolerance) {}
+
+  void add(double t, double V) {
+    if (count_ == 0) V0_ = V;
+    if (count_ > 0 && V - prev_ > max_increase_) {
+      max_increase_ = V - prev_;
+      max_increase_t_ = t;
+    }
+    prev_ = V;
+    ++count_;
+    V_end_ = V;
+    if (V > sync_tol_ * V0_) last_violation_t_ = t;
+    for (double c : kCheckpoints) {
+      if (std::abs(t - c) < 0.5 * dt_) at_[timeKey(c)] = V;
+    }
+    const double frac = t / t_end_ * (kEnvelopePoints - 1);
+    const long k = std::lround(frac);
+    if (std::abs(frac - static_cast<double>(k)) * t_end_ / (kEnvelopePoints - 1) < 0.5 * dt_ &&
+        envelope_.size() == static_cast<std::size_t>(k)) {
+      envelope_.push_back(V0_ > 0 ? V / V0_ : 0.0);
+    }
+    if (V0_ > 0 && V > kRateFloor * V0_) {
+      all_.add(t, std::log(V));
+      if (t >= 0.5 * t_end_) late_.add(t, std::log(V));
+    }
+  }
+
+  void write(json& j) const {
+    j["V0"] = V0_;
+    j["V_at"] = at_;
+    j["V_end"] = V_end_;
+    j["max_V_increase"] = max_increase_;
+    j["max_V_increase_relative"] = V0_ > 0 ? max_increase_ / V0_ : 0.0;
+    j["max_V_increase_t"] = max_increase_t_;
+    if (last_violation_t_ < 0) {
+      j["sync_time"] = 0.0;
+    } else if (last_violation_t_ + 0.5 * dt_ >= t_end_) {
+      j["sync_time"] = nullptr;
+    } else {
+      j["sync_time"] = last_violation_t_ + dt_;
+    }
+    const auto& fit = late_.n >= 10 ? late_ : all_;
+    if (fit.n >= 10) {
+      j["rate"] = -fit.slope();
+    } else {
+      j["rate"] = nullptr;
+    }
+    j["V_envelope"] = envelope_;
+  }
+
+ private:
+  struct Fit {  // least squares of y = a + b t
+    double n = 0, st = 0, sy = 0, stt = 0, sty = 0;
+    void add(double t, double y) {
+      n += 1;
+      st += t;
+      sy += y;
+      stt += t * t;
+      sty += t * y;
+    }
+    [[nodiscard]] double slope() const { return (n * sty - st * sy) / (n * stt - st * st); }
+  };
+  double t_end_, dt_, sync_tol_;
+  long count_ = 0;
+  double V0_ = 0, prev_ = 0, V_end_ = 0, max_increase_ = 0, max_increase_t_ = 0;
+  double last_violation_t_ = -1;
+  json at_ = json::object();
+  std::vector<double> envelope_;
+  Fit late_, all_;
+};
+
+class Study {
+ public:
+  Study(const core::SystemDescription& base, const MonteCarloOptions& o) : base_(base), o_(o) {
+    validate();
+    const int f = base_.dofs();
+    tpm_ = o_.trials_per_master > 0 ? o_.trials_per_master : (o_.vary.empty() ? std::max(o_.trials, 1) : 1);
+    groups_ = (o_.trials + tpm_ - 1) / tpm_;
+    if (groups_ == 0) groups_ = 1;
+    masters_.resize(static_cast<std::size_t>(groups_));
+    flags_ = std::vector<std::once_flag>(static_cast<std::size_t>(groups_));
+    remaining_.assign(static_cast<std::size_t>(groups_), 0);
+    center_ = Eigen::VectorXd::Zero(2 * f);
+    const auto& c = o_.center_on_master ? base_.master : base_.slave;
+    if (c) {
+      center_.head(f) = c->q0;
+      center_.tail(f) = c->u0;
+    }
+  }
+
+  MonteCarloOutcome run() {
+    namespace fs = std::filesystem;
+    fs::create_directories(o_.out);
+    const fs::path trials_path = o_.out / "trials.jsonl";
+    std::map<std::pair<int, int>, json> done;  // (kind, index) -> line; kind 0 trial, 1 pair
+    if (o_.resume) {
+      readTrials(trials_path, done);
+    } else if (fs::exists(trials_path)) {
+      throw std::invalid_argument("--out: " + trials_path.string() + " exists (use --resume to continue it, or another directory)");
+    }
+    std::vector<std::pair<int, int>> todo;
+    for (int i = 0; i < o_.trials; ++i) {
+      if (!done.contains({0, i})) todo.emplace_back(0, i);
+    }
+    for (int p = 0; p < o_.pairs; ++p) {
+      if (!done.contains({1, p})) todo.emplace_back(1, p);
+    }
+    for (const auto& [kind, index] : todo) ++remaining_[static_cast<std::size_t>(groupOf(kind, index))];
+
+    std::ofstream out(trials_path, std::ios::app);
+    if (!out) throw std::runtime_error(trials_path.string() + ": cannot open for appending");
+    std::mutex write_mutex;
+    std::atomic<std::size_t> cursor{0};
+    std::atomic<int> finished{0};
+    const auto start = std::chrono::steady_clock::now();
+    const int threads = std::max(1, o_.threads > 0 ? o_.threads : static_cast<int>(std::thread::hardware_concurrency()));
+    auto worker = [&] {
+      for (;;) {
+        if (o_.stop && o_.stop->load()) return;
+        const std::size_t k = cursor.fetch_add(1);
+        if (k >= todo.size()) return;
+        const auto [kind, index] = todo[k];
+        json line = kind == 0 ? runTrial(index) : runPair(index);
+        const std::string text = line.dump() + "\n";
+        {
+          const std::lock_guard<std::mutex> lock(write_mutex);
+          out << text;
+          out.flush();  // a whole line, or nothing
+          done[{kind, index}] = std::move(line);
+        }
+        release(groupOf(kind, index));
+        ++finished;
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+    std::thread progress;
+    std::atomic<bool> all_done{false};
+    if (o_.progress && !todo.empty()) {
+      progress = std::thread([&] { reportProgress(finished, todo.size(), start, all_done); });
+    }
+    for (auto& t : pool) t.join();
+    all_done = true;
+    if (progress.joinable()) progress.join();
+    if (!out) throw std::runtime_error(trials_path.string() + ": write failed");
+    out.close();
+    wall_time_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    threads_ = threads;
+    return aggregate(done);
+  }
+
+ private:
+  void validate() const {
+    if (o_.trials < 0) throw std::invalid_argument("--trials: must be >= 0");
+    if (!(o_.t_end > 0) || !std::isfinite(o_.t_end)) throw std::invalid_argument("--t-end: must be a positive number");
+    if (o_.pairs < 0) throw std::invalid_argument("--pairs: must be >= 0");
+    if (!(o_.sync_tolerance > 0 && o_.sync_tolerance < 1)) throw std::invalid_argument("--sync-tol: must be in (0, 1)");
+    const std::size_t n = 2 * static_cast<std::size_t>(base_.dofs());
+    if (!o_.box.empty() && o_.box.size() != n) {
+      throw std::invalid_argument(fmt::format("--slave-box: {} intervals for {} state components (q then u)", o_.box.size(), n));
+    }
+    if (!o_.sigma.empty() && o_.sigma.size() != n) {
+      throw std::invalid_argument(fmt::format("--slave-gauss: {} sigmas for {} state components (q then u)", o_.sigma.size(), n));
+    }
+    for (const auto& [lo, hi] : o_.box) {
+      if (!(lo <= hi)) throw std::invalid_argument("--slave-box: an interval has lo > hi");
+    }
+    for (double s : o_.sigma) {
+      if (!(s >= 0)) throw std::invalid_argument("--slave-gauss: sigmas must be >= 0");
+    }
+    if (!base_.master) throw std::invalid_argument("system: a Monte-Carlo study needs a master initial state");
+    if (o_.control == NegativeControl::HoldClosed && (o_.hold_contact < 0 || o_.hold_contact >= base_.contacts())) {
+      throw std::invalid_argument("--control hold-closed: contact " + std::to_string(o_.hold_contact) + " does not exist");
+    }
+    core::validateSimulationOptions(o_.simulation);
+  }
+
+  [[nodiscard]] int groupOf(int kind, int index) const {
+    return kind == 0 ? index / tpm_ : index % groups_;
+  }
+
+  const MasterRun& master(int g) {
+    std::call_once(flags_[static_cast<std::size_t>(g)], [&] {
+      auto run = std::make_unique<MasterRun>();
+      core::SystemDescription d = base_;
+      std::mt19937_64 rng(streamSeed(o_.seed, kMasterStream, static_cast<std::uint64_t>(g)));
+      run->params = json::object();
+      for (const auto& p : o_.vary) {
+        const double v = std::uniform_real_distribution<double>(p.lo, p.hi)(rng);
+        applyParameter(d, p, v);
+        run->params[p.key] = v;
+      }
+      try {
+        run->system = std::make_unique<core::LinearLagrangianSystem>(d);
+        core::RunHooks hooks;
+        hooks.on_sample = [&](const core::Sample& s) {
+          if (s.kind != core::SampleKind::Grid) return;
+          run->q.push_back(s.q_m);
+          run->u.push_back(s.u_m);
+        };
+        auto result = core::simulateMaster(*run->system, *d.master, o_.t_end, o_.simulation, hooks);
+        run->log = o_.control == NegativeControl::HoldClosed ? holdClosed(result.log, o_.hold_contact, o_.hold_from)
+                                                             : std::move(result.log);
+      } catch (const std::exception& e) {
+        run->error = std::string("master: ") + e.what();
+      }
+      const std::lock_guard<std::mutex> lock(master_mutex_);
+      masters_[static_cast<std::size_t>(g)] = std::move(run);
+    });
+    const std::lock_guard<std::mutex> lock(master_mutex_);
+    return *masters_[static_cast<std::size_t>(g)];
+  }
+
+  void release(int g) {
+    const std::lock_guard<std::mutex> lock(master_mutex_);
+    if (--remaining_[static_cast<std::size_t>(g)] == 0) masters_[static_cast<std::size_t>(g)].reset();
+  }
+
+  [[nodiscard]] Eigen::VectorXd drawSlave(std::mt19937_64& rng) const {
+    Eigen::VectorXd x = center_;
+    for (Eigen::Index k = 0; k < x.size(); ++k) {
+      if (!o_.box.empty()) {
+        const auto [lo, hi] = o_.box[static_cast<std::size_t>(k)];
+        x(k) += std::uniform_real_distribution<double>(lo, hi)(rng);
+      } else if (!o_.sigma.empty()) {
+        x(k) += std::normal_distribution<double>(0.0, 1.0)(rng) * o_.sigma[static_cast<std::size_t>(k)];
+      }
+    }
+    return x;
+  }
+
+  [[nodiscard]] core::SlaveOptions slaveOptions() const {
+    core::SlaveOptions s;
+    if (o_.control == NegativeControl::NewtonSlave) s.law = laws::ImpactLawKind::Newton;
+    return s;
+  }
+
+  // Runs one slave from x0 and feeds V against `reference(k)` (grid index k) into track.
+  template <class Reference>
+  core::SimulationResult runSlave(const MasterRun& m, const Eigen::VectorXd& x0, EnergyTrack& track,
+                                  Reference reference) const {
+    const int f = base_.dofs();
+    const core::InitialState init{x0.head(f), x0.tail(f)};
+    core::RunHooks hooks;
+    const double dt = o_.simulation.dt_output;
+    hooks.on_sample = [&](const core::Sample& s) {
+      if (s.kind != core::SampleKind::Grid) return;
+      const auto k = static_cast<std::size_t>(std::llround(s.t / dt));
+      Eigen::VectorXd q_ref, u_ref;
+      if (!reference(k, q_ref, u_ref)) return;
+      track.add(s.t, m.system->incrementalEnergy(q_ref - s.q_s, u_ref - s.u_s));
+    };
+    return core::simulateSlave(*m.system, m.log, init, o_.t_end, o_.simulation, slaveOptions(), hooks);
+  }
+
+  json runTrial(int index) {
+    const auto start = std::chrono::steady_clock::now();
+    json j;
+    j["kind"] = "trial";
+    j["index"] = index;
+    const int g = groupOf(0, index);
+    j["master"] = g;
+    std::mt19937_64 rng(streamSeed(o_.seed, kTrialStream, static_cast<std::uint64_t>(index)));
+    const Eigen::VectorXd x0 = drawSlave(rng);
+    const int f = base_.dofs();
+    j["slave_q0"] = vectorJson(x0.head(f));
+    j["slave_u0"] = vectorJson(x0.tail(f));
+    try {
+      const MasterRun& m = master(g);
+      j["params"] = m.params;
+      if (!m.error.empty()) throw std::runtime_error(m.error);
+      EnergyTrack track(o_.t_end, o_.simulation.dt_output, o_.sync_tolerance);
+      const auto result = runSlave(m, x0, track, [&](std::size_t k, Eigen::VectorXd& q, Eigen::VectorXd& u) {
+        if (k >= m.q.size()) return false;
+        q = m.q[k];
+        u = m.u[k];
+        return true;
+      });
+      track.write(j);
+      j["impacts"] = result.slave.impacts;
+      j["inadmissible_impacts"] = result.slave.inadmissible_impacts;
+      j["status"] = "ok";
+    } catch (const std::exception& e) {
+      j["status"] = "error";
+      j["message"] = e.what();
+    }
+    j["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return j;
+  }
+
+  // Two slaves under the same chi: the first one's grid states are the reference of the second.
+  json runPair(int index) {
+    const auto start = std::chrono::steady_clock::now();
+    json j;
+    j["kind"] = "pair";
+    j["index"] = index;
+    const int g = groupOf(1, index);
+    j["master"] = g;
+    std::mt19937_64 rng(streamSeed(o_.seed, kPairStream, static_cast<std::uint64_t>(index)));
+    const Eigen::VectorXd xa = drawSlave(rng), xb = drawSlave(rng);
+    try {
+      const MasterRun& m = master(g);
+      if (!m.error.empty()) throw std::runtime_error(m.error);
+      std::vector<Eigen::VectorXd> qa, ua;
+      {  // slave a, recording its grid states
+        const int f = base_.dofs();
+        core::RunHooks hooks;
+        hooks.on_sample = [&](const core::Sample& s) {
+          if (s.kind != core::SampleKind::Grid) return;
+          qa.push_back(s.q_s);
+          ua.push_back(s.u_s);
+        };
+        (void)core::simulateSlave(*m.system, m.log, {xa.head(f), xa.tail(f)}, o_.t_end, o_.simulation,
+                                  slaveOptions(), hooks);
+      }
+      EnergyTrack track(o_.t_end, o_.simulation.dt_output, o_.sync_tolerance);
+      (void)runSlave(m, xb, track, [&](std::size_t k, Eigen::VectorXd& q, Eigen::VectorXd& u) {
+        if (k >= qa.size()) return false;
+        q = qa[k];
+        u = ua[k];
+        return true;
+      });
+      track.write(j);
+      j["status"] = "ok";
+    } catch (const std::exception& e) {
+      j["status"] = "error";
+      j["message"] = e.what();
+    }
+    j["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return j;
+  }
+
+  void readTrials(const std::filesystem::path& path, std::map<std::pair<int, int>, json>& done) const {
+    std::ifstream in(path);
+    if (!in) return;  // nothing yet
+    std::string line;
+    int number = 0;
+    while (std::getline(in, line)) {
+      ++number;
+      if (line.empty()) continue;
+      json j;
+      try {
+        j = json::parse(line);
+      } catch (const json::exception&) {
+        // Lines are written whole and flushed, so only a kill during the write itself can leave
+        // a torn last line: drop it (its trial is simply run again).
+        if (in.peek() == std::char_traits<char>::eof()) break;
+        throw std::invalid_argument(fmt::format("--resume: {}:{}: not a JSON line", path.string(), number));
+      }
+      if (!j.contains("kind") || !j.contains("index")) {
+        throw std::invalid_argument(fmt::format("--resume: {}:{}: missing kind/index", path.string(), number));
+      }
+      const int kind = j["kind"] == "pair" ? 1 : 0;
+      const int index = j["index"];
+      if (index < 0 || (kind == 0 && index >= o_.trials) || (kind == 1 && index >= o_.pairs)) {
+        throw std::invalid_argument(fmt::format("--resume: {}:{}: {} {} is outside this study (--trials/--pairs differ?)",
+                                                path.string(), number, kind ? "pair" : "trial", index));
+      }
+      done[{kind, index}] = std::move(j);
+    }
+  }
+
+  void reportProgress(const std::atomic<int>& finished, std::size_t total,
+                      std::chrono::steady_clock::time_point start, const std::atomic<bool>& all_done) const {
+    const bool tty = ::isatty(STDERR_FILENO) != 0;
+    auto last_line = std::chrono::steady_clock::now();
+    while (!all_done.load()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(tty ? 200 : 500));
+      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const int n = finished.load();
+      const double rate = elapsed > 0 ? n / elapsed : 0.0;
+      const double eta = rate > 0 ? (static_cast<double>(total) - n) / rate : 0.0;
+      if (tty) {
+        const int width = 30, filled = static_cast<int>(width * n / static_cast<double>(total));
+        std::cerr << fmt::format("\r[{}{}] {}/{} trials, {:.1f}/s, ETA {:.0f} s ", std::string(static_cast<std::size_t>(filled), '#'),
+                                 std::string(static_cast<std::size_t>(width - filled), '.'), n, total, rate, eta)
+                  << std::flush;
+      } else if (std::chrono::steady_clock::now() - last_line > std::chrono::seconds(10)) {
+        std::cerr << fmt::format("montecarlo: {}/{} trials, {:.1f}/s, ETA {:.0f} s\n", n, total, rate, eta);
+        last_line = std::chrono::steady_clock::now();
+      }
+    }
+    if (tty) std::cerr << "\n";
+  }
+
+  MonteCarloOutcome aggregate(const std::map<std::pair<int, int>, json>& done) const;
+
+  core::SystemDescription base_;
+  MonteCarloOptions o_;
+  int tpm_ = 1, groups_ = 1;
+  Eigen::VectorXd center_;
+  std::vector<std::unique_ptr<MasterRun>> masters_;
+  std::vector<std::once_flag> flags_;
+  std::vector<int> remaining_;
+  std::mutex master_mutex_;
+  double wall_time_ = 0;
+  int threads_ = 1;
+};
+
+double quantile(std::vector<double> v, double p) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double pos = p * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const auto hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+json quantilesJson(const std::vector<double>& v) {
+  if (v.empty()) return nullptr;
+  json q;
+  for (double p : {0.05, 0.25, 0.5, 0.75, 0.95}) q[fmt::format("{}", p)] = quantile(v, p);
+  return q;
+}
+
+MonteCarloOutcome Study::aggregate(const std::map<std::pair<int, int>, json>& done) const {
+  // Everything in `results` follows from the sorted trials alone (the map is ordered by
+  // (kind, index)), never from timing or completion order.
+  int n = 0, ok = 0, synced = 0, failed = 0;
+  std::vector<double> sync_times, rates;
+  double worst_increase = 0.0;
+  std::vector<std::vector<int>> hist(kEnvelopePoints, std::vector<int>(static_cast<std::size_t>((kHistHi - kHistLo) / kHistBin) + 1, 0));
+  std::vector<int> hist_count(kEnvelopePoints, 0);
+  json pairs = {{"count", 0}, {"ok", 0}, {"worst_max_V_increase_relative", 0.0}, {"max_V_end_over_V0", 0.0}, {"synchronized", 0}};
+  long inadmissible = 0;
+  json errors = json::array();
+  for (const auto& [key, j] : done) {
+    const bool is_ok = j.value("status", "") == "ok";
+    if (key.first == 1) {
+      pairs["count"] = pairs["count"].get<int>() + 1;
+      if (!is_ok) continue;
+      pairs["ok"] = pairs["ok"].get<int>() + 1;
+      pairs["worst_max_V_increase_relative"] = std::max(pairs["worst_max_V_increase_relative"].get<double>(), j["max_V_increase_relative"].get<double>());
+      const double V0 = j["V0"];
+      pairs["max_V_end_over_V0"] = std::max(pairs["max_V_end_over_V0"].get<double>(), V0 > 0 ? j["V_end"].get<double>() / V0 : 0.0);
+      if (!j["sync_time"].is_null()) pairs["synchronized"] = pairs["synchronized"].get<int>() + 1;
+      continue;
+    }
+    ++n;
+    if (!is_ok) {
+      ++failed;
+      if (errors.size() < 5) errors.push_back({{"index", j["index"]}, {"message", j.value("message", "")}});
+      continue;
+    }
+    ++ok;
+    inadmissible += j.value("inadmissible_impacts", 0L);
+    worst_increase = std::max(worst_increase, j["max_V_increase_relative"].get<double>());
+    if (!j["sync_time"].is_null()) {
+      ++synced;
+      sync_times.push_back(j["sync_time"]);
+    }
+    if (!j["rate"].is_null()) rates.push_back(j["rate"]);
+    const auto& env = j["V_envelope"];
+    for (std::size_t k = 0; k < env.size() && k < static_cast<std::size_t>(kEnvelopePoints); ++k) {
+      const double r = env[k];
+      const double l = std::clamp(r > 0 ? std::log10(r) : kHistLo, kHistLo, kHistHi);
+      ++hist[k][static_cast<std::size_t>((l - kHistLo) / kHistBin)];
+      ++hist_count[k];
+    }
+  }
+  const auto [ci_lo, ci_hi] = wilsonInterval(synced, n);
+  json results;
+  results["trials"] = n;
+  results["trials_ok"] = ok;
+  results["trials_failed"] = failed;
+  results["fraction_synchronized"] = n ? static_cast<double>(synced) / n : 0.0;
+  results["fraction_synchronized_ci"] = {ci_lo, ci_hi};
+  results["sync_tolerance"] = o_.sync_tolerance;
+  results["sync_time_quantiles"] = quantilesJson(sync_times);
+  results["rate_quantiles"] = quantilesJson(rates);
+  results["worst_max_V_increase"] = worst_increase;  // relative to each trial's V0
+  results["pairs"] = pairs;
+  results["inadmissible_impacts"] = inadmissible;
+  results["first_errors"] = errors;
+  results["control"] = o_.control == NegativeControl::None ? "none" : (o_.control == NegativeControl::NewtonSlave ? "newton-slave" : "hold-closed");
+  results["seed"] = o_.seed;
+  results["t_end"] = o_.t_end;
+  // Envelope: quantiles of V/V0 from the histograms (bin centres, 0.05-decade resolution).
+  json envelope = json::array();
+  for (int k = 0; k < kEnvelopePoints; ++k) {
+    if (hist_count[static_cast<std::size_t>(k)] == 0) continue;
+    auto q = [&](double p) {
+      const int target = static_cast<int>(std::ceil(p * hist_count[static_cast<std::size_t>(k)]));
+      int acc = 0;
+      for (std::size_t b = 0; b < hist[static_cast<std::size_t>(k)].size(); ++b) {
+        acc += hist[static_cast<std::size_t>(k)][b];
+        if (acc >= std::max(target, 1)) return std::pow(10.0, kHistLo + (static_cast<double>(b) + 0.5) * kHistBin);
+      }
+      return std::pow(10.0, kHistHi);
+    };
+    envelope.push_back({o_.t_end * k / (kEnvelopePoints - 1), q(0.05), q(0.5), q(0.95)});
+  }
+  results["V_envelope"] = envelope;
+
+  const bool complete = n == o_.trials && pairs["count"].get<int>() == o_.pairs;
+  json run;
+  run["complete"] = complete;
+  run["wall_time_s"] = wall_time_;
+  run["threads"] = threads_;
+  run["ranks"] = 1;
+  run["command_line"] = o_.command_line;
+  char host[256] = {0};
+  ::gethostname(host, sizeof(host) - 1);
+  run["host"] = host;
+  run["version"] = kVersion;
+  const json summary = {{"results", results}, {"run", run}};
+  writeFileAtomically(o_.out / "summary.json", summary.dump(2) + "\n");
+
+  // Pictures: histogram of sync times, V envelope on a log axis.
+  std::string hist_data, env_data;
+  for (double t : sync_times) hist_data += fmt::format("{}\n", t);
+  for (const auto& e : envelope) env_data += fmt::format("{} {} {} {}\n", e[0].get<double>(), e[1].get<double>(), e[2].get<double>(), e[3].get<double>());
+  writeFileAtomically(o_.out / "sync_times.dat", hist_data);
+  writeFileAtomically(o_.out / "envelope.dat", env_data);
+  const double bin = std::max(o_.t_end / 50.0, 1e-9);
+  std::string script;
+  for (const char* term : {"pngcairo size 900,500", "svg size 900,500"}) {
+    const std::string ext = std::string(term).rfind("png", 0) == 0 ? "png" : "svg";
+    script += fmt::format("set terminal {}\n", term);
+    script += fmt::format("set output 'sync_times.{}'\nset title 'Synchronisation times ({} of {} trials)'\n", ext, synced, n);
+    script += "set xlabel 't_{sync} [s]'\nset ylabel 'trials'\nset style fill solid 0.6\nunset logscale\n";
+    script += fmt::format("bin = {}\nset xrange [0:{}]\n", bin, o_.t_end);
+    script += sync_times.empty() ? "set label 1 'no trial synchronised' at graph 0.4, 0.5\nplot 0 notitle\nunset label 1\n"
+                                 : "plot 'sync_times.dat' using (bin*floor($1/bin)+bin/2):(1.0) smooth freq with boxes notitle\n";
+    script += fmt::format("set output 'envelope.{}'\nset title 'V(t) / V_0 over the trials: median and 5-95 %% band'\n", ext);
+    script += "set xlabel 't [s]'\nset ylabel 'V / V_0'\nset logscale y\nset format y '10^{%L}'\nset autoscale\n";
+    script += env_data.empty() ? "plot 1 notitle\n"
+                               : "plot 'envelope.dat' using 1:2:4 with filledcurves lc rgb '#b0c4de' title '5-95 %', '' using 1:3 with lines lw 2 lc rgb '#00008b' title 'median'\n";
+  }
+  runGnuplot(o_.out, "figures", script);
+
+  // report.md
+  std::string md = "# Monte-Carlo study of attractive incremental stability\n\n";
+  md += fmt::format("System `{}`, {} trials over {} s, seed {}, control `{}`. Command: `{}`\n\n", base_.name, n, o_.t_end, o_.seed,
+                    results["control"].get<std::string>(), o_.command_line);
+  md += fmt::format("- Synchronised (V <= {:g} V0 from some time to the end): **{} of {}** = {:.4f}, 95 % Wilson interval [{:.4f}, {:.4f}].\n",
+                    o_.sync_tolerance, synced, n, results["fraction_synchronized"].get<double>(), ci_lo, ci_hi);
+  auto qline = [&](const char* name, const std::vector<double>& v, const char* unit) {
+    if (v.empty()) return fmt::format("- {}: none\n", name);
+    return fmt::format("- {} quantiles (5/25/50/75/95 %): {:.4g} / {:.4g} / {:.4g} / {:.4g} / {:.4g} {}\n", name, quantile(v, 0.05),
+                       quantile(v, 0.25), quantile(v, 0.5), quantile(v, 0.75), quantile(v, 0.95), unit);
+  };
+  md += qline("Sync time", sync_times, "s");
+  md += qline("Decay rate of V (fit of log V over the second half)", rates, "1/s");
+  md += fmt::format("- Worst largest increase of V on the output grid, relative to V0: {:.3g} (Theorem 1: <= 0 up to integration error).\n", worst_increase);
+  if (failed) md += fmt::format("- **{} trials failed**; first: {}\n", failed, errors.dump());
+  if (o_.pairs > 0) {
+    md += fmt::format("- Pairs of slaves under the same chi: {} (ok {}), synchronised {}, worst relative V increase {:.3g}, largest V_end/V0 {:.3g}.\n",
+                      pairs["count"].get<int>(), pairs["ok"].get<int>(), pairs["synchronized"].get<int>(),
+                      pairs["worst_max_V_increase_relative"].get<double>(), pairs["max_V_end_over_V0"].get<double>());
+  }
+  if (o_.control == NegativeControl::NewtonSlave) {
+    md += fmt::format("- Negative control, Newton-law slave: {} inadmissible post-impact velocities (gamma+ < 0 on a closed contact) over all trials; "
+                      "Theorem 1 does not cover this slave.\n", inadmissible);
+  } else if (o_.control == NegativeControl::HoldClosed) {
+    md += fmt::format("- Negative control, chi breaking Assumption A1: contact {} held closed from t = {} s on. Theorem 1 does not apply; "
+                      "V can stall at a positive level (eq. 40: K c = W lambda).\n", o_.hold_contact, o_.hold_from);
+  }
+  md += "\n![sync times](sync_times.svg)\n\n![V envelope](envelope.svg)\n";
+  if (!complete) md += "\n**Incomplete**: the run was interrupted; `--resume` completes it.\n";
+  writeFileAtomically(o_.out / "report.md", md);
+
+  MonteCarloOutcome outcome;
+  outcome.trials_done = n;
+  outcome.trials_failed = failed;
+  outcome.complete = complete;
+  outcome.fraction_synchronized = results["fraction_synchronized"];
+  return outcome;
+}
+
+}  // namespace
+
+ParameterRange parseParameterRange(const std::string& text, int dofs) {
+  const auto eq = text.find('=');
+  const auto colon = text.find(':', eq == std::string::npos ? 0 : eq);
+  if (eq == std::string::npos || colon == std::string::npos) {
+    throw std::invalid_argument("--vary: '" + text + "' is not KEY=lo:hi");
+  }
+  ParameterRange p;
+  p.key = text.substr(0, eq);
+  try {
+    std::size_t used = 0;
+    const std::string lo = text.substr(eq + 1, colon - eq - 1), hi = text.substr(colon + 1);
+    p.lo = std::stod(lo, &used);
+    if (used != lo.size()) throw std::invalid_argument("");
+    p.hi = std::stod(hi, &used);
+    if (used != hi.size()) throw std::invalid_argument("");
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--vary: '" + text + "': bounds are not numbers");
+  }
+  if (!(p.lo <= p.hi) || !std::isfinite(p.lo) || !std::isfinite(p.hi)) {
+    throw std::invalid_argument("--vary: '" + text + "': need finite lo <= hi");
+  }
+  const bool simple = p.key == "restitution" || p.key == "forcing_amplitude" || p.key == "forcing_omega" || p.key == "damping_scale";
+  if (!simple) {
+    const bool q = p.key.rfind("master.q0.", 0) == 0, u = p.key.rfind("master.u0.", 0) == 0;
+    int i = -1;
+    if (q || u) {
+      try {
+        std::size_t used = 0;
+        i = std::stoi(p.key.substr(10), &used);
+        if (used != p.key.size() - 10) i = -1;
+      } catch (const std::exception&) {
+        i = -1;
+      }
+    }
+    if (i < 0 || i >= dofs) {
+      throw std::invalid_argument("--vary: unknown key '" + p.key +
+                                  "' (known: restitution, forcing_amplitude, forcing_omega, damping_scale, master.q0.I, master.u0.I)");
+    }
+  }
+  if (p.key == "restitution" && (p.lo < 0 || p.hi > 1)) throw std::invalid_argument("--vary restitution: range must lie in [0, 1]");
+  if ((p.key == "damping_scale" || p.key == "forcing_omega") && p.lo <= 0) {
+    throw std::invalid_argument("--vary " + p.key + ": range must be positive");
+  }
+  return p;
+}
+
+std::uint64_t streamSeed(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
+  // SplitMix64 (Steele, Lea, Flood 2014) over a combination of the three words.
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ULL ^ (stream + 0xD1B54A32D192ED03ULL) * 0xBF58476D1CE4E5B9ULL ^ (index + 1) * 0x94D049BB133111EBULL;
+  for (int r = 0; r < 2; ++r) {
+    z += 0x9E3779B97F4A7C15ULL;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z ^= z >> 31;
+  }
+  return z;
+}
+
+std::pair<double, double> wilsonInterval(int k, int n, double z) {
+  if (n <= 0) return {0.0, 1.0};
+  const double p = static_cast<double>(k) / n, z2 = z * z, nn = n;
+  const double centre = (p + z2 / (2 * nn)) / (1 + z2 / nn);
+  const double half = z * std::sqrt(p * (1 - p) / nn + z2 / (4 * nn * nn)) / (1 + z2 / nn);
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+MonteCarloOutcome runMonteCarlo(const core::SystemDescription& system, const MonteCarloOptions& options) {
+  Study study(system, options);
+  return study.run();
+}
+
+}  // namespace impactkit::analysis

@@ -1,0 +1,171 @@
+// impactkit certify: is the impact law maximal monotone (Section 5, Proposition 1)? Exact
+// certificate, sampled checks, optional Ipopt margin and restitution sweep; report.md and
+// report.json in --out DIR, one verdict line on stdout. Exit 0 whatever the verdict.
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+
+#include "cli_support.hpp"
+#include "commands.hpp"
+#include "impactkit/proofs_checks/certification.hpp"
+#include "impactkit/proofs_checks/certification_report.hpp"
+#include "impactkit/proofs_checks/restitution_sweep.hpp"
+#include "impactkit/proofs_checks/robustness_margin.hpp"
+
+namespace impactkit::cli {
+namespace {
+
+namespace pc = proofs_checks;
+
+struct CertifyOptions {
+  SystemSource source;
+  std::string law;
+  std::string restitution;
+  std::string domain = "switched";
+  std::string closed;
+  bool all_subsets = false;
+  int samples = 100000;
+  std::uint64_t seed = 1;
+  bool margin = false;
+  bool sweep = false;
+  int sweep_resolution = 101;
+  int margin_starts = 4;
+  double monotonicity_tolerance = 1e-9;
+  double full_dimension_tolerance = 1e-9;
+  std::string out;
+};
+
+int runCertify(const CertifyOptions& o) {
+  const auto system = o.source.load();
+  const int m = system.contacts();
+  laws::ImpactLaw law = system.impactLaw();
+  if (!o.law.empty()) {
+    try {
+      law.kind = laws::impactLawKindFromString(o.law);
+    } catch (const std::invalid_argument& e) {
+      throw BadInput(std::string("--law: ") + e.what());
+    }
+  }
+  if (!o.restitution.empty()) law.restitution = parseVector(o.restitution, "--restitution");
+  try {
+    laws::validateImpactLaw(law, m);
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(std::string("--restitution: ") + e.what());
+  }
+  pc::CertificationDomain domain{};
+  try {
+    domain = pc::certificationDomainFromString(o.domain);
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(std::string("--domain: ") + e.what());
+  }
+  std::vector<laws::ContactSet> sets{laws::ContactSet::all(m)};
+  if (o.all_subsets) {
+    sets = pc::CertificationProblem::allNonemptySubsets(m);
+  } else if (!o.closed.empty()) {
+    laws::ContactSet J(parseIndexList(o.closed, "--closed"));
+    if (J.empty()) throw BadInput("--closed: empty set");
+    if (J.requiredContacts() > m) {
+      throw BadInput("--closed: contact " + std::to_string(J.requiredContacts() - 1) +
+                     " does not exist (contacts are 0.." + std::to_string(m - 1) + ")");
+    }
+    sets = {J};
+  }
+  if (o.samples < 1) throw BadInput("--samples: must be >= 1");
+  if (o.sweep && m != 2) {
+    throw BadInput("--sweep: needs exactly 2 contacts, the system has " + std::to_string(m));
+  }
+  if (o.sweep_resolution < 2) throw BadInput("--sweep-resolution: must be >= 2");
+  if (o.margin_starts < 1) throw BadInput("--margin-starts: must be >= 1");
+  if (!(o.monotonicity_tolerance >= 0.0)) throw BadInput("--monotonicity-tolerance: must be >= 0");
+  if (!(o.full_dimension_tolerance > 0.0))
+    throw BadInput("--full-dimension-tolerance: must be > 0");
+  const std::filesystem::path dir(o.out);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir)) {
+    throw BadInput("--out: cannot create directory '" + o.out + "'");
+  }
+
+  const pc::CertificationProblem problem(system.M(), system.W(), law, domain, sets);
+  pc::CertificationOptions copt;
+  copt.exact.monotonicity_tolerance = o.monotonicity_tolerance;
+  copt.exact.region.full_dimension_tolerance = o.full_dimension_tolerance;
+  copt.sampled.samples = o.samples;
+  copt.sampled.seed = o.seed;
+  const pc::Certification cert = pc::certify(problem, copt);
+
+  std::optional<pc::RobustnessMargin> margin;
+  if (o.margin) {
+    pc::MarginOptions mopt;
+    mopt.starts = o.margin_starts;
+    mopt.seed = o.seed;
+    mopt.exact = copt.exact;
+    margin = pc::robustnessMargin(problem, mopt);
+  }
+  std::optional<pc::RestitutionSweep> sweep;
+  if (o.sweep) {
+    pc::SweepOptions sopt;
+    sopt.resolution = o.sweep_resolution;
+    sopt.exact = copt.exact;
+    sweep = pc::sweepRestitution(problem, sopt);
+    pc::writeSweepFiles(
+        dir, *sweep,
+        fmt::format("{}: {} law, {} domain, coupling {:.3g}", system.name(),
+                    laws::toString(law.kind), pc::toString(domain), problem.normalisedCoupling()));
+  }
+  pc::CertificationReport report;
+  report.system_name = system.name();
+  report.problem = &problem;
+  report.certification = &cert;
+  report.margin = margin ? &*margin : nullptr;
+  report.sweep = sweep ? &*sweep : nullptr;
+  pc::writeCertificationReport(dir, report);
+  std::cout << fmt::format("{} L_S={:.12g} L_Z={:.12g} agree={}", pc::verdictString(cert),
+                           cert.exact.L_S, cert.exact.L_Z, cert.agree ? "yes" : "NO")
+            << std::endl;
+  return kOk;
+}
+
+}  // namespace
+
+Runner addCertifyCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "certify", "Certify maximal monotonicity of the impact law (Section 5, Proposition 1)");
+  auto o = std::make_shared<CertifyOptions>();
+  o->source.addOptions(*cmd);
+  cmd->add_option("--law", o->law, "Impact law: newton | poisson (default: the system's)");
+  cmd->add_option("--restitution", o->restitution,
+                  "Restitution coefficients e1,e2,... in [0, 1] (default: the system's)");
+  cmd->add_option("--domain", o->domain,
+                  "Pre-impact velocities: switched (all of R^m, eq. 23) | geometric (gamma- <= 0)")
+      ->capture_default_str();
+  auto* closed = cmd->add_option("--closed", o->closed, "Closed contacts i,j,... (default: all)");
+  auto* all = cmd->add_flag("--all-subsets", o->all_subsets, "Certify every nonempty closed set");
+  closed->excludes(all);
+  all->excludes(closed);
+  cmd->add_option("--samples", o->samples, "Random pairs for the sampled checks")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of the random pairs (and margin starts)")
+      ->capture_default_str();
+  cmd->add_flag("--margin", o->margin, "Compute the Ipopt robustness margin of the restitution");
+  cmd->add_option("--margin-starts", o->margin_starts, "Ipopt starts per piece for --margin")
+      ->capture_default_str();
+  cmd->add_flag("--sweep", o->sweep, "Sweep the (eps1, eps2) square (two contacts only)");
+  cmd->add_option("--sweep-resolution", o->sweep_resolution, "Grid points per axis of --sweep")
+      ->capture_default_str();
+  cmd->add_option("--monotonicity-tolerance", o->monotonicity_tolerance,
+                  "Monotone iff L_S <= 1 + tol")
+      ->capture_default_str();
+  cmd->add_option("--full-dimension-tolerance", o->full_dimension_tolerance,
+                  "A piece is full-dimensional iff its inscribed radius (unit box) exceeds tol")
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "Output directory (report.md, report.json, sweep.*)")
+      ->required();
+  return [o] { return runCertify(*o); };
+}
+
+}  // namespace impactkit::cli

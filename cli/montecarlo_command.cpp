@@ -1,0 +1,157 @@
+// impactkit montecarlo: a study of attractive incremental stability over many slave initial
+// conditions (analysis/monte_carlo.hpp).
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <csignal>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "cli_support.hpp"
+#include "commands.hpp"
+#include "impactkit/analysis/monte_carlo.hpp"
+#include "run_options.hpp"
+
+namespace impactkit::cli {
+namespace {
+
+// Set by SIGINT/SIGTERM: the study stops taking new trials and keeps every finished one. A
+// signal flag is the one piece of process-wide state the toolkit has; it lives here, in the CLI.
+std::atomic<bool> g_stop{false};
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void onSignal(int signo) {
+  g_signal = signo;
+  g_stop.store(true);
+}
+
+struct MonteCarloCliOptions {
+  RunOptions run;
+  int trials = 100;
+  std::uint64_t seed = 1;
+  int threads = 0;
+  std::string box, gauss, center = "slave", control = "none";
+  std::vector<std::string> vary;
+  int trials_per_master = 0;
+  int pairs = 0;
+  double sync_tolerance = 1e-6;
+  bool resume = false;
+  std::string command_line;
+};
+
+std::vector<std::pair<double, double>> parseBox(const std::string& text) {
+  std::vector<std::pair<double, double>> box;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto colon = item.find(':');
+    if (colon == std::string::npos) throw BadInput("--slave-box: '" + item + "' is not lo:hi");
+    const auto lo = parseVector(item.substr(0, colon), "--slave-box");
+    const auto hi = parseVector(item.substr(colon + 1), "--slave-box");
+    box.emplace_back(lo(0), hi(0));
+  }
+  return box;
+}
+
+int runMonteCarloCommand(MonteCarloCliOptions& o) {
+  o.run.check();
+  const auto system = o.run.source.loadDescription();
+  analysis::MonteCarloOptions mc;
+  mc.trials = o.trials;
+  mc.t_end = o.run.t_end;
+  mc.seed = o.seed;
+  mc.threads = o.threads;
+  mc.simulation = o.run.sim;
+  mc.out = o.run.out_dir;
+  mc.resume = o.resume;
+  mc.pairs = o.pairs;
+  mc.trials_per_master = o.trials_per_master;
+  mc.sync_tolerance = o.sync_tolerance;
+  mc.progress = !o.run.quiet;
+  mc.command_line = o.command_line;
+  mc.stop = &g_stop;
+  if (!o.box.empty() && !o.gauss.empty()) throw BadInput("--slave-box and --slave-gauss exclude each other");
+  if (!o.box.empty()) mc.box = parseBox(o.box);
+  if (!o.gauss.empty()) {
+    const auto s = parseVector(o.gauss, "--slave-gauss");
+    mc.sigma.assign(s.data(), s.data() + s.size());
+  }
+  if (mc.box.empty() && mc.sigma.empty()) {
+    // Default: a box of +-1 around the center on every component.
+    mc.box.assign(2 * static_cast<std::size_t>(system.dofs()), {-1.0, 1.0});
+  }
+  if (o.center != "slave" && o.center != "master") throw BadInput("--center: '" + o.center + "' (expected slave or master)");
+  mc.center_on_master = o.center == "master";
+  try {
+    for (const auto& v : o.vary) mc.vary.push_back(analysis::parseParameterRange(v, system.dofs()));
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(e.what());
+  }
+  if (o.control == "none") {
+    mc.control = analysis::NegativeControl::None;
+  } else if (o.control == "newton-slave") {
+    mc.control = analysis::NegativeControl::NewtonSlave;
+  } else if (o.control.rfind("hold-closed:", 0) == 0) {
+    mc.control = analysis::NegativeControl::HoldClosed;
+    const auto v = parseVector(o.control.substr(12), "--control hold-closed");
+    if (v.size() != 2 || v(0) < 0 || v(0) != std::floor(v(0))) {
+      throw BadInput("--control: expected hold-closed:CONTACT,T (e.g. hold-closed:0,50)");
+    }
+    mc.hold_contact = static_cast<int>(v(0));
+    mc.hold_from = v(1);
+  } else {
+    throw BadInput("--control: '" + o.control + "' (expected none, newton-slave or hold-closed:CONTACT,T)");
+  }
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  analysis::MonteCarloOutcome outcome;
+  try {
+    outcome = analysis::runMonteCarlo(system, mc);
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(e.what());
+  }
+  std::cout << fmt::format("montecarlo: {} trials, {:.4f} synchronised{}{}\n", outcome.trials_done,
+                           outcome.fraction_synchronized,
+                           outcome.trials_failed ? fmt::format(", {} failed", outcome.trials_failed) : "",
+                           outcome.complete ? "" : " (incomplete: --resume continues)");
+  if (g_signal != 0) return 128 + g_signal;
+  return kOk;
+}
+
+}  // namespace
+
+Runner addMonteCarloCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("montecarlo", "Monte-Carlo study of attractive incremental stability (Theorem 1)");
+  auto o = std::make_shared<MonteCarloCliOptions>();
+  o->run.addOptions(*cmd);
+  cmd->add_option("--trials", o->trials, "Number of slave trials")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed: trial i's random stream depends only on (seed, i)")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Worker threads (0: every core)")->capture_default_str();
+  cmd->add_option("--slave-box", o->box, "Slave initial state = center + uniform offsets lo:hi,... (2f intervals, q then u; default -1:1 each)");
+  cmd->add_option("--slave-gauss", o->gauss, "Slave initial state = center + N(0, sigma^2) offsets sigma,... (2f values)");
+  cmd->add_option("--center", o->center, "Center of the slave draws: slave | master")->capture_default_str();
+  cmd->add_option("--vary", o->vary,
+                  "Master parameter KEY=lo:hi, drawn per master (restitution, forcing_amplitude, forcing_omega, "
+                  "damping_scale, master.q0.I, master.u0.I); repeatable");
+  cmd->add_option("--trials-per-master", o->trials_per_master,
+                  "Consecutive trials sharing one master run (0: all without --vary, 1 with it)")->capture_default_str();
+  cmd->add_option("--pairs", o->pairs, "Also follow this many pairs of slaves under the same chi")->capture_default_str();
+  cmd->add_option("--sync-tol", o->sync_tolerance, "Synchronised once V <= tol * V0 to the end")->capture_default_str();
+  cmd->add_option("--control", o->control, "Negative control: none | newton-slave | hold-closed:CONTACT,T")->capture_default_str();
+  cmd->add_flag("--resume", o->resume, "Continue the study in --out: run only the trials missing from trials.jsonl");
+  return [o, cmd] {
+    // The command line as parsed (CLI11 keeps no raw argv): every option that was given.
+    o->command_line = "impactkit montecarlo";
+    for (const auto* opt : cmd->get_options()) {
+      if (opt->count() == 0 || opt->get_name() == "--help") continue;
+      o->command_line += " " + opt->get_name();
+      for (const auto& r : opt->results()) {
+        if (opt->get_type_size() != 0) o->command_line += " " + r;
+      }
+    }
+    return runMonteCarloCommand(*o);
+  };
+}
+
+}  // namespace impactkit::cli

@@ -1,0 +1,96 @@
+// impactkit observe: the observer of Section 7, a slave with switched kinematic constraints
+// driven only by the master's collision times (or by a given event log).
+
+#include <memory>
+
+#include "commands.hpp"
+#include "run_options.hpp"
+
+namespace impactkit::cli {
+
+namespace {
+
+struct ObserveOptions {
+  RunOptions run;
+  std::string events;
+  std::string slave_q0, slave_u0;
+  std::string slave_law;
+};
+
+int runObserve(ObserveOptions& o) {
+  o.run.check();
+  const auto system = o.run.source.load();
+  const auto& d = system.description();
+  const int f = system.dofs();
+  analysis::RunRequest rq;
+  rq.mode = o.events.empty() ? analysis::RunMode::Observe : analysis::RunMode::ObserveLog;
+  if (!o.slave_law.empty()) {
+    try {
+      rq.slave_options.law = laws::impactLawKindFromString(o.slave_law);
+    } catch (const std::invalid_argument& e) {
+      throw BadInput(std::string("--slave-law: ") + e.what());
+    }
+  }
+  core::InitialState slave;
+  if (d.slave) slave = *d.slave;
+  if (!o.slave_q0.empty()) slave.q0 = parseVector(o.slave_q0, "--slave-q0");
+  if (!o.slave_u0.empty()) slave.u0 = parseVector(o.slave_u0, "--slave-u0");
+  if (slave.q0.size() == 0 && slave.u0.size() == 0) {
+    throw BadInput("the system has no slave initial state: give --slave-q0 and --slave-u0");
+  }
+  if (slave.q0.size() == 0) slave.q0 = Eigen::VectorXd::Zero(f);
+  if (slave.u0.size() == 0) slave.u0 = Eigen::VectorXd::Zero(f);
+  if (slave.q0.size() != f) {
+    throw BadInput("--slave-q0: " + std::to_string(slave.q0.size()) + " entries for " +
+                   std::to_string(f) + " degrees of freedom");
+  }
+  if (slave.u0.size() != f) {
+    throw BadInput("--slave-u0: " + std::to_string(slave.u0.size()) + " entries for " +
+                   std::to_string(f) + " degrees of freedom");
+  }
+  rq.slave = slave;
+  core::EventLog log;
+  if (rq.mode == analysis::RunMode::ObserveLog) {
+    try {
+      log = core::EventLog::readCsvFile(o.events, system.contacts());
+    } catch (const core::EventLogError& e) {
+      throw BadInput(std::string("--events: ") + e.what());
+    }
+    rq.log = &log;
+  } else {
+    if (!d.master)
+      throw BadInput(
+          "the system has no master initial state (master.q0, master.u0); give --events FILE to "
+          "replay a log");
+    rq.master = d.master;
+  }
+  rq.t_end = o.run.t_end;
+  rq.options = o.run.sim;
+  rq.out_dir = o.run.out_dir;
+  rq.system_label = o.run.source.file.empty() ? o.run.source.example : o.run.source.file;
+  rq.figure = !o.run.no_figure;
+  rq.progress = o.run.progress();
+  return reportRun(analysis::runToDirectory(system, rq), o.run);
+}
+
+}  // namespace
+
+Runner addObserveCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "observe",
+      "Run the collision-time observer (Section 7): master and slave, V(t) of eq. 47, figure");
+  auto o = std::make_shared<ObserveOptions>();
+  o->run.addOptions(*cmd);
+  cmd->add_option("--events", o->events,
+                  "Drive the slave by this event log (CSV t,contact,kind) instead of a master run");
+  cmd->add_option("--slave-q0", o->slave_q0,
+                  "Slave initial positions q1,q2,... (default: the system's)");
+  cmd->add_option("--slave-u0", o->slave_u0,
+                  "Slave initial velocities u1,u2,... (default: the system's)");
+  cmd->add_option(
+      "--slave-law", o->slave_law,
+      "Slave impact law: poisson | newton (default: the system's; newton is the negative control)");
+  return [o] { return runObserve(*o); };
+}
+
+}  // namespace impactkit::cli

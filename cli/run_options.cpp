@@ -1,0 +1,100 @@
+#include "run_options.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <memory>
+
+namespace impactkit::cli {
+
+void RunOptions::addOptions(CLI::App& cmd) {
+  source.addOptions(cmd);
+  cmd.add_option("--t-end", t_end, "Simulated time horizon [s]")->required();
+  cmd.add_option("--out", out_dir,
+                 "Output directory (trajectory.csv, events.csv, summary.json, figure.png/svg)")
+      ->required();
+  cmd.add_option("--rtol", sim.integrator.rtol, "CVODE relative tolerance")->capture_default_str();
+  cmd.add_option("--atol", sim.integrator.atol, "CVODE absolute tolerance")->capture_default_str();
+  cmd.add_option("--method", method, "CVODE method: adams | bdf")->capture_default_str();
+  cmd.add_option("--max-step", sim.integrator.max_step,
+                 "Largest CVODE step [s] (0 = 1/8 of the shortest natural/forcing period)")
+      ->capture_default_str();
+  cmd.add_option("--dt-output", sim.dt_output, "Output grid spacing of trajectory.csv [s]")
+      ->capture_default_str();
+  cmd.add_option(
+         "--zeno-tolerance", sim.zeno_velocity_tolerance,
+         "Accumulation cut-off: impacts slower than this fraction of the velocity scale end "
+         "the sequence")
+      ->capture_default_str();
+  cmd.add_option("--max-events-per-second", sim.max_events_per_second,
+                 "Stop with an error if more events fall into one simulated second")
+      ->capture_default_str();
+  cmd.add_flag("--quiet", quiet, "No progress or summary lines on stderr");
+  cmd.add_flag("--no-figure", no_figure, "Do not run gnuplot (figure.gp is not written either)");
+}
+
+void RunOptions::check() {
+  if (!std::isfinite(t_end) || !(t_end > 0.0))
+    throw BadInput("--t-end: must be a finite number > 0");
+  try {
+    sim.integrator.method = core::integrationMethodFromString(method);
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(std::string("--method: ") + e.what());
+  }
+  try {
+    core::validateSimulationOptions(sim);
+  } catch (const std::invalid_argument& e) {
+    std::string what = e.what();
+    // Map the library's option names onto the CLI's.
+    for (const auto& [lib, opt] : std::vector<std::pair<std::string, std::string>>{
+             {"rtol", "--rtol"},
+             {"atol", "--atol"},
+             {"max_step", "--max-step"},
+             {"dt_output", "--dt-output"},
+             {"zeno_velocity_tolerance", "--zeno-tolerance"},
+             {"max_events_per_second", "--max-events-per-second"}}) {
+      if (what.rfind(lib + ":", 0) == 0) what = opt + what.substr(lib.size());
+    }
+    throw BadInput(what);
+  }
+}
+
+core::ProgressSink RunOptions::progress() const {
+  if (quiet) return {};
+  struct State {
+    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+    std::chrono::steady_clock::time_point last = start;
+  };
+  auto st = std::make_shared<State>();
+  const double horizon = t_end;
+  return [st, horizon](double t, std::size_t events) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - st->last < std::chrono::seconds(2)) return;
+    st->last = now;
+    const double wall = std::chrono::duration<double>(now - st->start).count();
+    std::cerr << "impactkit: t = " << t << " / " << horizon << " s, " << events << " events, "
+              << static_cast<long>(t / wall) << " simulated s per wall s\n";
+  };
+}
+
+int reportRun(const analysis::RunOutcome& outcome, const RunOptions& o) {
+  if (o.quiet) return kOk;
+  const auto& r = outcome.result;
+  std::cerr << "impactkit: t_end = " << r.t_end << " s, " << r.log.size() << " events, "
+            << r.accumulations.size() << " accumulations, " << outcome.wall_time_s << " s wall";
+  if (outcome.summary.has_error) {
+    std::cerr << ", V0 = " << outcome.summary.V0 << ", V_end = " << outcome.summary.V_end;
+  }
+  if (r.slave.inadmissible_impacts > 0) {
+    std::cerr << "\nimpactkit: warning: " << r.slave.inadmissible_impacts
+              << " slave impacts left inadmissible post-impact velocities (gamma_s+ < 0), the "
+                 "first at t = "
+              << r.slave.first_inadmissible_t
+              << " (Newton's law is not compatible with switched constraints, Section 4.1)";
+  }
+  std::cerr << "\nimpactkit: wrote " << o.out_dir << "/{trajectory.csv,events.csv,summary.json"
+            << (o.no_figure ? "" : ",figure.png,figure.svg") << "}\n";
+  return kOk;
+}
+
+}  // namespace impactkit::cli

@@ -1,0 +1,85 @@
+#pragma once
+/// \file
+/// \brief Options of the event-driven simulation: the CVODE smooth-phase integrator and the
+/// tolerances of event handling (contact detection, persistent contact, accumulation points).
+/// Every default is documented here and in docs/simulation.md.
+
+#include <string>
+#include <vector>
+
+#include "impactkit/laws/lcp.hpp"
+
+namespace impactkit::core {
+
+/// CVODE's linear multistep family. Adams-Moulton (orders 1-12) suits the smooth, oscillatory,
+/// non-stiff phases of the examples at tight tolerances; BDF (orders 1-5) is there for stiff
+/// systems (large stiffness or damping ratios).
+enum class IntegrationMethod { Adams, Bdf };
+
+[[nodiscard]] std::string toString(IntegrationMethod method);
+/// "adams" | "bdf"; throws std::invalid_argument naming the value otherwise.
+[[nodiscard]] IntegrationMethod integrationMethodFromString(const std::string& name);
+
+/// The smooth-phase integrator (SUNDIALS CVODE, dense direct linear solver).
+struct IntegratorOptions {
+  IntegrationMethod method = IntegrationMethod::Adams;
+  /// CVODE relative tolerance on every state component.
+  double rtol = 1e-10;
+  /// CVODE absolute tolerance on every state component (positions, velocities and, for the
+  /// observer, the error state; in the system's units).
+  double atol = 1e-12;
+  /// Largest step. 0 = automatic: 1/8 of the shortest period among the undamped natural
+  /// frequencies sqrt(eig(K, M)) and the forcing and gap-offset frequencies. A bounded step
+  /// keeps a gap that dips below zero and comes back visible to the guard root (see
+  /// SimulationOptions::gap_tolerance) and keeps the root search local.
+  double max_step = 0.0;
+  /// CVODE's cap on internal steps between two outputs (CVodeSetMaxNumSteps).
+  long max_internal_steps = 100000;
+};
+
+/// Everything an event-driven run needs besides the system and the horizon.
+struct SimulationOptions {
+  IntegratorOptions integrator;
+  /// Output grid spacing of the trajectory samples (simulated seconds). Samples at events are
+  /// produced in addition. The grid never influences the integration (CVODE interpolates).
+  double dt_output = 0.01;
+  /// Further output instants (e.g. the report times of summary.json), merged with the grid and
+  /// sampled as SampleKind::Grid; like the grid they do not influence the integration.
+  std::vector<double> extra_output_times;
+  /// A contact counts as closed (g_i = 0, Definition 2) at an event instant when
+  /// g_i <= gap_tolerance (length units). Such contacts take part in the impact and in the
+  /// contact-force problem; closed contacts are projected back to g_i = 0 exactly.
+  double gap_tolerance = 1e-10;
+  /// The root function of an open contact is g_i + root_offset (not g_i): a contact that has
+  /// just opened with g_i = 0 up to round-off starts with a strictly positive root function, so
+  /// CVODE cannot lose a sign change that starts at t0 (it deactivates roots that are exactly 0
+  /// at t0). Must be below gap_tolerance.
+  double root_offset = 1e-12;
+  /// Guard root on gamma_i of every open contact (its zero is a local minimum of g_i). A gap
+  /// that dips below zero and comes back within one CVODE step shows no sign change at the step
+  /// ends; the guard's root search evaluates g_i inside the step and exposes the crossing (and
+  /// if g_i < 0 at the minimum itself, the crossing is bisected on the interpolant). Turning it
+  /// off only serves to demonstrate the miss (tests).
+  bool grazing_guard = true;
+  /// Contacts whose post-impact constraint velocity is at most this fraction of the run's
+  /// velocity scale count as gamma+ = 0: candidates for persistent contact.
+  double contact_velocity_tolerance = 1e-10;
+  /// Accumulation (Zeno) cut-off: an impact with |gamma_i-| below this fraction of the run's
+  /// velocity scale (the largest impact velocity so far, or |gamma(0)|) ends the sequence: the
+  /// impact is made completely inelastic on that contact and the contact passes to persistent
+  /// contact. See docs/simulation.md for the error this cut-off makes.
+  double zeno_velocity_tolerance = 1e-5;
+  /// Contact forces lambda_i below this fraction of the force scale count as zero when the
+  /// acceleration-level LCP decides which contacts stay closed.
+  double force_tolerance = 1e-10;
+  /// A run stops with an error naming the time if more than this many events fall into one
+  /// simulated second (sliding window): a run never hangs.
+  int max_events_per_second = 20000;
+  /// LCP options for every impact and contact-force problem.
+  laws::LcpOptions lcp;
+};
+
+/// Throws std::invalid_argument naming the option unless every option is finite and in range.
+void validateSimulationOptions(const SimulationOptions& options);
+
+}  // namespace impactkit::core

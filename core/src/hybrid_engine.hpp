@@ -1,0 +1,101 @@
+#pragma once
+// Private to impactkit::core: the one event-driven engine behind simulateMaster,
+// simulateObserver and simulateSlave. State layout of the CVODE vector y:
+//   master only:        [q_m, u_m]
+//   master + slave:     [q_m, u_m, e, v]     (e = q_m - q_s, v = u_m - u_s)
+//   slave only (a log): [q_s, u_s]
+// Root functions: 2 per contact for the master (primary: g_i + offset when open, lambda_i when
+// stuck; guard: gamma_i when open), 1 per contact for the slave (gamma_s,i + offset when the
+// clutch is on and free, lambda_s,i when stuck).
+
+#include <deque>
+#include <optional>
+
+#include "impactkit/core/accumulation.hpp"
+#include "impactkit/core/contact_forces.hpp"
+#include "impactkit/core/cvode_integrator.hpp"
+#include "impactkit/core/event_log.hpp"
+#include "impactkit/core/integrator_options.hpp"
+#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/simulation_result.hpp"
+#include "impactkit/core/slave_simulation.hpp"
+#include "impactkit/laws/impact_law.hpp"
+
+namespace impactkit::core::detail {
+
+struct EngineSetup {
+  std::optional<InitialState> master;
+  std::optional<InitialState> slave;
+  const EventLog* external_log = nullptr;  // slave-only runs
+  SlaveOptions slave_options;
+};
+
+class HybridEngine {
+ public:
+  HybridEngine(const LinearLagrangianSystem& system, const SimulationOptions& options,
+               EngineSetup setup);
+  SimulationResult run(double t_end, const RunHooks& hooks);
+
+ private:
+  // --- state access -------------------------------------------------------------------------
+  [[nodiscard]] bool joint() const { return has_master_ && has_slave_; }
+  void slaveState(const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::VectorXd& q_s,
+                  Eigen::VectorXd& u_s) const;
+  void changeMasterPosition(const Eigen::VectorXd& dq);
+  void changeMasterVelocity(const Eigen::VectorXd& du);
+  void changeSlaveVelocity(const Eigen::VectorXd& du);
+
+  // --- smooth phase -------------------------------------------------------------------------
+  void evaluate(double t, const Eigen::Ref<const Eigen::VectorXd>& y);
+  void rhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot);
+  void roots(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> r);
+  void startPhase();
+
+  // --- events -------------------------------------------------------------------------------
+  bool handleRoots();
+  void refineGapCrossing(
+      const std::vector<int>& contacts);  // true if something changed (then a new phase starts)
+  void resolveMaster(const std::vector<int>& gap_roots, const std::vector<int>& lambda_roots);
+  void applyLogEntries(std::size_t first, std::size_t last, const std::vector<int>& released);
+  void resolveSlaveClutches(const std::vector<int>& released);
+  [[nodiscard]] Eigen::VectorXd freeAcceleration(const Eigen::VectorXd& q,
+                                                 const Eigen::VectorXd& u) const;
+  void countEvent();
+  void emit(SampleKind kind);
+  [[nodiscard]] std::string at() const;
+
+  const LinearLagrangianSystem& sys_;
+  SimulationOptions opt_;
+  EngineSetup setup_;
+  int f_ = 0, m_ = 0;
+  bool has_master_ = false, has_slave_ = false;
+  int master_roots_ = 0, slave_root0_ = 0, nroots_ = 0;
+  laws::ImpactLaw slave_law_;
+
+  Eigen::VectorXd y_;
+  double t_ = 0.0;
+  double phase_start_ = 0.0;
+  std::optional<CvodeIntegrator> integ_;
+
+  // master contact state
+  std::vector<bool> m_stuck_;
+  StuckContactForces m_forces_;
+  double v_scale_ = 0.0;  // velocity scale of the run (Zeno threshold)
+  ImpactSequenceTracker sequences_;
+  // slave contact state
+  std::vector<bool> s_clutch_, s_stuck_;
+  StuckContactForces s_forces_;
+  double s_v_scale_ = 0.0;
+  double s_root_offset_ = 0.0;
+  std::size_t log_cursor_ = 0;
+
+  // work vectors of the right-hand side (no allocation in the hot path)
+  Eigen::VectorXd F_, a_m_, lambda_m_, q_s_, u_s_, a_s_, lambda_s_, r0_, r1_, fv_, ev_, dl_;
+
+  SimulationResult result_;
+  RunHooks hooks_;
+  std::deque<double> recent_events_;
+  Sample sample_;
+};
+
+}  // namespace impactkit::core::detail

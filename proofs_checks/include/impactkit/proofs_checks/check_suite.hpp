@@ -1,0 +1,35 @@
+#pragma once
+/// \file
+/// \brief `impactkit check`: every claim of the paper checked numerically on one system, and the
+/// certification report (report.md with pictures, report.json) that collects them.
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/proofs_checks/check_result.hpp"
+
+namespace impactkit::proofs_checks {
+
+/// The checks, in report order.
+[[nodiscard]] const std::vector<std::string>& checkNames();
+
+struct CheckSuiteOptions {
+  double t_end = 200.0;  ///< horizon of the master, observer and Theorem 1 runs
+  int samples = 2000;    ///< sampled impacts / pairs for the law checks
+  std::uint64_t seed = 1;
+  std::vector<std::string> only;  ///< empty: every check
+  std::filesystem::path out;      ///< report.md, report.json, and one folder of pictures per run
+};
+
+/// Runs the checks; throws std::invalid_argument for an unknown name in `only`.
+[[nodiscard]] std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& system,
+                                                     const CheckSuiteOptions& options);
+
+/// Writes out/report.md and out/report.json atomically.
+void writeCheckReport(const core::LinearLagrangianSystem& system, const CheckSuiteOptions& options,
+                      const std::vector<CheckResult>& results);
+
+}  // namespace impactkit::proofs_checks

@@ -1,0 +1,210 @@
+#define BOOST_TEST_MODULE analysis.monte_carlo
+#include <boost/test/unit_test.hpp>
+#include <nlohmann/json.hpp>
+
+#include <signal.h>
+
+#include <chrono>
+#include <sstream>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "cli/cli_runner.hpp"
+#include "impactkit/analysis/monte_carlo.hpp"
+#include "impactkit/core/examples.hpp"
+
+using namespace impactkit;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("impactkit_mc_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+
+json readResults(const fs::path& dir) {
+  std::ifstream in(dir / "summary.json");
+  return json::parse(in)["results"];
+}
+
+// The double-mass example with a hundred times the damping (slowest decay rate of M^-1 C about 0.38 /s): slaves synchronise within tens of seconds.
+core::SystemDescription wellDamped() {
+  core::DoubleMassParameters p;
+  p.c1 = p.c2 = 2.0;
+  return core::doubleMassExample(p);
+}
+
+analysis::MonteCarloOptions baseOptions(const fs::path& out) {
+  analysis::MonteCarloOptions o;
+  o.trials = 6;
+  o.t_end = 20.0;
+  o.seed = 42;
+  o.box.assign(4, {-0.5, 0.5});
+  o.out = out;
+  o.progress = false;
+  return o;
+}
+
+int lines(const fs::path& file) {
+  std::ifstream in(file);
+  int n = 0;
+  std::string line;
+  while (std::getline(in, line)) n += !line.empty();
+  return n;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(results_identical_for_one_and_two_threads) {
+  const auto a = scratch("t1"), b = scratch("t2");
+  auto o = baseOptions(a);
+  o.threads = 1;
+  o.pairs = 1;
+  (void)analysis::runMonteCarlo(wellDamped(), o);
+  o.out = b;
+  o.threads = 2;
+  (void)analysis::runMonteCarlo(wellDamped(), o);
+  BOOST_TEST(readResults(a).dump() == readResults(b).dump());
+  BOOST_TEST(readResults(a)["trials"] == 6);
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+BOOST_AUTO_TEST_CASE(resume_after_a_torn_file_equals_an_uninterrupted_run) {
+  const auto full = scratch("full"), part = scratch("part");
+  auto o = baseOptions(full);
+  (void)analysis::runMonteCarlo(wellDamped(), o);
+  // Keep the first 3 lines and a torn fourth, as a kill in mid-write could leave.
+  fs::create_directories(part);
+  {
+    std::ifstream in(full / "trials.jsonl");
+    std::ofstream out(part / "trials.jsonl");
+    std::string line;
+    for (int k = 0; k < 3 && std::getline(in, line); ++k) out << line << "\n";
+    std::getline(in, line);
+    out << line.substr(0, line.size() / 2);
+  }
+  o.out = part;
+  BOOST_CHECK_THROW((void)analysis::runMonteCarlo(wellDamped(), o), std::invalid_argument);  // exists, no --resume
+  o.resume = true;
+  const auto outcome = analysis::runMonteCarlo(wellDamped(), o);
+  BOOST_TEST(outcome.complete);
+  BOOST_TEST(readResults(part).dump() == readResults(full).dump());
+  fs::remove_all(full);
+  fs::remove_all(part);
+}
+
+BOOST_AUTO_TEST_CASE(well_damped_slaves_synchronise_and_v_never_increases) {
+  const auto dir = scratch("sync");
+  auto o = baseOptions(dir);
+  o.t_end = 60.0;
+  o.pairs = 2;
+  const auto outcome = analysis::runMonteCarlo(wellDamped(), o);
+  const auto r = readResults(dir);
+  BOOST_TEST(outcome.fraction_synchronized == 1.0);
+  BOOST_TEST(r["worst_max_V_increase"].get<double>() <= 1e-9);  // Theorem 1, up to integration error
+  BOOST_TEST(r["pairs"]["synchronized"] == 2);                 // any two slave solutions converge
+  BOOST_TEST(r["rate_quantiles"]["0.5"].get<double>() > 0.0);
+  fs::remove_all(dir);
+}
+
+BOOST_AUTO_TEST_CASE(chi_breaking_assumption_a1_stalls_v) {
+  // Negative control: contact 0 held closed for ever from t = 5 s. The slave's contact 0 then
+  // acts as a one-way clutch that never opens, the error keeps an offset (eq. 40) and V stalls,
+  // while the same slaves converge under the master's true chi.
+  const auto good = scratch("good"), held = scratch("held");
+  auto o = baseOptions(good);
+  o.t_end = 60.0;
+  o.trials = 4;
+  (void)analysis::runMonteCarlo(wellDamped(), o);
+  o.out = held;
+  o.control = analysis::NegativeControl::HoldClosed;
+  o.hold_contact = 0;
+  o.hold_from = 5.0;
+  (void)analysis::runMonteCarlo(wellDamped(), o);
+  BOOST_TEST(readResults(good)["fraction_synchronized"].get<double>() == 1.0);
+  {  // the master does impact, so the slaves see a non-trivial chi
+    std::ifstream trials(good / "trials.jsonl");
+    std::string line;
+    std::getline(trials, line);
+    BOOST_TEST(json::parse(line)["impacts"].get<long>() > 0);
+  }
+  BOOST_TEST(readResults(held)["fraction_synchronized"].get<double>() < 1.0);
+  std::ifstream in(held / "report.md");
+  std::stringstream text;
+  text << in.rdbuf();
+  BOOST_TEST(text.str().find("Assumption A1") != std::string::npos);
+  fs::remove_all(good);
+  fs::remove_all(held);
+}
+
+BOOST_AUTO_TEST_CASE(wilson_interval_against_hand_values) {
+  // k = 0: [0, z^2 / (n + z^2)]; k = 5 of 10: symmetric about 1/2 (tabulated 0.2366, 0.7634).
+  const auto [lo0, hi0] = analysis::wilsonInterval(0, 4);
+  BOOST_TEST(lo0 == 0.0);
+  BOOST_TEST(hi0 == 1.96 * 1.96 / (4 + 1.96 * 1.96), boost::test_tools::tolerance(1e-12));
+  const auto [lo, hi] = analysis::wilsonInterval(5, 10);
+  BOOST_TEST(std::abs(lo - 0.2366) < 1e-4);
+  BOOST_TEST(std::abs(hi - 0.7634) < 1e-4);
+}
+
+BOOST_AUTO_TEST_CASE(streams_depend_on_seed_and_index_only) {
+  BOOST_TEST(analysis::streamSeed(1, 2, 3) == analysis::streamSeed(1, 2, 3));
+  BOOST_TEST(analysis::streamSeed(1, 2, 3) != analysis::streamSeed(1, 2, 4));
+  BOOST_TEST(analysis::streamSeed(1, 2, 3) != analysis::streamSeed(2, 2, 3));
+  BOOST_TEST(analysis::streamSeed(1, 2, 3) != analysis::streamSeed(1, 3, 3));
+}
+
+BOOST_AUTO_TEST_CASE(killed_cli_run_keeps_whole_lines_and_resumes) {
+  const auto dir = scratch("kill"), ref = scratch("ref");
+  const std::string args = "montecarlo --example double-mass --trials 30 --t-end 40 --threads 1 --seed 5 --quiet --out ";
+  const std::string pidfile = (dir.string() + ".pid");
+  const std::string cmd = std::string("'") + IMPACTKIT_CLI + "' " + args + "'" + dir.string() + "' >/dev/null 2>&1 & echo $! > '" + pidfile + "'";
+  BOOST_REQUIRE(std::system(cmd.c_str()) == 0);
+  // Wait for a few finished trials, then SIGTERM.
+  for (int k = 0; k < 600 && lines(dir / "trials.jsonl") < 3; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::ifstream pid_in(pidfile);
+  int pid = 0;
+  pid_in >> pid;
+  BOOST_REQUIRE(pid > 0);
+  ::kill(pid, SIGTERM);
+  for (int k = 0; k < 600 && ::kill(pid, 0) == 0; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const int kept = lines(dir / "trials.jsonl");
+  BOOST_TEST(kept >= 3);
+  BOOST_TEST(kept < 30, "the run was interrupted");
+  {
+    std::ifstream in(dir / "trials.jsonl");
+    std::string line;
+    while (std::getline(in, line)) BOOST_CHECK(json::accept(line));  // whole lines only
+  }
+  const auto resumed = impactkit::test::runCli(args + "'" + dir.string() + "' --resume");
+  BOOST_TEST(resumed.exit_code == 0, resumed.err);
+  const auto full = impactkit::test::runCli(args + "'" + ref.string() + "'");
+  BOOST_TEST(full.exit_code == 0, full.err);
+  BOOST_TEST(readResults(dir).dump() == readResults(ref).dump());
+  fs::remove_all(dir);
+  fs::remove_all(ref);
+  fs::remove(pidfile);
+}
+
+BOOST_AUTO_TEST_CASE(bad_options_are_rejected_with_the_option_named) {
+  auto o = baseOptions(scratch("bad"));
+  o.box.assign(3, {-1.0, 1.0});
+  try {
+    (void)analysis::runMonteCarlo(wellDamped(), o);
+    BOOST_ERROR("expected an error");
+  } catch (const std::invalid_argument& e) {
+    BOOST_TEST(std::string(e.what()).find("--slave-box") != std::string::npos);
+  }
+  BOOST_CHECK_THROW((void)analysis::parseParameterRange("restitution=0.2:1.5", 2), std::invalid_argument);
+  BOOST_CHECK_THROW((void)analysis::parseParameterRange("mass=1:2", 2), std::invalid_argument);
+  BOOST_CHECK_THROW((void)analysis::parseParameterRange("master.q0.2=1:2", 2), std::invalid_argument);
+  const auto p = analysis::parseParameterRange("master.u0.1=-1:1", 2);
+  BOOST_TEST(p.key == "master.u0.1");
+  BOOST_TEST(p.lo == -1.0);
+}

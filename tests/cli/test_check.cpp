@@ -1,0 +1,64 @@
+#define BOOST_TEST_MODULE cli.check
+#include <boost/test/unit_test.hpp>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include "cli/cli_runner.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+json report(const fs::path& dir) {
+  std::ifstream in(dir / "report.json");
+  return json::parse(in);
+}
+const json& byName(const json& r, const std::string& name) {
+  for (const auto& c : r["checks"]) {
+    if (c["name"] == name) return c;
+  }
+  throw std::runtime_error("no check " + name);
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(double_mass_passes_every_check) {
+  const fs::path dir = fs::temp_directory_path() / ("impactkit_check_dm_" + std::to_string(::getpid()));
+  const auto r = impactkit::test::runCli("check --example double-mass --t-end 200 --samples 500 --out '" + dir.string() + "'");
+  BOOST_TEST(r.exit_code == 0, r.out << r.err);
+  const auto j = report(dir);
+  BOOST_TEST(j["system"] == "double-mass");
+  BOOST_TEST(j["checks"].size() >= 7u);
+  for (const auto& c : j["checks"]) {
+    BOOST_TEST(c["status"] == "pass", c["name"] << ": " << c["message"]);
+    BOOST_TEST(c.contains("claim"));
+    BOOST_TEST(c.contains("figures"));
+  }
+  BOOST_TEST(fs::exists(dir / "report.md"));
+  BOOST_TEST(fs::exists(dir / "observer" / "figure.svg"));
+  fs::remove_all(dir);
+}
+
+BOOST_AUTO_TEST_CASE(non_monotone_coupled_law_fails_with_exit_1) {
+  const fs::path dir = fs::temp_directory_path() / ("impactkit_check_nm_" + std::to_string(::getpid()));
+  const std::string sys = std::string(IMPACTKIT_SOURCE_DIR) + "/tests/data/coupled_nonmonotone.yaml";
+  const auto r = impactkit::test::runCli("check --system '" + sys +
+                                         "' --only energy_identity,maximal_monotonicity --samples 2000 --out '" + dir.string() + "'");
+  BOOST_TEST(r.exit_code == 1, r.out << r.err);
+  const auto j = report(dir);
+  BOOST_TEST(j["checks"].size() == 2u);
+  BOOST_TEST(byName(j, "energy_identity")["status"] == "pass");  // eq. 15 holds for any law
+  BOOST_TEST(byName(j, "maximal_monotonicity")["status"] == "fail");
+  BOOST_TEST(byName(j, "maximal_monotonicity")["figures"]["L_S_switched"].get<double>() > 1.0);
+  fs::remove_all(dir);
+}
+
+BOOST_AUTO_TEST_CASE(bad_input_exit_2) {
+  const auto r = impactkit::test::runCli("check --example double-mass --only nonsense --out /tmp/impactkit_check_bad");
+  BOOST_TEST(r.exit_code == 2);
+  BOOST_TEST(r.err.find("unknown check 'nonsense'") != std::string::npos, r.err);
+  const auto t = impactkit::test::runCli("check --example double-mass --t-end -1 --out /tmp/impactkit_check_bad");
+  BOOST_TEST(t.exit_code == 2);
+  BOOST_TEST(t.err.find("--t-end") != std::string::npos, t.err);
+}
