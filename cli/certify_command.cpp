@@ -42,20 +42,7 @@ struct CertifyOptions {
 int runCertify(const CertifyOptions& o) {
   const auto system = o.source.load();
   const int m = system.contacts();
-  laws::ImpactLaw law = system.impactLaw();
-  if (!o.law.empty()) {
-    try {
-      law.kind = laws::impactLawKindFromString(o.law);
-    } catch (const std::invalid_argument& e) {
-      throw BadInput(std::string("--law: ") + e.what());
-    }
-  }
-  if (!o.restitution.empty()) law.restitution = parseVector(o.restitution, "--restitution");
-  try {
-    laws::validateImpactLaw(law, m);
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(std::string("--restitution: ") + e.what());
-  }
+  const laws::ImpactLaw law = impactLawWithOverrides(system, o.law, o.restitution);
   pc::CertificationDomain domain{};
   try {
     domain = pc::certificationDomainFromString(o.domain);

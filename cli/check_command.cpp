@@ -4,8 +4,8 @@
 
 #include <cmath>
 #include <iostream>
-#include <sstream>
 #include <memory>
+#include <sstream>
 
 #include "cli_support.hpp"
 #include "commands.hpp"
@@ -23,7 +23,8 @@ struct CheckOptions {
 
 int runCheck(CheckOptions& o) {
   const auto system = o.source.load();
-  if (!(o.suite.t_end > 0) || !std::isfinite(o.suite.t_end)) throw BadInput("--t-end: must be a positive number");
+  if (!(o.suite.t_end > 0) || !std::isfinite(o.suite.t_end))
+    throw BadInput("--t-end: must be a positive number");
   if (o.suite.samples < 1) throw BadInput("--samples: must be >= 1");
   if (o.out.empty()) throw BadInput("--out: an output directory is required");
   o.suite.out = o.out;
@@ -51,14 +52,20 @@ int runCheck(CheckOptions& o) {
 }  // namespace
 
 Runner addCheckCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("check", "Check every claim of the paper numerically on one system (report.md, report.json)");
+  auto* cmd = app.add_subcommand(
+      "check", "Check every claim of the paper numerically on one system (report.md, report.json)");
   auto o = std::make_shared<CheckOptions>();
   o->source.addOptions(*cmd);
-  cmd->add_option("--t-end", o->suite.t_end, "Horizon of the master, observer and Theorem 1 runs [s]")->capture_default_str();
-  cmd->add_option("--samples", o->suite.samples, "Sampled impacts and pairs for the impact-law checks")->capture_default_str();
+  cmd->add_option("--t-end", o->suite.t_end,
+                  "Horizon of the master, observer and Theorem 1 runs [s]")
+      ->capture_default_str();
+  cmd->add_option("--samples", o->suite.samples,
+                  "Sampled impacts and pairs for the impact-law checks")
+      ->capture_default_str();
   cmd->add_option("--seed", o->suite.seed, "Seed of every random draw")->capture_default_str();
   cmd->add_option("--only", o->only, "Run only these checks (comma-separated names)");
-  cmd->add_option("--out", o->out, "Output directory (report.md, report.json, pictures)")->required();
+  cmd->add_option("--out", o->out, "Output directory (report.md, report.json, pictures)")
+      ->required();
   return [o] { return runCheck(*o); };
 }
 

@@ -17,7 +17,8 @@ void SystemSource::addOptions(CLI::App& app) {
 }
 
 core::SystemDescription SystemSource::loadDescription() const {
-  if (file.empty() && example.empty()) throw BadInput("one of --system FILE or --example NAME is required");
+  if (file.empty() && example.empty())
+    throw BadInput("one of --system FILE or --example NAME is required");
   try {
     if (!file.empty()) return core::readSystemFile(file);
     return core::exampleByName(example);
@@ -37,12 +38,34 @@ core::LinearLagrangianSystem SystemSource::load() const {
   }
 }
 
+laws::ImpactLaw impactLawWithOverrides(const core::LinearLagrangianSystem& system,
+                                       const std::string& law_option,
+                                       const std::string& restitution_option) {
+  laws::ImpactLaw law = system.impactLaw();
+  if (!law_option.empty()) {
+    try {
+      law.kind = laws::impactLawKindFromString(law_option);
+    } catch (const std::invalid_argument& e) {
+      throw BadInput(std::string("--law: ") + e.what());
+    }
+  }
+  if (!restitution_option.empty())
+    law.restitution = parseVector(restitution_option, "--restitution");
+  try {
+    laws::validateImpactLaw(law, system.contacts());
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(std::string("--restitution: ") + e.what());
+  }
+  return law;
+}
+
 Eigen::VectorXd parseVector(const std::string& text, const std::string& option) {
   std::vector<double> values;
   std::size_t start = 0;
   while (start <= text.size()) {
     const std::size_t comma = text.find(',', start);
-    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const std::string item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     double v = 0.0;
     const char* first = item.data();
     const char* last = item.data() + item.size();
@@ -66,7 +89,8 @@ std::vector<int> parseIndexList(const std::string& text, const std::string& opti
   std::size_t start = 0;
   for (;;) {
     const std::size_t comma = text.find(',', start);
-    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const std::string item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     int v = 0;
     const auto [ptr, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
     if (item.empty() || ec != std::errc() || ptr != item.data() + item.size() || v < 0) {
@@ -84,7 +108,8 @@ std::vector<std::string> joinNegativeValues(int argc, char** argv) {
   std::vector<std::string> out;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const auto& a = args[i];
-    const bool is_long_option = a.size() > 2 && a.rfind("--", 0) == 0 && a.find('=') == std::string::npos;
+    const bool is_long_option =
+        a.size() > 2 && a.rfind("--", 0) == 0 && a.find('=') == std::string::npos;
     if (is_long_option && i + 1 < args.size()) {
       const auto& next = args[i + 1];
       if (next.size() >= 2 && next[0] == '-' &&

@@ -32,6 +32,12 @@ struct SystemSource {
   [[nodiscard]] core::SystemDescription loadDescription() const;
 };
 
+/// The system's impact law with the --law and --restitution overrides applied (empty: keep),
+/// validated; throws BadInput naming the option.
+[[nodiscard]] laws::ImpactLaw impactLawWithOverrides(const core::LinearLagrangianSystem& system,
+                                                     const std::string& law_option,
+                                                     const std::string& restitution_option);
+
 /// Parses "v1,v2,..." into a vector; throws BadInput naming the option.
 [[nodiscard]] Eigen::VectorXd parseVector(const std::string& text, const std::string& option);
 /// Parses "i,j,..." into non-negative indices; throws BadInput naming the option.

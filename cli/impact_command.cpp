@@ -28,20 +28,7 @@ struct ImpactOptions {
 int runImpact(const ImpactOptions& o) {
   const auto system = o.source.load();
   const int m = system.contacts();
-  laws::ImpactLaw law = system.impactLaw();
-  if (!o.law.empty()) {
-    try {
-      law.kind = laws::impactLawKindFromString(o.law);
-    } catch (const std::invalid_argument& e) {
-      throw BadInput(std::string("--law: ") + e.what());
-    }
-  }
-  if (!o.restitution.empty()) law.restitution = parseVector(o.restitution, "--restitution");
-  try {
-    laws::validateImpactLaw(law, m);
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(std::string("--restitution: ") + e.what());
-  }
+  const laws::ImpactLaw law = impactLawWithOverrides(system, o.law, o.restitution);
   const Eigen::VectorXd gamma_minus = parseVector(o.gamma_minus, "--gamma-minus");
   if (gamma_minus.size() != m) {
     throw BadInput("--gamma-minus: " + std::to_string(gamma_minus.size()) + " entries for " +

@@ -71,7 +71,8 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   mc.progress = !o.run.quiet;
   mc.command_line = o.command_line;
   mc.stop = &g_stop;
-  if (!o.box.empty() && !o.gauss.empty()) throw BadInput("--slave-box and --slave-gauss exclude each other");
+  if (!o.box.empty() && !o.gauss.empty())
+    throw BadInput("--slave-box and --slave-gauss exclude each other");
   if (!o.box.empty()) mc.box = parseBox(o.box);
   if (!o.gauss.empty()) {
     const auto s = parseVector(o.gauss, "--slave-gauss");
@@ -81,7 +82,8 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
     // Default: a box of +-1 around the center on every component.
     mc.box.assign(2 * static_cast<std::size_t>(system.dofs()), {-1.0, 1.0});
   }
-  if (o.center != "slave" && o.center != "master") throw BadInput("--center: '" + o.center + "' (expected slave or master)");
+  if (o.center != "slave" && o.center != "master")
+    throw BadInput("--center: '" + o.center + "' (expected slave or master)");
   mc.center_on_master = o.center == "master";
   try {
     for (const auto& v : o.vary) mc.vary.push_back(analysis::parseParameterRange(v, system.dofs()));
@@ -101,7 +103,8 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
     mc.hold_contact = static_cast<int>(v(0));
     mc.hold_from = v(1);
   } else {
-    throw BadInput("--control: '" + o.control + "' (expected none, newton-slave or hold-closed:CONTACT,T)");
+    throw BadInput("--control: '" + o.control +
+                   "' (expected none, newton-slave or hold-closed:CONTACT,T)");
   }
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
@@ -111,10 +114,11 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   } catch (const std::invalid_argument& e) {
     throw BadInput(e.what());
   }
-  std::cout << fmt::format("montecarlo: {} trials, {:.4f} synchronised{}{}\n", outcome.trials_done,
-                           outcome.fraction_synchronized,
-                           outcome.trials_failed ? fmt::format(", {} failed", outcome.trials_failed) : "",
-                           outcome.complete ? "" : " (incomplete: --resume continues)");
+  std::cout << fmt::format(
+      "montecarlo: {} trials, {:.4f} synchronised{}{}\n", outcome.trials_done,
+      outcome.fraction_synchronized,
+      outcome.trials_failed ? fmt::format(", {} failed", outcome.trials_failed) : "",
+      outcome.complete ? "" : " (incomplete: --resume continues)");
   if (g_signal != 0) return 128 + g_signal;
   return kOk;
 }
@@ -122,24 +126,37 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
 }  // namespace
 
 Runner addMonteCarloCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("montecarlo", "Monte-Carlo study of attractive incremental stability (Theorem 1)");
+  auto* cmd = app.add_subcommand(
+      "montecarlo", "Monte-Carlo study of attractive incremental stability (Theorem 1)");
   auto o = std::make_shared<MonteCarloCliOptions>();
   o->run.addOptions(*cmd);
   cmd->add_option("--trials", o->trials, "Number of slave trials")->capture_default_str();
-  cmd->add_option("--seed", o->seed, "Seed: trial i's random stream depends only on (seed, i)")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed: trial i's random stream depends only on (seed, i)")
+      ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Worker threads (0: every core)")->capture_default_str();
-  cmd->add_option("--slave-box", o->box, "Slave initial state = center + uniform offsets lo:hi,... (2f intervals, q then u; default -1:1 each)");
-  cmd->add_option("--slave-gauss", o->gauss, "Slave initial state = center + N(0, sigma^2) offsets sigma,... (2f values)");
-  cmd->add_option("--center", o->center, "Center of the slave draws: slave | master")->capture_default_str();
+  cmd->add_option("--slave-box", o->box,
+                  "Slave initial state = center + uniform offsets lo:hi,... (2f intervals, q then "
+                  "u; default -1:1 each)");
+  cmd->add_option("--slave-gauss", o->gauss,
+                  "Slave initial state = center + N(0, sigma^2) offsets sigma,... (2f values)");
+  cmd->add_option("--center", o->center, "Center of the slave draws: slave | master")
+      ->capture_default_str();
   cmd->add_option("--vary", o->vary,
-                  "Master parameter KEY=lo:hi, drawn per master (restitution, forcing_amplitude, forcing_omega, "
+                  "Master parameter KEY=lo:hi, drawn per master (restitution, forcing_amplitude, "
+                  "forcing_omega, "
                   "damping_scale, master.q0.I, master.u0.I); repeatable");
   cmd->add_option("--trials-per-master", o->trials_per_master,
-                  "Consecutive trials sharing one master run (0: all without --vary, 1 with it)")->capture_default_str();
-  cmd->add_option("--pairs", o->pairs, "Also follow this many pairs of slaves under the same chi")->capture_default_str();
-  cmd->add_option("--sync-tol", o->sync_tolerance, "Synchronised once V <= tol * V0 to the end")->capture_default_str();
-  cmd->add_option("--control", o->control, "Negative control: none | newton-slave | hold-closed:CONTACT,T")->capture_default_str();
-  cmd->add_flag("--resume", o->resume, "Continue the study in --out: run only the trials missing from trials.jsonl");
+                  "Consecutive trials sharing one master run (0: all without --vary, 1 with it)")
+      ->capture_default_str();
+  cmd->add_option("--pairs", o->pairs, "Also follow this many pairs of slaves under the same chi")
+      ->capture_default_str();
+  cmd->add_option("--sync-tol", o->sync_tolerance, "Synchronised once V <= tol * V0 to the end")
+      ->capture_default_str();
+  cmd->add_option("--control", o->control,
+                  "Negative control: none | newton-slave | hold-closed:CONTACT,T")
+      ->capture_default_str();
+  cmd->add_flag("--resume", o->resume,
+                "Continue the study in --out: run only the trials missing from trials.jsonl");
   return [o, cmd] {
     // The command line as parsed (CLI11 keeps no raw argv): every option that was given.
     o->command_line = "impactkit montecarlo";

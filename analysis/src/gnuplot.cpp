@@ -7,7 +7,8 @@
 
 namespace impactkit::analysis {
 
-void runGnuplot(const std::filesystem::path& dir, const std::string& name, const std::string& script) {
+void runGnuplot(const std::filesystem::path& dir, const std::string& name,
+                const std::string& script) {
   writeFileAtomically(dir / (name + ".gp"), script);
   std::string quoted = "'";
   for (char c : dir.string()) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);

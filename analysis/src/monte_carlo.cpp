@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
-#include <nlohmann/json.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -38,9 +38,13 @@ constexpr int kEnvelopePoints = 101;
 constexpr double kHistLo = -40.0, kHistHi = 2.0, kHistBin = 0.05;
 const std::vector<double> kCheckpoints = {1, 2, 5, 10, 20, 50, 100, 200, 500, 1000};
 
-std::string timeKey(double t) { return fmt::format("{}", t); }
+std::string timeKey(double t) {
+  return fmt::format("{}", t);
+}
 
-json vectorJson(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+json vectorJson(const Eigen::VectorXd& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
 
 // The master of one group: its system, its (possibly modified) event log, its grid states.
 struct MasterRun {
@@ -67,7 +71,8 @@ void applyParameter(core::SystemDescription& d, const ParameterRange& p, double 
   } else {
     const bool is_q = p.key.rfind("master.q0.", 0) == 0;
     const int i = std::stoi(p.key.substr(10));
-    if (!d.master) throw std::invalid_argument("--vary " + p.key + ": the system has no master state");
+    if (!d.master)
+      throw std::invalid_argument("--vary " + p.key + ": the system has no master state");
     (is_q ? d.master->q0 : d.master->u0)(i) = value;
   }
 }
@@ -168,7 +173,8 @@ class Study {
   Study(const core::SystemDescription& base, const MonteCarloOptions& o) : base_(base), o_(o) {
     validate();
     const int f = base_.dofs();
-    tpm_ = o_.trials_per_master > 0 ? o_.trials_per_master : (o_.vary.empty() ? std::max(o_.trials, 1) : 1);
+    tpm_ = o_.trials_per_master > 0 ? o_.trials_per_master
+                                    : (o_.vary.empty() ? std::max(o_.trials, 1) : 1);
     groups_ = (o_.trials + tpm_ - 1) / tpm_;
     if (groups_ == 0) groups_ = 1;
     masters_.resize(static_cast<std::size_t>(groups_));
@@ -190,7 +196,8 @@ class Study {
     if (o_.resume) {
       readTrials(trials_path, done);
     } else if (fs::exists(trials_path)) {
-      throw std::invalid_argument("--out: " + trials_path.string() + " exists (use --resume to continue it, or another directory)");
+      throw std::invalid_argument("--out: " + trials_path.string() +
+                                  " exists (use --resume to continue it, or another directory)");
     }
     std::vector<std::pair<int, int>> todo;
     for (int i = 0; i < o_.trials; ++i) {
@@ -199,7 +206,8 @@ class Study {
     for (int p = 0; p < o_.pairs; ++p) {
       if (!done.contains({1, p})) todo.emplace_back(1, p);
     }
-    for (const auto& [kind, index] : todo) ++remaining_[static_cast<std::size_t>(groupOf(kind, index))];
+    for (const auto& [kind, index] : todo)
+      ++remaining_[static_cast<std::size_t>(groupOf(kind, index))];
 
     std::ofstream out(trials_path, std::ios::app);
     if (!out) throw std::runtime_error(trials_path.string() + ": cannot open for appending");
@@ -207,7 +215,8 @@ class Study {
     std::atomic<std::size_t> cursor{0};
     std::atomic<int> finished{0};
     const auto start = std::chrono::steady_clock::now();
-    const int threads = std::max(1, o_.threads > 0 ? o_.threads : static_cast<int>(std::thread::hardware_concurrency()));
+    const int threads = std::max(
+        1, o_.threads > 0 ? o_.threads : static_cast<int>(std::thread::hardware_concurrency()));
     auto worker = [&] {
       for (;;) {
         if (o_.stop && o_.stop->load()) return;
@@ -246,15 +255,19 @@ class Study {
  private:
   void validate() const {
     if (o_.trials < 0) throw std::invalid_argument("--trials: must be >= 0");
-    if (!(o_.t_end > 0) || !std::isfinite(o_.t_end)) throw std::invalid_argument("--t-end: must be a positive number");
+    if (!(o_.t_end > 0) || !std::isfinite(o_.t_end))
+      throw std::invalid_argument("--t-end: must be a positive number");
     if (o_.pairs < 0) throw std::invalid_argument("--pairs: must be >= 0");
-    if (!(o_.sync_tolerance > 0 && o_.sync_tolerance < 1)) throw std::invalid_argument("--sync-tol: must be in (0, 1)");
+    if (!(o_.sync_tolerance > 0 && o_.sync_tolerance < 1))
+      throw std::invalid_argument("--sync-tol: must be in (0, 1)");
     const std::size_t n = 2 * static_cast<std::size_t>(base_.dofs());
     if (!o_.box.empty() && o_.box.size() != n) {
-      throw std::invalid_argument(fmt::format("--slave-box: {} intervals for {} state components (q then u)", o_.box.size(), n));
+      throw std::invalid_argument(fmt::format(
+          "--slave-box: {} intervals for {} state components (q then u)", o_.box.size(), n));
     }
     if (!o_.sigma.empty() && o_.sigma.size() != n) {
-      throw std::invalid_argument(fmt::format("--slave-gauss: {} sigmas for {} state components (q then u)", o_.sigma.size(), n));
+      throw std::invalid_argument(fmt::format(
+          "--slave-gauss: {} sigmas for {} state components (q then u)", o_.sigma.size(), n));
     }
     for (const auto& [lo, hi] : o_.box) {
       if (!(lo <= hi)) throw std::invalid_argument("--slave-box: an interval has lo > hi");
@@ -262,9 +275,12 @@ class Study {
     for (double s : o_.sigma) {
       if (!(s >= 0)) throw std::invalid_argument("--slave-gauss: sigmas must be >= 0");
     }
-    if (!base_.master) throw std::invalid_argument("system: a Monte-Carlo study needs a master initial state");
-    if (o_.control == NegativeControl::HoldClosed && (o_.hold_contact < 0 || o_.hold_contact >= base_.contacts())) {
-      throw std::invalid_argument("--control hold-closed: contact " + std::to_string(o_.hold_contact) + " does not exist");
+    if (!base_.master)
+      throw std::invalid_argument("system: a Monte-Carlo study needs a master initial state");
+    if (o_.control == NegativeControl::HoldClosed &&
+        (o_.hold_contact < 0 || o_.hold_contact >= base_.contacts())) {
+      throw std::invalid_argument("--control hold-closed: contact " +
+                                  std::to_string(o_.hold_contact) + " does not exist");
     }
     core::validateSimulationOptions(o_.simulation);
   }
@@ -293,8 +309,9 @@ class Study {
           run->u.push_back(s.u_m);
         };
         auto result = core::simulateMaster(*run->system, *d.master, o_.t_end, o_.simulation, hooks);
-        run->log = o_.control == NegativeControl::HoldClosed ? holdClosed(result.log, o_.hold_contact, o_.hold_from)
-                                                             : std::move(result.log);
+        run->log = o_.control == NegativeControl::HoldClosed
+                       ? holdClosed(result.log, o_.hold_contact, o_.hold_from)
+                       : std::move(result.log);
       } catch (const std::exception& e) {
         run->error = std::string("master: ") + e.what();
       }
@@ -307,7 +324,8 @@ class Study {
 
   void release(int g) {
     const std::lock_guard<std::mutex> lock(master_mutex_);
-    if (--remaining_[static_cast<std::size_t>(g)] == 0) masters_[static_cast<std::size_t>(g)].reset();
+    if (--remaining_[static_cast<std::size_t>(g)] == 0)
+      masters_[static_cast<std::size_t>(g)].reset();
   }
 
   [[nodiscard]] Eigen::VectorXd drawSlave(std::mt19937_64& rng) const {
@@ -317,7 +335,8 @@ class Study {
         const auto [lo, hi] = o_.box[static_cast<std::size_t>(k)];
         x(k) += std::uniform_real_distribution<double>(lo, hi)(rng);
       } else if (!o_.sigma.empty()) {
-        x(k) += std::normal_distribution<double>(0.0, 1.0)(rng) * o_.sigma[static_cast<std::size_t>(k)];
+        x(k) +=
+            std::normal_distribution<double>(0.0, 1.0)(rng) * o_.sigma[static_cast<std::size_t>(k)];
       }
     }
     return x;
@@ -344,55 +363,61 @@ class Study {
       if (!reference(k, q_ref, u_ref)) return;
       track.add(s.t, m.system->incrementalEnergy(q_ref - s.q_s, u_ref - s.u_s));
     };
-    return core::simulateSlave(*m.system, m.log, init, o_.t_end, o_.simulation, slaveOptions(), hooks);
+    return core::simulateSlave(*m.system, m.log, init, o_.t_end, o_.simulation, slaveOptions(),
+                               hooks);
   }
 
-  json runTrial(int index) {
+  // One line of trials.jsonl: kind, index, master group, what `body` adds, status and wall time.
+  // A failing trial is recorded with its message, never thrown.
+  template <class Body>
+  json recordRun(const char* kind, int index, Body body) {
     const auto start = std::chrono::steady_clock::now();
     json j;
-    j["kind"] = "trial";
+    j["kind"] = kind;
     j["index"] = index;
-    const int g = groupOf(0, index);
+    const int g = groupOf(std::string(kind) == "pair" ? 1 : 0, index);
     j["master"] = g;
-    std::mt19937_64 rng(streamSeed(o_.seed, kTrialStream, static_cast<std::uint64_t>(index)));
-    const Eigen::VectorXd x0 = drawSlave(rng);
-    const int f = base_.dofs();
-    j["slave_q0"] = vectorJson(x0.head(f));
-    j["slave_u0"] = vectorJson(x0.tail(f));
     try {
-      const MasterRun& m = master(g);
-      j["params"] = m.params;
-      if (!m.error.empty()) throw std::runtime_error(m.error);
-      EnergyTrack track(o_.t_end, o_.simulation.dt_output, o_.sync_tolerance);
-      const auto result = runSlave(m, x0, track, [&](std::size_t k, Eigen::VectorXd& q, Eigen::VectorXd& u) {
-        if (k >= m.q.size()) return false;
-        q = m.q[k];
-        u = m.u[k];
-        return true;
-      });
-      track.write(j);
-      j["impacts"] = result.slave.impacts;
-      j["inadmissible_impacts"] = result.slave.inadmissible_impacts;
+      body(j, g);
       j["status"] = "ok";
     } catch (const std::exception& e) {
       j["status"] = "error";
       j["message"] = e.what();
     }
-    j["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    j["wall_time_s"] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return j;
+  }
+
+  json runTrial(int index) {
+    return recordRun("trial", index, [&](json& j, int g) {
+      std::mt19937_64 rng(streamSeed(o_.seed, kTrialStream, static_cast<std::uint64_t>(index)));
+      const Eigen::VectorXd x0 = drawSlave(rng);
+      const int f = base_.dofs();
+      j["slave_q0"] = vectorJson(x0.head(f));
+      j["slave_u0"] = vectorJson(x0.tail(f));
+      const MasterRun& m = master(g);
+      j["params"] = m.params;
+      if (!m.error.empty()) throw std::runtime_error(m.error);
+      EnergyTrack track(o_.t_end, o_.simulation.dt_output, o_.sync_tolerance);
+      const auto result =
+          runSlave(m, x0, track, [&](std::size_t k, Eigen::VectorXd& q, Eigen::VectorXd& u) {
+            if (k >= m.q.size()) return false;
+            q = m.q[k];
+            u = m.u[k];
+            return true;
+          });
+      track.write(j);
+      j["impacts"] = result.slave.impacts;
+      j["inadmissible_impacts"] = result.slave.inadmissible_impacts;
+    });
   }
 
   // Two slaves under the same chi: the first one's grid states are the reference of the second.
   json runPair(int index) {
-    const auto start = std::chrono::steady_clock::now();
-    json j;
-    j["kind"] = "pair";
-    j["index"] = index;
-    const int g = groupOf(1, index);
-    j["master"] = g;
-    std::mt19937_64 rng(streamSeed(o_.seed, kPairStream, static_cast<std::uint64_t>(index)));
-    const Eigen::VectorXd xa = drawSlave(rng), xb = drawSlave(rng);
-    try {
+    return recordRun("pair", index, [&](json& j, int g) {
+      std::mt19937_64 rng(streamSeed(o_.seed, kPairStream, static_cast<std::uint64_t>(index)));
+      const Eigen::VectorXd xa = drawSlave(rng), xb = drawSlave(rng);
       const MasterRun& m = master(g);
       if (!m.error.empty()) throw std::runtime_error(m.error);
       std::vector<Eigen::VectorXd> qa, ua;
@@ -404,8 +429,8 @@ class Study {
           qa.push_back(s.q_s);
           ua.push_back(s.u_s);
         };
-        (void)core::simulateSlave(*m.system, m.log, {xa.head(f), xa.tail(f)}, o_.t_end, o_.simulation,
-                                  slaveOptions(), hooks);
+        (void)core::simulateSlave(*m.system, m.log, {xa.head(f), xa.tail(f)}, o_.t_end,
+                                  o_.simulation, slaveOptions(), hooks);
       }
       EnergyTrack track(o_.t_end, o_.simulation.dt_output, o_.sync_tolerance);
       (void)runSlave(m, xb, track, [&](std::size_t k, Eigen::VectorXd& q, Eigen::VectorXd& u) {
@@ -415,16 +440,11 @@ class Study {
         return true;
       });
       track.write(j);
-      j["status"] = "ok";
-    } catch (const std::exception& e) {
-      j["status"] = "error";
-      j["message"] = e.what();
-    }
-    j["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return j;
+    });
   }
 
-  void readTrials(const std::filesystem::path& path, std::map<std::pair<int, int>, json>& done) const {
+  void readTrials(const std::filesystem::path& path,
+                  std::map<std::pair<int, int>, json>& done) const {
     std::ifstream in(path);
     if (!in) return;  // nothing yet
     std::string line;
@@ -439,38 +459,46 @@ class Study {
         // Lines are written whole and flushed, so only a kill during the write itself can leave
         // a torn last line: drop it (its trial is simply run again).
         if (in.peek() == std::char_traits<char>::eof()) break;
-        throw std::invalid_argument(fmt::format("--resume: {}:{}: not a JSON line", path.string(), number));
+        throw std::invalid_argument(
+            fmt::format("--resume: {}:{}: not a JSON line", path.string(), number));
       }
       if (!j.contains("kind") || !j.contains("index")) {
-        throw std::invalid_argument(fmt::format("--resume: {}:{}: missing kind/index", path.string(), number));
+        throw std::invalid_argument(
+            fmt::format("--resume: {}:{}: missing kind/index", path.string(), number));
       }
       const int kind = j["kind"] == "pair" ? 1 : 0;
       const int index = j["index"];
       if (index < 0 || (kind == 0 && index >= o_.trials) || (kind == 1 && index >= o_.pairs)) {
-        throw std::invalid_argument(fmt::format("--resume: {}:{}: {} {} is outside this study (--trials/--pairs differ?)",
-                                                path.string(), number, kind ? "pair" : "trial", index));
+        throw std::invalid_argument(
+            fmt::format("--resume: {}:{}: {} {} is outside this study (--trials/--pairs differ?)",
+                        path.string(), number, kind ? "pair" : "trial", index));
       }
       done[{kind, index}] = std::move(j);
     }
   }
 
   void reportProgress(const std::atomic<int>& finished, std::size_t total,
-                      std::chrono::steady_clock::time_point start, const std::atomic<bool>& all_done) const {
+                      std::chrono::steady_clock::time_point start,
+                      const std::atomic<bool>& all_done) const {
     const bool tty = ::isatty(STDERR_FILENO) != 0;
     auto last_line = std::chrono::steady_clock::now();
     while (!all_done.load()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(tty ? 200 : 500));
-      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const int n = finished.load();
       const double rate = elapsed > 0 ? n / elapsed : 0.0;
       const double eta = rate > 0 ? (static_cast<double>(total) - n) / rate : 0.0;
       if (tty) {
         const int width = 30, filled = static_cast<int>(width * n / static_cast<double>(total));
-        std::cerr << fmt::format("\r[{}{}] {}/{} trials, {:.1f}/s, ETA {:.0f} s ", std::string(static_cast<std::size_t>(filled), '#'),
-                                 std::string(static_cast<std::size_t>(width - filled), '.'), n, total, rate, eta)
+        std::cerr << fmt::format("\r[{}{}] {}/{} trials, {:.1f}/s, ETA {:.0f} s ",
+                                 std::string(static_cast<std::size_t>(filled), '#'),
+                                 std::string(static_cast<std::size_t>(width - filled), '.'), n,
+                                 total, rate, eta)
                   << std::flush;
       } else if (std::chrono::steady_clock::now() - last_line > std::chrono::seconds(10)) {
-        std::cerr << fmt::format("montecarlo: {}/{} trials, {:.1f}/s, ETA {:.0f} s\n", n, total, rate, eta);
+        std::cerr << fmt::format("montecarlo: {}/{} trials, {:.1f}/s, ETA {:.0f} s\n", n, total,
+                                 rate, eta);
         last_line = std::chrono::steady_clock::now();
       }
     }
@@ -513,9 +541,15 @@ MonteCarloOutcome Study::aggregate(const std::map<std::pair<int, int>, json>& do
   int n = 0, ok = 0, synced = 0, failed = 0;
   std::vector<double> sync_times, rates;
   double worst_increase = 0.0;
-  std::vector<std::vector<int>> hist(kEnvelopePoints, std::vector<int>(static_cast<std::size_t>((kHistHi - kHistLo) / kHistBin) + 1, 0));
+  std::vector<std::vector<int>> hist(
+      kEnvelopePoints,
+      std::vector<int>(static_cast<std::size_t>((kHistHi - kHistLo) / kHistBin) + 1, 0));
   std::vector<int> hist_count(kEnvelopePoints, 0);
-  json pairs = {{"count", 0}, {"ok", 0}, {"worst_max_V_increase_relative", 0.0}, {"max_V_end_over_V0", 0.0}, {"synchronized", 0}};
+  json pairs = {{"count", 0},
+                {"ok", 0},
+                {"worst_max_V_increase_relative", 0.0},
+                {"max_V_end_over_V0", 0.0},
+                {"synchronized", 0}};
   long inadmissible = 0;
   json errors = json::array();
   for (const auto& [key, j] : done) {
@@ -524,16 +558,20 @@ MonteCarloOutcome Study::aggregate(const std::map<std::pair<int, int>, json>& do
       pairs["count"] = pairs["count"].get<int>() + 1;
       if (!is_ok) continue;
       pairs["ok"] = pairs["ok"].get<int>() + 1;
-      pairs["worst_max_V_increase_relative"] = std::max(pairs["worst_max_V_increase_relative"].get<double>(), j["max_V_increase_relative"].get<double>());
+      pairs["worst_max_V_increase_relative"] =
+          std::max(pairs["worst_max_V_increase_relative"].get<double>(),
+                   j["max_V_increase_relative"].get<double>());
       const double V0 = j["V0"];
-      pairs["max_V_end_over_V0"] = std::max(pairs["max_V_end_over_V0"].get<double>(), V0 > 0 ? j["V_end"].get<double>() / V0 : 0.0);
+      pairs["max_V_end_over_V0"] = std::max(pairs["max_V_end_over_V0"].get<double>(),
+                                            V0 > 0 ? j["V_end"].get<double>() / V0 : 0.0);
       if (!j["sync_time"].is_null()) pairs["synchronized"] = pairs["synchronized"].get<int>() + 1;
       continue;
     }
     ++n;
     if (!is_ok) {
       ++failed;
-      if (errors.size() < 5) errors.push_back({{"index", j["index"]}, {"message", j.value("message", "")}});
+      if (errors.size() < 5)
+        errors.push_back({{"index", j["index"]}, {"message", j.value("message", "")}});
       continue;
     }
     ++ok;
@@ -566,7 +604,10 @@ MonteCarloOutcome Study::aggregate(const std::map<std::pair<int, int>, json>& do
   results["pairs"] = pairs;
   results["inadmissible_impacts"] = inadmissible;
   results["first_errors"] = errors;
-  results["control"] = o_.control == NegativeControl::None ? "none" : (o_.control == NegativeControl::NewtonSlave ? "newton-slave" : "hold-closed");
+  results["control"] =
+      o_.control == NegativeControl::None
+          ? "none"
+          : (o_.control == NegativeControl::NewtonSlave ? "newton-slave" : "hold-closed");
   results["seed"] = o_.seed;
   results["t_end"] = o_.t_end;
   // Envelope: quantiles of V/V0 from the histograms (bin centres, 0.05-decade resolution).
@@ -578,7 +619,8 @@ MonteCarloOutcome Study::aggregate(const std::map<std::pair<int, int>, json>& do
       int acc = 0;
       for (std::size_t b = 0; b < hist[static_cast<std::size_t>(k)].size(); ++b) {
         acc += hist[static_cast<std::size_t>(k)][b];
-        if (acc >= std::max(target, 1)) return std::pow(10.0, kHistLo + (static_cast<double>(b) + 0.5) * kHistBin);
+        if (acc >= std::max(target, 1))
+          return std::pow(10.0, kHistLo + (static_cast<double>(b) + 0.5) * kHistBin);
       }
       return std::pow(10.0, kHistHi);
     };
@@ -603,7 +645,9 @@ MonteCarloOutcome Study::aggregate(const std::map<std::pair<int, int>, json>& do
   // Pictures: histogram of sync times, V envelope on a log axis.
   std::string hist_data, env_data;
   for (double t : sync_times) hist_data += fmt::format("{}\n", t);
-  for (const auto& e : envelope) env_data += fmt::format("{} {} {} {}\n", e[0].get<double>(), e[1].get<double>(), e[2].get<double>(), e[3].get<double>());
+  for (const auto& e : envelope)
+    env_data += fmt::format("{} {} {} {}\n", e[0].get<double>(), e[1].get<double>(),
+                            e[2].get<double>(), e[3].get<double>());
   writeFileAtomically(o_.out / "sync_times.dat", hist_data);
   writeFileAtomically(o_.out / "envelope.dat", env_data);
   const double bin = std::max(o_.t_end / 50.0, 1e-9);
@@ -611,44 +655,74 @@ MonteCarloOutcome Study::aggregate(const std::map<std::pair<int, int>, json>& do
   for (const char* term : {"pngcairo size 900,500", "svg size 900,500"}) {
     const std::string ext = std::string(term).rfind("png", 0) == 0 ? "png" : "svg";
     script += fmt::format("set terminal {}\n", term);
-    script += fmt::format("set output 'sync_times.{}'\nset title 'Synchronisation times ({} of {} trials)'\n", ext, synced, n);
-    script += "set xlabel 't_{sync} [s]'\nset ylabel 'trials'\nset style fill solid 0.6\nunset logscale\n";
+    script += fmt::format(
+        "set output 'sync_times.{}'\nset title 'Synchronisation times ({} of {} trials)'\n", ext,
+        synced, n);
+    script +=
+        "set xlabel 't_{sync} [s]'\nset ylabel 'trials'\nset style fill solid 0.6\nunset "
+        "logscale\n";
     script += fmt::format("bin = {}\nset xrange [0:{}]\n", bin, o_.t_end);
-    script += sync_times.empty() ? "set label 1 'no trial synchronised' at graph 0.4, 0.5\nplot 0 notitle\nunset label 1\n"
-                                 : "plot 'sync_times.dat' using (bin*floor($1/bin)+bin/2):(1.0) smooth freq with boxes notitle\n";
-    script += fmt::format("set output 'envelope.{}'\nset title 'V(t) / V_0 over the trials: median and 5-95 %% band'\n", ext);
-    script += "set xlabel 't [s]'\nset ylabel 'V / V_0'\nset logscale y\nset format y '10^{%L}'\nset autoscale\n";
-    script += env_data.empty() ? "plot 1 notitle\n"
-                               : "plot 'envelope.dat' using 1:2:4 with filledcurves lc rgb '#b0c4de' title '5-95 %', '' using 1:3 with lines lw 2 lc rgb '#00008b' title 'median'\n";
+    script += sync_times.empty() ? "set label 1 'no trial synchronised' at graph 0.4, 0.5\nplot 0 "
+                                   "notitle\nunset label 1\n"
+                                 : "plot 'sync_times.dat' using (bin*floor($1/bin)+bin/2):(1.0) "
+                                   "smooth freq with boxes notitle\n";
+    script += fmt::format(
+        "set output 'envelope.{}'\nset title 'V(t) / V_0 over the trials: median and 5-95 %% "
+        "band'\n",
+        ext);
+    script +=
+        "set xlabel 't [s]'\nset ylabel 'V / V_0'\nset logscale y\nset format y '10^{%L}'\nset "
+        "autoscale\n";
+    script += env_data.empty()
+                  ? "plot 1 notitle\n"
+                  : "plot 'envelope.dat' using 1:2:4 with filledcurves lc rgb '#b0c4de' title "
+                    "'5-95 %', '' using 1:3 with lines lw 2 lc rgb '#00008b' title 'median'\n";
   }
   runGnuplot(o_.out, "figures", script);
 
   // report.md
   std::string md = "# Monte-Carlo study of attractive incremental stability\n\n";
-  md += fmt::format("System `{}`, {} trials over {} s, seed {}, control `{}`. Command: `{}`\n\n", base_.name, n, o_.t_end, o_.seed,
-                    results["control"].get<std::string>(), o_.command_line);
-  md += fmt::format("- Synchronised (V <= {:g} V0 from some time to the end): **{} of {}** = {:.4f}, 95 % Wilson interval [{:.4f}, {:.4f}].\n",
-                    o_.sync_tolerance, synced, n, results["fraction_synchronized"].get<double>(), ci_lo, ci_hi);
+  md += fmt::format("System `{}`, {} trials over {} s, seed {}, control `{}`. Command: `{}`\n\n",
+                    base_.name, n, o_.t_end, o_.seed, results["control"].get<std::string>(),
+                    o_.command_line);
+  md += fmt::format(
+      "- Synchronised (V <= {:g} V0 from some time to the end): **{} of {}** = {:.4f}, 95 % Wilson "
+      "interval [{:.4f}, {:.4f}].\n",
+      o_.sync_tolerance, synced, n, results["fraction_synchronized"].get<double>(), ci_lo, ci_hi);
   auto qline = [&](const char* name, const std::vector<double>& v, const char* unit) {
     if (v.empty()) return fmt::format("- {}: none\n", name);
-    return fmt::format("- {} quantiles (5/25/50/75/95 %): {:.4g} / {:.4g} / {:.4g} / {:.4g} / {:.4g} {}\n", name, quantile(v, 0.05),
-                       quantile(v, 0.25), quantile(v, 0.5), quantile(v, 0.75), quantile(v, 0.95), unit);
+    return fmt::format(
+        "- {} quantiles (5/25/50/75/95 %): {:.4g} / {:.4g} / {:.4g} / {:.4g} / {:.4g} {}\n", name,
+        quantile(v, 0.05), quantile(v, 0.25), quantile(v, 0.5), quantile(v, 0.75),
+        quantile(v, 0.95), unit);
   };
   md += qline("Sync time", sync_times, "s");
   md += qline("Decay rate of V (fit of log V over the second half)", rates, "1/s");
-  md += fmt::format("- Worst largest increase of V on the output grid, relative to V0: {:.3g} (Theorem 1: <= 0 up to integration error).\n", worst_increase);
+  md += fmt::format(
+      "- Worst largest increase of V on the output grid, relative to V0: {:.3g} (Theorem 1: <= 0 "
+      "up to integration error).\n",
+      worst_increase);
   if (failed) md += fmt::format("- **{} trials failed**; first: {}\n", failed, errors.dump());
   if (o_.pairs > 0) {
-    md += fmt::format("- Pairs of slaves under the same chi: {} (ok {}), synchronised {}, worst relative V increase {:.3g}, largest V_end/V0 {:.3g}.\n",
-                      pairs["count"].get<int>(), pairs["ok"].get<int>(), pairs["synchronized"].get<int>(),
-                      pairs["worst_max_V_increase_relative"].get<double>(), pairs["max_V_end_over_V0"].get<double>());
+    md += fmt::format(
+        "- Pairs of slaves under the same chi: {} (ok {}), synchronised {}, worst relative V "
+        "increase {:.3g}, largest V_end/V0 {:.3g}.\n",
+        pairs["count"].get<int>(), pairs["ok"].get<int>(), pairs["synchronized"].get<int>(),
+        pairs["worst_max_V_increase_relative"].get<double>(),
+        pairs["max_V_end_over_V0"].get<double>());
   }
   if (o_.control == NegativeControl::NewtonSlave) {
-    md += fmt::format("- Negative control, Newton-law slave: {} inadmissible post-impact velocities (gamma+ < 0 on a closed contact) over all trials; "
-                      "Theorem 1 does not cover this slave.\n", inadmissible);
+    md += fmt::format(
+        "- Negative control, Newton-law slave: {} inadmissible post-impact velocities (gamma+ < 0 "
+        "on a closed contact) over all trials; "
+        "Theorem 1 does not cover this slave.\n",
+        inadmissible);
   } else if (o_.control == NegativeControl::HoldClosed) {
-    md += fmt::format("- Negative control, chi breaking Assumption A1: contact {} held closed from t = {} s on. Theorem 1 does not apply; "
-                      "V can stall at a positive level (eq. 40: K c = W lambda).\n", o_.hold_contact, o_.hold_from);
+    md += fmt::format(
+        "- Negative control, chi breaking Assumption A1: contact {} held closed from t = {} s on. "
+        "Theorem 1 does not apply; "
+        "V can stall at a positive level (eq. 40: K c = W lambda).\n",
+        o_.hold_contact, o_.hold_from);
   }
   md += "\n![sync times](sync_times.svg)\n\n![V envelope](envelope.svg)\n";
   if (!complete) md += "\n**Incomplete**: the run was interrupted; `--resume` completes it.\n";
@@ -685,7 +759,8 @@ ParameterRange parseParameterRange(const std::string& text, int dofs) {
   if (!(p.lo <= p.hi) || !std::isfinite(p.lo) || !std::isfinite(p.hi)) {
     throw std::invalid_argument("--vary: '" + text + "': need finite lo <= hi");
   }
-  const bool simple = p.key == "restitution" || p.key == "forcing_amplitude" || p.key == "forcing_omega" || p.key == "damping_scale";
+  const bool simple = p.key == "restitution" || p.key == "forcing_amplitude" ||
+                      p.key == "forcing_omega" || p.key == "damping_scale";
   if (!simple) {
     const bool q = p.key.rfind("master.q0.", 0) == 0, u = p.key.rfind("master.u0.", 0) == 0;
     int i = -1;
@@ -700,10 +775,12 @@ ParameterRange parseParameterRange(const std::string& text, int dofs) {
     }
     if (i < 0 || i >= dofs) {
       throw std::invalid_argument("--vary: unknown key '" + p.key +
-                                  "' (known: restitution, forcing_amplitude, forcing_omega, damping_scale, master.q0.I, master.u0.I)");
+                                  "' (known: restitution, forcing_amplitude, forcing_omega, "
+                                  "damping_scale, master.q0.I, master.u0.I)");
     }
   }
-  if (p.key == "restitution" && (p.lo < 0 || p.hi > 1)) throw std::invalid_argument("--vary restitution: range must lie in [0, 1]");
+  if (p.key == "restitution" && (p.lo < 0 || p.hi > 1))
+    throw std::invalid_argument("--vary restitution: range must lie in [0, 1]");
   if ((p.key == "damping_scale" || p.key == "forcing_omega") && p.lo <= 0) {
     throw std::invalid_argument("--vary " + p.key + ": range must be positive");
   }
@@ -712,7 +789,9 @@ ParameterRange parseParameterRange(const std::string& text, int dofs) {
 
 std::uint64_t streamSeed(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
   // SplitMix64 (Steele, Lea, Flood 2014) over a combination of the three words.
-  std::uint64_t z = seed * 0x9E3779B97F4A7C15ULL ^ (stream + 0xD1B54A32D192ED03ULL) * 0xBF58476D1CE4E5B9ULL ^ (index + 1) * 0x94D049BB133111EBULL;
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ULL ^
+                    (stream + 0xD1B54A32D192ED03ULL) * 0xBF58476D1CE4E5B9ULL ^
+                    (index + 1) * 0x94D049BB133111EBULL;
   for (int r = 0; r < 2; ++r) {
     z += 0x9E3779B97F4A7C15ULL;
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
@@ -730,7 +809,8 @@ std::pair<double, double> wilsonInterval(int k, int n, double z) {
   return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
 }
 
-MonteCarloOutcome runMonteCarlo(const core::SystemDescription& system, const MonteCarloOptions& options) {
+MonteCarloOutcome runMonteCarlo(const core::SystemDescription& system,
+                                const MonteCarloOptions& options) {
   Study study(system, options);
   return study.run();
 }

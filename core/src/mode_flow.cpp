@@ -2,16 +2,17 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <unsupported/Eigen/MatrixFunctions>
 #include <cmath>
 #include <stdexcept>
+#include <unsupported/Eigen/MatrixFunctions>
 
 namespace impactkit::core {
 
 ModeFlow::ModeFlow(const LinearLagrangianSystem& system, laws::ContactSet stuck)
     : stuck_(std::move(stuck)), f_(system.dofs()), m_(system.contacts()) {
   if (stuck_.requiredContacts() > m_) {
-    throw std::invalid_argument("mode: stuck set " + stuck_.toString() + " names a missing contact");
+    throw std::invalid_argument("mode: stuck set " + stuck_.toString() +
+                                " names a missing contact");
   }
   const auto& forcing = system.forcing().terms();
   const auto& offset = system.gapOffset().terms();
@@ -33,9 +34,11 @@ ModeFlow::ModeFlow(const LinearLagrangianSystem& system, laws::ContactSet stuck)
   }
   const Eigen::LLT<Eigen::MatrixXd> G_JJ(system.delassusBlock(stuck_));
   if (k_stuck > 0 && G_JJ.info() != Eigen::Success) {
-    throw std::runtime_error("mode: Delassus block of " + stuck_.toString() + " not positive definite");
+    throw std::runtime_error("mode: Delassus block of " + stuck_.toString() +
+                             " not positive definite");
   }
-  const Eigen::MatrixXd Y = k_stuck ? Eigen::MatrixXd(G_JJ.solve(MinvW_J.transpose())) : Eigen::MatrixXd(0, f_);
+  const Eigen::MatrixXd Y =
+      k_stuck ? Eigen::MatrixXd(G_JJ.solve(MinvW_J.transpose())) : Eigen::MatrixXd(0, f_);
 
   // force_rows_: lambda_J as a functional of z.
   force_rows_.setZero(k_stuck, n);
@@ -61,7 +64,8 @@ ModeFlow::ModeFlow(const LinearLagrangianSystem& system, laws::ContactSet stuck)
   Eigen::MatrixXd acc = Eigen::MatrixXd::Zero(f_, n);  // M u' as a functional of z
   acc.leftCols(f_) = -system.K();
   acc.middleCols(f_, f_) = -system.C();
-  for (std::size_t k = 0; k < forcing.size(); ++k) acc.col(cIndex(static_cast<int>(k))) += forcing[k].amplitude;
+  for (std::size_t k = 0; k < forcing.size(); ++k)
+    acc.col(cIndex(static_cast<int>(k))) += forcing[k].amplitude;
   if (k_stuck > 0) acc += W_J * force_rows_;
   A_.middleRows(f_, f_) = system.massFactor().solve(acc);
   for (int k = 0; k < K; ++k) {
@@ -86,7 +90,9 @@ ModeFlow::ModeFlow(const LinearLagrangianSystem& system, laws::ContactSet stuck)
   max_frequency_ = eig.eigenvalues().imag().cwiseAbs().maxCoeff();
 }
 
-Eigen::MatrixXd ModeFlow::transition(double dt) const { return (A_ * dt).exp(); }
+Eigen::MatrixXd ModeFlow::transition(double dt) const {
+  return (A_ * dt).exp();
+}
 
 Eigen::VectorXd ModeFlow::augment(const Eigen::Ref<const Eigen::VectorXd>& q,
                                   const Eigen::Ref<const Eigen::VectorXd>& u, double t) const {

@@ -11,6 +11,7 @@
 #include "impactkit/analysis/run_directory.hpp"
 #include "impactkit/core/master_simulation.hpp"
 #include "impactkit/proofs_checks/certification.hpp"
+#include "impactkit/proofs_checks/corollary1_continuity.hpp"
 #include "impactkit/proofs_checks/energy_identity.hpp"
 #include "impactkit/proofs_checks/proposition2_bounds.hpp"
 #include "impactkit/proofs_checks/theorem1_ais.hpp"
@@ -22,33 +23,43 @@ namespace {
 // Round-off allowance of the law checks (eq. 15 residual, Remark 2 energy gain), relative to T.
 constexpr double kLawRoundOff = 1e-10;
 
-CheckResult energyCheck(const core::LinearLagrangianSystem& s, const CheckSuiteOptions& o, bool dissipativity) {
+CheckResult energyCheck(const core::LinearLagrangianSystem& s, const CheckSuiteOptions& o,
+                        bool dissipativity) {
   const auto all = laws::ContactSet::all(s.contacts());
   const auto e = checkEnergyIdentity(s.delassus(), s.impactLaw(), all, o.samples, o.seed);
   CheckResult r;
   if (!dissipativity) {
     r.name = "energy_identity";
     r.claim = "eq. 15: the kinetic energy change of an impact equals gamma_bar^T Lambda";
-    r.figures = {{"samples", e.samples}, {"max_relative_residual", e.max_relative_residual}, {"tolerance", kLawRoundOff}};
+    r.figures = {{"samples", e.samples},
+                 {"max_relative_residual", e.max_relative_residual},
+                 {"tolerance", kLawRoundOff}};
     r.status = e.max_relative_residual <= kLawRoundOff ? CheckStatus::Pass : CheckStatus::Fail;
-    r.message = fmt::format("{} sampled impacts on all contacts: largest |T+ - T- - gamma_bar^T Lambda| / T = {:.2e}", e.samples,
-                            e.max_relative_residual);
+    r.message = fmt::format(
+        "{} sampled impacts on all contacts: largest |T+ - T- - gamma_bar^T Lambda| / T = {:.2e}",
+        e.samples, e.max_relative_residual);
   } else {
     r.name = "dissipativity";
     r.claim = "Remark 2: for gamma- <= 0 the impact dissipates energy, T+ <= T-";
-    r.figures = {{"samples", e.samples}, {"max_relative_energy_gain", e.max_relative_energy_gain_geometric}, {"tolerance", kLawRoundOff}};
-    r.status = e.max_relative_energy_gain_geometric <= kLawRoundOff ? CheckStatus::Pass : CheckStatus::Fail;
-    r.message = fmt::format("{} sampled impacts with gamma- <= 0: largest (T+ - T-) / T- = {:.2e}", e.samples,
-                            e.max_relative_energy_gain_geometric);
+    r.figures = {{"samples", e.samples},
+                 {"max_relative_energy_gain", e.max_relative_energy_gain_geometric},
+                 {"tolerance", kLawRoundOff}};
+    r.status = e.max_relative_energy_gain_geometric <= kLawRoundOff ? CheckStatus::Pass
+                                                                    : CheckStatus::Fail;
+    r.message = fmt::format("{} sampled impacts with gamma- <= 0: largest (T+ - T-) / T- = {:.2e}",
+                            e.samples, e.max_relative_energy_gain_geometric);
   }
   return r;
 }
 
-CheckResult monotonicityCheck(const core::LinearLagrangianSystem& s, const CheckSuiteOptions& o, bool& monotone_switched) {
+CheckResult monotonicityCheck(const core::LinearLagrangianSystem& s, const CheckSuiteOptions& o,
+                              bool& monotone_switched) {
   CheckResult r;
   r.name = "maximal_monotonicity";
-  r.claim = "Definition 3, Proposition 1: the impact map is maximal monotone (L_S <= 1), on every closed set, for the "
-            "switched (all gamma-) and geometric (gamma- <= 0) domains; sampled and exact verdicts agree";
+  r.claim =
+      "Definition 3, Proposition 1: the impact map is maximal monotone (L_S <= 1), on every closed "
+      "set, for the "
+      "switched (all gamma-) and geometric (gamma- <= 0) domains; sampled and exact verdicts agree";
   const auto subsets = CertificationProblem::allNonemptySubsets(s.contacts());
   bool pass = true;
   std::string msg;
@@ -65,19 +76,23 @@ CheckResult monotonicityCheck(const core::LinearLagrangianSystem& s, const Check
     r.figures["agree_" + d] = c.agree ? 1.0 : 0.0;
     if (domain == CertificationDomain::Switched) monotone_switched = c.exact.monotone && c.agree;
     pass = pass && c.exact.monotone && c.agree;
-    msg += fmt::format("{}: L_S = {:.6f}, L_Z = {:.6f}, {}, methods {}; ", d, c.exact.L_S, c.exact.L_Z,
-                       c.exact.monotone ? "monotone" : "NOT monotone", c.agree ? "agree" : "DISAGREE");
+    msg +=
+        fmt::format("{}: L_S = {:.6f}, L_Z = {:.6f}, {}, methods {}; ", d, c.exact.L_S, c.exact.L_Z,
+                    c.exact.monotone ? "monotone" : "NOT monotone", c.agree ? "agree" : "DISAGREE");
   }
   r.status = pass ? CheckStatus::Pass : CheckStatus::Fail;
   r.message = msg + fmt::format("{} closed sets each", subsets.size());
   return r;
 }
 
-CheckResult assumptionsCheck(const core::LinearLagrangianSystem& s, const CheckSuiteOptions& o, bool a3) {
+CheckResult assumptionsCheck(const core::LinearLagrangianSystem& s, const CheckSuiteOptions& o,
+                             bool a3) {
   CheckResult r;
   r.name = "assumptions";
-  r.claim = "Theorem 1's assumptions: (A1) the master's chi is of class K^m (every contact opens again), (A2) bounded "
-            "forcing, (A3) a maximal monotone impact map";
+  r.claim =
+      "Theorem 1's assumptions: (A1) the master's chi is of class K^m (every contact opens again), "
+      "(A2) bounded "
+      "forcing, (A3) a maximal monotone impact map";
   if (!s.description().master) {
     r.status = CheckStatus::NotApplicable;
     r.message = "the system has no master initial state";
@@ -108,10 +123,11 @@ CheckResult assumptionsCheck(const core::LinearLagrangianSystem& s, const CheckS
     if (closed_since >= 0) longest_closed = std::max(longest_closed, o.t_end - closed_since);
     a1 = a1 && !stuck_at_end;
     r.figures[fmt::format("contact{}_longest_closed", i)] = longest_closed;
-    r.figures[fmt::format("contact{}_shortest_open_window", i)] = std::isfinite(shortest_open) ? shortest_open : o.t_end;
+    r.figures[fmt::format("contact{}_shortest_open_window", i)] =
+        std::isfinite(shortest_open) ? shortest_open : o.t_end;
     r.figures[fmt::format("contact{}_closures", i)] = static_cast<double>(closures);
-    per_contact += fmt::format("contact {}: {} closures, longest closed {:.3g} s{}; ", i, closures, longest_closed,
-                               stuck_at_end ? " (still closed at the end)" : "");
+    per_contact += fmt::format("contact {}: {} closures, longest closed {:.3g} s{}; ", i, closures,
+                               longest_closed, stuck_at_end ? " (still closed at the end)" : "");
   }
   const double f_max = s.forcing().bound();
   const bool a2 = std::isfinite(f_max);
@@ -120,16 +136,19 @@ CheckResult assumptionsCheck(const core::LinearLagrangianSystem& s, const CheckS
   r.figures["A3"] = a3;
   r.figures["f_max"] = f_max;
   r.status = a1 && a2 && a3 ? CheckStatus::Pass : CheckStatus::Fail;
-  r.message = fmt::format("(A1) {} over {} s ({}); (A2) {} with f_max = {:.4g}; (A3) {}. Theorem 1 {}.", a1 ? "holds" : "fails",
-                          o.t_end, per_contact, a2 ? "holds" : "fails", f_max, a3 ? "holds" : "fails",
-                          a1 && a2 && a3 ? "applies" : "does not apply");
+  r.message =
+      fmt::format("(A1) {} over {} s ({}); (A2) {} with f_max = {:.4g}; (A3) {}. Theorem 1 {}.",
+                  a1 ? "holds" : "fails", o.t_end, per_contact, a2 ? "holds" : "fails", f_max,
+                  a3 ? "holds" : "fails", a1 && a2 && a3 ? "applies" : "does not apply");
   return r;
 }
 
 CheckResult observerCheck(const core::LinearLagrangianSystem& s, const CheckSuiteOptions& o) {
   CheckResult r;
   r.name = "observer";
-  r.claim = "Section 7: the slave driven only by the master's collision times synchronises: V (eq. 47) non-increasing, V -> 0";
+  r.claim =
+      "Section 7: the slave driven only by the master's collision times synchronises: V (eq. 47) "
+      "non-increasing, V -> 0";
   if (!s.description().master || !s.description().slave) {
     r.status = CheckStatus::NotApplicable;
     r.message = "the system needs both a master and a slave initial state";
@@ -154,22 +173,25 @@ CheckResult observerCheck(const core::LinearLagrangianSystem& s, const CheckSuit
                {"sync_time", sm.sync_time ? *sm.sync_time : -1.0}};
   const bool pass = sm.max_V_increase <= tol && sm.V_end < 1e-3 * sm.V0;
   r.status = pass ? CheckStatus::Pass : CheckStatus::Fail;
-  r.message = fmt::format("over {} s: V0 = {:.4g}, V_end / V0 = {:.3e}, largest increase of V {:.2e} (tolerance {:.1e}), sync time {}",
-                          o.t_end, sm.V0, sm.V0 > 0 ? sm.V_end / sm.V0 : 0.0, sm.max_V_increase, tol,
-                          sm.sync_time ? fmt::format("{:.4g} s", *sm.sync_time) : std::string("not reached"));
+  r.message = fmt::format(
+      "over {} s: V0 = {:.4g}, V_end / V0 = {:.3e}, largest increase of V {:.2e} (tolerance "
+      "{:.1e}), sync time {}",
+      o.t_end, sm.V0, sm.V0 > 0 ? sm.V_end / sm.V0 : 0.0, sm.max_V_increase, tol,
+      sm.sync_time ? fmt::format("{:.4g} s", *sm.sync_time) : std::string("not reached"));
   return r;
 }
 
 }  // namespace
 
 const std::vector<std::string>& checkNames() {
-  static const std::vector<std::string> names = {"energy_identity", "dissipativity",        "maximal_monotonicity",
-                                                 "assumptions",     "theorem1_ais",         "proposition2_bounds",
-                                                 "observer"};
+  static const std::vector<std::string> names = {
+      "energy_identity", "dissipativity",         "maximal_monotonicity", "assumptions",
+      "theorem1_ais",    "corollary1_continuity", "proposition2_bounds",  "observer"};
   return names;
 }
 
-std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& s, const CheckSuiteOptions& o) {
+std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& s,
+                                       const CheckSuiteOptions& o) {
   for (const auto& n : o.only) {
     if (std::find(checkNames().begin(), checkNames().end(), n) == checkNames().end()) {
       std::string known;
@@ -180,7 +202,9 @@ std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& s, co
       throw std::invalid_argument("--only: unknown check '" + n + "' (known: " + known + ")");
     }
   }
-  auto wanted = [&](const std::string& n) { return o.only.empty() || std::find(o.only.begin(), o.only.end(), n) != o.only.end(); };
+  auto wanted = [&](const std::string& n) {
+    return o.only.empty() || std::find(o.only.begin(), o.only.end(), n) != o.only.end();
+  };
   std::vector<CheckResult> out;
   if (wanted("energy_identity")) out.push_back(energyCheck(s, o, false));
   if (wanted("dissipativity")) out.push_back(energyCheck(s, o, true));
@@ -196,6 +220,12 @@ std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& s, co
     t.seed = o.seed;
     out.push_back(checkTheorem1(s, t));
   }
+  if (wanted("corollary1_continuity")) {
+    Corollary1Options c;
+    c.t_end = std::min(o.t_end, 50.0);
+    c.seed = o.seed;
+    out.push_back(checkCorollary1(s, c));
+  }
   if (wanted("proposition2_bounds")) {
     Proposition2Options p;
     p.t_end = std::min(o.t_end, 100.0);
@@ -206,17 +236,20 @@ std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& s, co
   return out;
 }
 
-void writeCheckReport(const core::LinearLagrangianSystem& s, const CheckSuiteOptions& o, const std::vector<CheckResult>& results) {
+void writeCheckReport(const core::LinearLagrangianSystem& s, const CheckSuiteOptions& o,
+                      const std::vector<CheckResult>& results) {
   nlohmann::json j;
   j["system"] = s.name();
   j["version"] = kVersion;
   j["seed"] = o.seed;
   j["t_end"] = o.t_end;
   j["checks"] = nlohmann::json::array();
-  std::string md = fmt::format("# impactkit check: `{}`\n\nimpactkit {}, seed {}, horizon {} s. Each row is one claim of the paper "
-                               "checked numerically on this system (docs/theory.md links each to its code).\n\n"
-                               "| check | status | claim |\n|---|---|---|\n",
-                               s.name(), kVersion, o.seed, o.t_end);
+  std::string md = fmt::format(
+      "# impactkit check: `{}`\n\nimpactkit {}, seed {}, horizon {} s. Each row is one claim of "
+      "the paper "
+      "checked numerically on this system (docs/theory.md links each to its code).\n\n"
+      "| check | status | claim |\n|---|---|---|\n",
+      s.name(), kVersion, o.seed, o.t_end);
   for (const auto& r : results) {
     nlohmann::json c;
     c["name"] = r.name;
@@ -229,9 +262,11 @@ void writeCheckReport(const core::LinearLagrangianSystem& s, const CheckSuiteOpt
   }
   md += "\n";
   for (const auto& r : results) {
-    md += fmt::format("## {} — {}\n\n{}\n\n{}\n\n| figure | value |\n|---|---|\n", r.name, toString(r.status), r.claim, r.message);
+    md += fmt::format("## {} — {}\n\n{}\n\n{}\n\n| figure | value |\n|---|---|\n", r.name,
+                      toString(r.status), r.claim, r.message);
     for (const auto& [k, v] : r.figures) md += fmt::format("| {} | {:.6g} |\n", k, v);
-    if (r.name == "observer" && r.status != CheckStatus::NotApplicable) md += "\n![observer](observer/figure.svg)\n";
+    if (r.name == "observer" && r.status != CheckStatus::NotApplicable)
+      md += "\n![observer](observer/figure.svg)\n";
     md += "\n";
   }
   analysis::writeFileAtomically(o.out / "report.json", j.dump(2) + "\n");

@@ -1,7 +1,7 @@
 #include "impactkit/proofs_checks/theorem1_ais.hpp"
 
-#include <Eigen/QR>
 #include <fmt/format.h>
+#include <Eigen/QR>
 
 #include <algorithm>
 #include <cmath>
@@ -29,8 +29,8 @@ struct PairRun {
 };
 
 // Two slaves under one log; V between them on the output grid, and the final error.
-PairRun runPair(const core::LinearLagrangianSystem& s, const core::EventLog& log, std::mt19937_64& rng,
-                const Theorem1Options& o) {
+PairRun runPair(const core::LinearLagrangianSystem& s, const core::EventLog& log,
+                std::mt19937_64& rng, const Theorem1Options& o) {
   const int f = s.dofs();
   std::uniform_real_distribution<double> unit(-o.spread, o.spread);
   core::InitialState a{Eigen::VectorXd(f), Eigen::VectorXd(f)}, b = a;
@@ -66,13 +66,15 @@ PairRun runPair(const core::LinearLagrangianSystem& s, const core::EventLog& log
 
 double maxRelativeIncrease(const PairRun& r) {
   double worst = 0.0;
-  for (std::size_t k = 1; k < r.V.size(); ++k) worst = std::max(worst, (r.V[k] - r.V[k - 1]) / r.V.front());
+  for (std::size_t k = 1; k < r.V.size(); ++k)
+    worst = std::max(worst, (r.V[k] - r.V[k - 1]) / r.V.front());
   return worst;
 }
 
 }  // namespace
 
-core::EventLog randomSwitchingSignal(int contacts, double t_end, std::uint64_t seed, double time_tolerance) {
+core::EventLog randomSwitchingSignal(int contacts, double t_end, std::uint64_t seed,
+                                     double time_tolerance) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   std::vector<RandomGap> gaps(static_cast<std::size_t>(contacts));
@@ -109,10 +111,12 @@ core::EventLog randomSwitchingSignal(int contacts, double t_end, std::uint64_t s
       closed = now;
     }
   }
-  std::sort(switches.begin(), switches.end(), [](const Switch& x, const Switch& y) { return x.t < y.t; });
+  std::sort(switches.begin(), switches.end(),
+            [](const Switch& x, const Switch& y) { return x.t < y.t; });
   core::EventLog log(contacts);
   for (const auto& sw : switches) {
-    log.append({sw.t, sw.contact, sw.closes ? core::EventKind::Close : core::EventKind::Open, NAN, NAN});
+    log.append(
+        {sw.t, sw.contact, sw.closes ? core::EventKind::Close : core::EventKind::Open, NAN, NAN});
   }
   return log;
 }
@@ -120,12 +124,15 @@ core::EventLog randomSwitchingSignal(int contacts, double t_end, std::uint64_t s
 CheckResult checkTheorem1(const core::LinearLagrangianSystem& s, const Theorem1Options& o) {
   CheckResult r;
   r.name = "theorem1_ais";
-  r.claim = "Theorem 1: under switching signals of class K^m (A1), with C > 0 (A2 bounded forcing) and a maximal "
-            "monotone impact law (A3), any two slave solutions converge: V non-increasing and V -> 0";
+  r.claim =
+      "Theorem 1: under switching signals of class K^m (A1), with C > 0 (A2 bounded forcing) and a "
+      "maximal "
+      "monotone impact law (A3), any two slave solutions converge: V non-increasing and V -> 0";
   std::mt19937_64 rng(o.seed);
   double worst_increase = 0.0, worst_ratio = 0.0, best_rate = INFINITY;
   for (int p = 0; p < o.pairs; ++p) {
-    const auto log = randomSwitchingSignal(s.contacts(), o.t_end, o.seed * 7919 + static_cast<std::uint64_t>(p));
+    const auto log =
+        randomSwitchingSignal(s.contacts(), o.t_end, o.seed * 7919 + static_cast<std::uint64_t>(p));
     const auto run = runPair(s, log, rng, o);
     worst_increase = std::max(worst_increase, maxRelativeIncrease(run));
     const double ratio = run.V.back() / run.V.front();
@@ -177,13 +184,19 @@ CheckResult checkTheorem1(const core::LinearLagrangianSystem& s, const Theorem1O
   r.figures["contrast_stalled"] = contrast ? 1.0 : 0.0;
   r.status = ais ? CheckStatus::Pass : CheckStatus::Fail;
   r.message = fmt::format(
-      "{} random K^m signals: largest V increase {:.2e} V0 (tolerance {:.0e}), V(t_end)/V0 <= {:.2e}, slowest decay rate "
-      "{:.3g} 1/s. A1 broken (contact 0 closed from t = {:.3g} s): decay rate of V over the second half {:.3g} 1/s "
-      "(V(t_end)/V0 = {:.3g}), velocity error |v|_M / |c|_K = {:.2e}, offset c with |K c - W lambda| / |K c| = {:.2e} "
+      "{} random K^m signals: largest V increase {:.2e} V0 (tolerance {:.0e}), V(t_end)/V0 <= "
+      "{:.2e}, slowest decay rate "
+      "{:.3g} 1/s. A1 broken (contact 0 closed from t = {:.3g} s): decay rate of V over the second "
+      "half {:.3g} 1/s "
+      "(V(t_end)/V0 = {:.3g}), velocity error |v|_M / |c|_K = {:.2e}, offset c with |K c - W "
+      "lambda| / |K c| = {:.2e} "
       "(eq. 40{}): {}.",
-      o.pairs, worst_increase, o.increase_tolerance, worst_ratio, best_rate, t_hold, held_rate, stall_ratio, v_over_e, residual,
-      s.W().rows() == s.W().cols() ? "; trivially satisfied here since W is square and invertible" : "",
-      contrast ? "V stalls" : "no clear stall within the horizon (decay not an order of magnitude slower)");
+      o.pairs, worst_increase, o.increase_tolerance, worst_ratio, best_rate, t_hold, held_rate,
+      stall_ratio, v_over_e, residual,
+      s.W().rows() == s.W().cols() ? "; trivially satisfied here since W is square and invertible"
+                                   : "",
+      contrast ? "V stalls"
+               : "no clear stall within the horizon (decay not an order of magnitude slower)");
   return r;
 }
 

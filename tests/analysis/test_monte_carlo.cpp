@@ -5,10 +5,10 @@
 #include <signal.h>
 
 #include <chrono>
-#include <sstream>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "cli/cli_runner.hpp"
@@ -22,7 +22,8 @@ using nlohmann::json;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("impactkit_mc_" + name + "_" + std::to_string(::getpid()));
+  const fs::path p =
+      fs::temp_directory_path() / ("impactkit_mc_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
   return p;
 }
@@ -32,7 +33,8 @@ json readResults(const fs::path& dir) {
   return json::parse(in)["results"];
 }
 
-// The double-mass example with a hundred times the damping (slowest decay rate of M^-1 C about 0.38 /s): slaves synchronise within tens of seconds.
+// The double-mass example with a hundred times the damping (slowest decay rate of M^-1 C about 0.38
+// /s): slaves synchronise within tens of seconds.
 core::SystemDescription wellDamped() {
   core::DoubleMassParameters p;
   p.c1 = p.c2 = 2.0;
@@ -90,7 +92,8 @@ BOOST_AUTO_TEST_CASE(resume_after_a_torn_file_equals_an_uninterrupted_run) {
     out << line.substr(0, line.size() / 2);
   }
   o.out = part;
-  BOOST_CHECK_THROW((void)analysis::runMonteCarlo(wellDamped(), o), std::invalid_argument);  // exists, no --resume
+  BOOST_CHECK_THROW((void)analysis::runMonteCarlo(wellDamped(), o),
+                    std::invalid_argument);  // exists, no --resume
   o.resume = true;
   const auto outcome = analysis::runMonteCarlo(wellDamped(), o);
   BOOST_TEST(outcome.complete);
@@ -107,8 +110,9 @@ BOOST_AUTO_TEST_CASE(well_damped_slaves_synchronise_and_v_never_increases) {
   const auto outcome = analysis::runMonteCarlo(wellDamped(), o);
   const auto r = readResults(dir);
   BOOST_TEST(outcome.fraction_synchronized == 1.0);
-  BOOST_TEST(r["worst_max_V_increase"].get<double>() <= 1e-9);  // Theorem 1, up to integration error
-  BOOST_TEST(r["pairs"]["synchronized"] == 2);                 // any two slave solutions converge
+  BOOST_TEST(r["worst_max_V_increase"].get<double>() <=
+             1e-9);                             // Theorem 1, up to integration error
+  BOOST_TEST(r["pairs"]["synchronized"] == 2);  // any two slave solutions converge
   BOOST_TEST(r["rate_quantiles"]["0.5"].get<double>() > 0.0);
   fs::remove_all(dir);
 }
@@ -162,18 +166,22 @@ BOOST_AUTO_TEST_CASE(streams_depend_on_seed_and_index_only) {
 
 BOOST_AUTO_TEST_CASE(killed_cli_run_keeps_whole_lines_and_resumes) {
   const auto dir = scratch("kill"), ref = scratch("ref");
-  const std::string args = "montecarlo --example double-mass --trials 30 --t-end 40 --threads 1 --seed 5 --quiet --out ";
+  const std::string args =
+      "montecarlo --example double-mass --trials 30 --t-end 40 --threads 1 --seed 5 --quiet --out ";
   const std::string pidfile = (dir.string() + ".pid");
-  const std::string cmd = std::string("'") + IMPACTKIT_CLI + "' " + args + "'" + dir.string() + "' >/dev/null 2>&1 & echo $! > '" + pidfile + "'";
+  const std::string cmd = std::string("'") + IMPACTKIT_CLI + "' " + args + "'" + dir.string() +
+                          "' >/dev/null 2>&1 & echo $! > '" + pidfile + "'";
   BOOST_REQUIRE(std::system(cmd.c_str()) == 0);
   // Wait for a few finished trials, then SIGTERM.
-  for (int k = 0; k < 600 && lines(dir / "trials.jsonl") < 3; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  for (int k = 0; k < 600 && lines(dir / "trials.jsonl") < 3; ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   std::ifstream pid_in(pidfile);
   int pid = 0;
   pid_in >> pid;
   BOOST_REQUIRE(pid > 0);
   ::kill(pid, SIGTERM);
-  for (int k = 0; k < 600 && ::kill(pid, 0) == 0; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  for (int k = 0; k < 600 && ::kill(pid, 0) == 0; ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   const int kept = lines(dir / "trials.jsonl");
   BOOST_TEST(kept >= 3);
   BOOST_TEST(kept < 30, "the run was interrupted");
@@ -201,9 +209,11 @@ BOOST_AUTO_TEST_CASE(bad_options_are_rejected_with_the_option_named) {
   } catch (const std::invalid_argument& e) {
     BOOST_TEST(std::string(e.what()).find("--slave-box") != std::string::npos);
   }
-  BOOST_CHECK_THROW((void)analysis::parseParameterRange("restitution=0.2:1.5", 2), std::invalid_argument);
+  BOOST_CHECK_THROW((void)analysis::parseParameterRange("restitution=0.2:1.5", 2),
+                    std::invalid_argument);
   BOOST_CHECK_THROW((void)analysis::parseParameterRange("mass=1:2", 2), std::invalid_argument);
-  BOOST_CHECK_THROW((void)analysis::parseParameterRange("master.q0.2=1:2", 2), std::invalid_argument);
+  BOOST_CHECK_THROW((void)analysis::parseParameterRange("master.q0.2=1:2", 2),
+                    std::invalid_argument);
   const auto p = analysis::parseParameterRange("master.u0.1=-1:1", 2);
   BOOST_TEST(p.key == "master.u0.1");
   BOOST_TEST(p.lo == -1.0);

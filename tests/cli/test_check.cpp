@@ -24,8 +24,10 @@ const json& byName(const json& r, const std::string& name) {
 }  // namespace
 
 BOOST_AUTO_TEST_CASE(double_mass_passes_every_check) {
-  const fs::path dir = fs::temp_directory_path() / ("impactkit_check_dm_" + std::to_string(::getpid()));
-  const auto r = impactkit::test::runCli("check --example double-mass --t-end 200 --samples 500 --out '" + dir.string() + "'");
+  const fs::path dir =
+      fs::temp_directory_path() / ("impactkit_check_dm_" + std::to_string(::getpid()));
+  const auto r = impactkit::test::runCli(
+      "check --example double-mass --t-end 200 --samples 500 --out '" + dir.string() + "'");
   BOOST_TEST(r.exit_code == 0, r.out << r.err);
   const auto j = report(dir);
   BOOST_TEST(j["system"] == "double-mass");
@@ -41,10 +43,13 @@ BOOST_AUTO_TEST_CASE(double_mass_passes_every_check) {
 }
 
 BOOST_AUTO_TEST_CASE(non_monotone_coupled_law_fails_with_exit_1) {
-  const fs::path dir = fs::temp_directory_path() / ("impactkit_check_nm_" + std::to_string(::getpid()));
-  const std::string sys = std::string(IMPACTKIT_SOURCE_DIR) + "/tests/data/coupled_nonmonotone.yaml";
-  const auto r = impactkit::test::runCli("check --system '" + sys +
-                                         "' --only energy_identity,maximal_monotonicity --samples 2000 --out '" + dir.string() + "'");
+  const fs::path dir =
+      fs::temp_directory_path() / ("impactkit_check_nm_" + std::to_string(::getpid()));
+  const std::string sys =
+      std::string(IMPACTKIT_SOURCE_DIR) + "/tests/data/coupled_nonmonotone.yaml";
+  const auto r = impactkit::test::runCli(
+      "check --system '" + sys +
+      "' --only energy_identity,maximal_monotonicity --samples 2000 --out '" + dir.string() + "'");
   BOOST_TEST(r.exit_code == 1, r.out << r.err);
   const auto j = report(dir);
   BOOST_TEST(j["checks"].size() == 2u);
@@ -55,10 +60,12 @@ BOOST_AUTO_TEST_CASE(non_monotone_coupled_law_fails_with_exit_1) {
 }
 
 BOOST_AUTO_TEST_CASE(bad_input_exit_2) {
-  const auto r = impactkit::test::runCli("check --example double-mass --only nonsense --out /tmp/impactkit_check_bad");
+  const auto r = impactkit::test::runCli(
+      "check --example double-mass --only nonsense --out /tmp/impactkit_check_bad");
   BOOST_TEST(r.exit_code == 2);
   BOOST_TEST(r.err.find("unknown check 'nonsense'") != std::string::npos, r.err);
-  const auto t = impactkit::test::runCli("check --example double-mass --t-end -1 --out /tmp/impactkit_check_bad");
+  const auto t = impactkit::test::runCli(
+      "check --example double-mass --t-end -1 --out /tmp/impactkit_check_bad");
   BOOST_TEST(t.exit_code == 2);
   BOOST_TEST(t.err.find("--t-end") != std::string::npos, t.err);
 }

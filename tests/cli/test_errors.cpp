@@ -23,7 +23,8 @@ std::vector<Row> readTable() {
   std::ifstream in(std::filesystem::path(IMPACTKIT_SOURCE_DIR) / "docs" / "errors.md");
   BOOST_TEST_REQUIRE(in.good(), "docs/errors.md must exist");
   // | case | `impactkit ...` | exit | `fragment` |
-  const std::regex row(R"(^\|\s*([^|]+?)\s*\|\s*`impactkit([^`]*)`\s*\|\s*(\d+)\s*\|\s*`([^`]+)`\s*\|\s*$)");
+  const std::regex row(
+      R"(^\|\s*([^|]+?)\s*\|\s*`impactkit([^`]*)`\s*\|\s*(\d+)\s*\|\s*`([^`]+)`\s*\|\s*$)");
   std::vector<Row> rows;
   std::string line;
   while (std::getline(in, line)) {
@@ -42,6 +43,7 @@ BOOST_AUTO_TEST_CASE(every_documented_error) {
     const auto result = impactkit::test::runCli(r.command + " ", IMPACTKIT_SOURCE_DIR);
     BOOST_TEST(result.exit_code == r.exit_code, r.name << ": exit " << result.exit_code);
     BOOST_TEST(impactkit::test::lineCount(result.err) == 1, r.name << ": stderr\n" << result.err);
-    BOOST_TEST(result.err.find(r.fragment) != std::string::npos, r.name << ": stderr " << result.err);
+    BOOST_TEST(result.err.find(r.fragment) != std::string::npos,
+               r.name << ": stderr " << result.err);
   }
 }

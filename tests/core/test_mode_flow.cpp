@@ -48,8 +48,10 @@ BOOST_AUTO_TEST_CASE(damped_forced_oscillator_matches_closed_form) {
     Eigen::VectorXd q = Eigen::VectorXd::Constant(1, q0), u = Eigen::VectorXd::Constant(1, u0);
     flow.propagate(0.0, t, q, u);
     const double e = std::exp(-zeta * wn * t);
-    const double q_exact = e * (A * std::cos(wd * t) + B * std::sin(wd * t)) + X * std::cos(w * t - delta);
-    const double u_exact = e * ((-zeta * wn * A + wd * B) * std::cos(wd * t) + (-zeta * wn * B - wd * A) * std::sin(wd * t)) -
+    const double q_exact =
+        e * (A * std::cos(wd * t) + B * std::sin(wd * t)) + X * std::cos(w * t - delta);
+    const double u_exact = e * ((-zeta * wn * A + wd * B) * std::cos(wd * t) +
+                                (-zeta * wn * B - wd * A) * std::sin(wd * t)) -
                            X * w * std::sin(w * t - delta);
     BOOST_TEST(std::abs(q(0) - q_exact) < 1e-12, "t = " << t);
     BOOST_TEST(std::abs(u(0) - u_exact) < 1e-12, "t = " << t);
@@ -77,7 +79,9 @@ BOOST_AUTO_TEST_CASE(matrix_exponential_against_eigendecomposition) {
   const Eigen::MatrixXcd V = eig.eigenvectors();
   for (double t : {0.01, 0.7, 4.0}) {
     const Eigen::VectorXcd expl = (eig.eigenvalues() * t).array().exp();
-    const Eigen::MatrixXcd E = V * expl.asDiagonal() * V.partialPivLu().solve(Eigen::MatrixXcd::Identity(A.rows(), A.cols()));
+    const Eigen::MatrixXcd E =
+        V * expl.asDiagonal() *
+        V.partialPivLu().solve(Eigen::MatrixXcd::Identity(A.rows(), A.cols()));
     BOOST_TEST((E.real() - flow.transition(t)).cwiseAbs().maxCoeff() < 1e-11, "t = " << t);
     BOOST_TEST(E.imag().cwiseAbs().maxCoeff() < 1e-11);
   }

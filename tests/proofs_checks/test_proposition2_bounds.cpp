@@ -17,10 +17,12 @@ core::SystemDescription oneDof(double m, double c, double k) {
   s.K = Eigen::MatrixXd::Constant(1, 1, k);
   s.W = Eigen::MatrixXd::Constant(1, 1, 1.0);
   s.g_r = Eigen::VectorXd::Constant(1, 0.5);
-  s.forcing = core::HarmonicSignal(1, {core::Harmonic{Eigen::VectorXd::Constant(1, 2.0), 1.5, 0.0}});
+  s.forcing =
+      core::HarmonicSignal(1, {core::Harmonic{Eigen::VectorXd::Constant(1, 2.0), 1.5, 0.0}});
   s.gap_offset = core::HarmonicSignal(1);
   s.impact_law = {laws::ImpactLawKind::Poisson, Eigen::VectorXd::Constant(1, 0.6)};
-  s.master = core::InitialState{Eigen::VectorXd::Constant(1, 0.0), Eigen::VectorXd::Constant(1, 0.0)};
+  s.master =
+      core::InitialState{Eigen::VectorXd::Constant(1, 0.0), Eigen::VectorXd::Constant(1, 0.0)};
   s.allow_undamped = c == 0.0;
   return s;
 }

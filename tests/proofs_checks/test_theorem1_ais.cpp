@@ -12,13 +12,15 @@ BOOST_AUTO_TEST_CASE(random_signals_are_of_class_k_and_consistent) {
   const auto opens = log.countPerContact(core::EventKind::Open);
   for (int i = 0; i < 2; ++i) {
     BOOST_TEST(closes[static_cast<std::size_t>(i)] >= 3);  // switches on repeatedly ...
-    BOOST_TEST(opens[static_cast<std::size_t>(i)] >= closes[static_cast<std::size_t>(i)] - 1);  // ... and opens again
+    BOOST_TEST(opens[static_cast<std::size_t>(i)] >=
+               closes[static_cast<std::size_t>(i)] - 1);  // ... and opens again
   }
   // chi is 0 somewhere in every window of 15 s (class K with Delta t > 0): sample it.
   for (double t0 = 0.0; t0 < 85.0; t0 += 5.0) {
     for (int i = 0; i < 2; ++i) {
       bool open_somewhere = false;
-      for (double t = t0; t < t0 + 15.0; t += 0.05) open_somewhere = open_somewhere || !log.chi(i, t);
+      for (double t = t0; t < t0 + 15.0; t += 0.05)
+        open_somewhere = open_somewhere || !log.chi(i, t);
       BOOST_TEST(open_somewhere, "contact " << i << " window at " << t0);
     }
   }

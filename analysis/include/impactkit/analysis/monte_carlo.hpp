@@ -16,10 +16,10 @@
 #include <string>
 #include <vector>
 
+#include "impactkit/core/integrator_options.hpp"
 #include "impactkit/core/simulation_result.hpp"
 #include "impactkit/core/slave_simulation.hpp"
 #include "impactkit/core/system_description.hpp"
-#include "impactkit/core/integrator_options.hpp"
 
 namespace impactkit::analysis {
 
@@ -36,7 +36,8 @@ struct ParameterRange {
 /// Negative controls (the report says what fails and how).
 enum class NegativeControl {
   None,
-  NewtonSlave,  ///< the slave uses the Newton law (Section 4.1: not compatible with switched constraints)
+  NewtonSlave,  ///< the slave uses the Newton law (Section 4.1: not compatible with switched
+                ///< constraints)
   HoldClosed    ///< chi breaks Assumption A1: a contact is held closed forever from a time on
 };
 
@@ -74,9 +75,9 @@ struct MonteCarloOptions {
 };
 
 struct MonteCarloOutcome {
-  int trials_done = 0;     ///< in trials.jsonl, this run and earlier ones
-  int trials_failed = 0;   ///< status "error"
-  bool complete = false;   ///< every trial is in trials.jsonl
+  int trials_done = 0;    ///< in trials.jsonl, this run and earlier ones
+  int trials_failed = 0;  ///< status "error"
+  bool complete = false;  ///< every trial is in trials.jsonl
   double fraction_synchronized = 0.0;
 };
 
@@ -87,7 +88,8 @@ struct MonteCarloOutcome {
                                               const MonteCarloOptions& options);
 
 /// The SplitMix64 hash: the seed of the random stream of (seed, stream, index).
-[[nodiscard]] std::uint64_t streamSeed(std::uint64_t seed, std::uint64_t stream, std::uint64_t index);
+[[nodiscard]] std::uint64_t streamSeed(std::uint64_t seed, std::uint64_t stream,
+                                       std::uint64_t index);
 
 /// Wilson score interval for k successes in n trials at z (1.96: 95 %).
 [[nodiscard]] std::pair<double, double> wilsonInterval(int k, int n, double z = 1.96);

@@ -3,8 +3,8 @@
 /// \brief ModeFlow: the exact flow of one mode of the piecewise-LTI dynamics between events.
 ///
 /// A mode is the system with a fixed set J of stuck contacts: persistent contact of the master
-/// (g_J = 0, gamma_J = 0) or stuck clutches of the slave (gamma_J = 0). There the constraint force is
-/// linear in the state (from W_J^T u' + r_J'' = 0):
+/// (g_J = 0, gamma_J = 0) or stuck clutches of the slave (gamma_J = 0). There the constraint force
+/// is linear in the state (from W_J^T u' + r_J'' = 0):
 ///     lambda_J = G_JJ^-1 (W_J^T M^-1 (K q + C u - f(t)) - r_J''(t)),
 /// so u' = P M^-1 (f - K q - C u) - M^-1 W_J G_JJ^-1 r_J'', with P = I - M^-1 W_J G_JJ^-1 W_J^T
 /// (J empty: P = I, the free flight of eq. 2). With harmonic f and r the mode is an autonomous

@@ -8,7 +8,8 @@
 ///  - Q = [aK, aC/2; aC^T/2, C - aM] > 0 if 0 < a < c2 = lambda_min(Cs) / (lambda_max(M) +
 ///    lambda_max(Cs)^2 / lambda_min(K)), Cs the symmetric part of C;
 ///  - eq. 44: V' <= -lambda_min(Q)(|q|^2 + |u|^2) + b1 |q| + b2 |u| + b3 with b1 = a(|K q_r| +
-///    f_max), b2 = |(K - a C^T) q_r| + f_max, b3 = a |q_r| f_max, so V' < 0 for |q| + |u| > delta_1;
+///    f_max), b2 = |(K - a C^T) q_r| + f_max, b3 = a |q_r| f_max, so V' < 0 for |q| + |u| >
+///    delta_1;
 ///  - delta_2 >= max V over |q| + |u| <= delta_1; {V <= delta_2} is compact positively invariant.
 /// This file states how delta_1 and delta_2 are bounded (proposition2_bounds.cpp).
 
@@ -31,8 +32,8 @@ struct Proposition2Constants {
 };
 
 /// The constants of the proof; alpha = alpha_fraction * min(c1, c2), alpha_fraction in (0, 1).
-[[nodiscard]] Proposition2Constants proposition2Constants(const core::LinearLagrangianSystem& system,
-                                                          double alpha_fraction = 0.5);
+[[nodiscard]] Proposition2Constants proposition2Constants(
+    const core::LinearLagrangianSystem& system, double alpha_fraction = 0.5);
 
 /// V(q, u) = 1/2 |(q - q_r, u)|_P^2 for the constants c.
 [[nodiscard]] double proposition2Lyapunov(const core::LinearLagrangianSystem& system,
@@ -41,9 +42,9 @@ struct Proposition2Constants {
                                           const Eigen::Ref<const Eigen::VectorXd>& u);
 
 struct Proposition2Options {
-  int trajectories = 8;     ///< random master initial states (admissible: g >= 0)
-  double t_end = 200.0;     ///< horizon of each
-  double spread = 5.0;      ///< initial states drawn with |q - q*|, |u| up to spread (q* admissible)
+  int trajectories = 8;  ///< random master initial states (admissible: g >= 0)
+  double t_end = 200.0;  ///< horizon of each
+  double spread = 5.0;   ///< initial states drawn with |q - q*|, |u| up to spread (q* admissible)
   std::uint64_t seed = 1;
   double alpha_fraction = 0.5;
 };

@@ -17,16 +17,16 @@ namespace impactkit::proofs_checks {
 
 /// chi_i(t) = 1 exactly while g_i(t) = a_i0 + sum_k a_ik cos(w_ik t + p_ik) <= 0: a random smooth
 /// (hence absolutely continuous) gap per contact whose mean a_i0 > 0 keeps every contact open a
-/// positive fraction of the time, so chi is of class K. Returned as Close/Open pairs (Definition 2),
-/// switching instants located by bisection to `time_tolerance`.
+/// positive fraction of the time, so chi is of class K. Returned as Close/Open pairs (Definition
+/// 2), switching instants located by bisection to `time_tolerance`.
 [[nodiscard]] core::EventLog randomSwitchingSignal(int contacts, double t_end, std::uint64_t seed,
                                                    double time_tolerance = 1e-12);
 
 struct Theorem1Options {
-  int pairs = 4;          ///< random switching signals, one random pair of slaves each
+  int pairs = 4;  ///< random switching signals, one random pair of slaves each
   double t_end = 150.0;
   std::uint64_t seed = 1;
-  double spread = 1.0;    ///< slave initial states uniform in +-spread on every component
+  double spread = 1.0;  ///< slave initial states uniform in +-spread on every component
   /// Largest admitted increase of V between grid samples, relative to V0: the integration error
   /// of two independently integrated slaves (their V is formed as a difference of states).
   double increase_tolerance = 1e-6;

@@ -1,0 +1,98 @@
+#pragma once
+/// \file
+/// \brief Corollary 1 (continuous dependence on initial conditions of the slave, eqs. 24-28,
+/// under a given chi) checked numerically, with the contrast the paper states after it: the
+/// master with geometric unilateral constraints does not depend continuously (in the Lipschitz
+/// sense used here) on its initial state near a grazing trajectory (ref. [45]).
+///
+/// (a) Slave part (the check's status). One master run (the system's master initial state)
+/// yields the log chi(t). Pairs of slaves start at x0 and x0 + delta d (x0 the system's slave
+/// initial state, or 0; d a random direction of unit energy norm |(e, v)|_E = sqrt(2 V) =
+/// sqrt(|e|_K^2 + |v|_M^2)), for every delta in `deltas`. Theorem 1 makes V non-increasing, so
+/// dist(t) <= dist(0) at every grid sample: checked up to `integration_slack` (the two slaves are
+/// integrated separately and the distance is formed as a difference, so the integrator's error
+/// enters as an absolute error). sup_t dist(t) / dist(0) <= 1 for every delta is continuity with
+/// modulus delta (Weierstrass condition in the proof of Corollary 1).
+///
+/// (b) Master part (reported, not part of the status). A grazing initial state is built
+/// deterministically: for contact i (the first one for which it works), at t* = T_w / 2 a state
+/// with g_i = 0, gamma_i = 0 and the acceleration of g_i pointing away from the stop (a
+/// tangential touch; q is shifted within g_i = 0 along the coupling direction P(-K M^-1 W e_i)
+/// if needed), derived from the master's initial state by projection, is integrated backwards in
+/// free flight (fixed-step RK4) to t = 0; it is accepted only if every gap stays open on the way.
+/// The perturbation -M^-1 W e_i of q at t*, carried back by the homogeneous flow and normalised
+/// to unit energy norm, is the direction that makes the master impact. The grazing run and the
+/// run from it + delta * direction are compared at T = 2 t* for each delta in master_deltas. Near
+/// a graze the impact velocity grows like sqrt(delta), so dist(T) / delta grows like delta^-1/2:
+/// no Lipschitz dependence (the modulus Corollary 1 gives the slave), the flavour of ref. [45]
+/// available with one contact (with several, corner impacts give outright jumps; not built
+/// here). The slaves from the same two states under the grazing run's chi keep dist <= delta.
+/// If no contact admits such a state (e.g. the master starts in contact and the backward flow
+/// enters a stop), the message says "not shown".
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "impactkit/core/event_log.hpp"
+#include "impactkit/core/integrator_options.hpp"
+#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/system_description.hpp"
+#include "impactkit/proofs_checks/check_result.hpp"
+
+namespace impactkit::proofs_checks {
+
+/// The two slave solutions from `a` and `b` under one log: the energy-norm distance sqrt(2 V) at
+/// every grid sample (t, dist).
+struct SlavePairDistance {
+  std::vector<double> t, dist;
+  /// sup_t dist(t) / dist(0).
+  [[nodiscard]] double maxRatio() const;
+};
+
+[[nodiscard]] SlavePairDistance slavePairDistance(const core::LinearLagrangianSystem& system,
+                                                  const core::EventLog& log,
+                                                  const core::InitialState& a,
+                                                  const core::InitialState& b, double t_end,
+                                                  const core::SimulationOptions& options);
+
+struct Corollary1Options {
+  double t_end = 50.0;  ///< horizon of the master run that yields chi and of the slave pairs
+  std::uint64_t seed = 1;
+  int directions = 2;                         ///< random unit directions d per delta
+  std::vector<double> deltas = {1e-4, 1e-6};  ///< slave pair distances at t = 0
+  /// Absolute allowance on dist(t) - dist(0), relative to the energy norm of the base slave
+  /// state scale (max(1, |x0|_E)): the two slaves are integrated independently with rtol 1e-12.
+  double integration_slack = 1e-9;
+  /// Master contrast: pair distances at t = 0.
+  std::vector<double> master_deltas = {1e-4, 1e-6, 1e-8};
+  /// Grazing window T_w (graze at T_w / 2, compared at T_w); 0 = automatic: half the longest
+  /// undamped natural period.
+  double graze_window = 0.0;
+  /// The master contrast counts as shown when dist(T)/delta grows by this factor from the
+  /// largest to the smallest master delta (a Lipschitz dependence keeps it bounded).
+  double growth_factor = 10.0;
+  /// Drive the slave pairs with this log instead of the master run's (e.g. a hand-built one).
+  std::optional<core::EventLog> log;
+  /// Base slave state x0 (default: the system's slave initial state, or zero).
+  std::optional<core::InitialState> base;
+  /// Whether to compute the master contrast (b).
+  bool master_contrast = true;
+  /// Integration options of every run (rtol, atol tightened to 1e-12, 1e-14 by default here).
+  core::SimulationOptions simulation = tightSimulation();
+
+  [[nodiscard]] static core::SimulationOptions tightSimulation() {
+    core::SimulationOptions s;
+    s.integrator.rtol = 1e-12;
+    s.integrator.atol = 1e-14;
+    return s;
+  }
+};
+
+/// The check `corollary1_continuity`. Pass iff (a) holds for every delta and direction; the
+/// master contrast (b) is in the figures (master_ratio_delta_*, master_contrast_shown) and the
+/// message.
+[[nodiscard]] CheckResult checkCorollary1(const core::LinearLagrangianSystem& system,
+                                          const Corollary1Options& options = {});
+
+}  // namespace impactkit::proofs_checks
