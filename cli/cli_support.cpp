@@ -14,11 +14,35 @@ void SystemSource::addOptions(CLI::App& app) {
   auto* ex = app.add_option("--example", example, "Built-in example: double-mass | beam");
   sys->excludes(ex);
   ex->excludes(sys);
+  app.add_option("--node", beam_node,
+                 "Beam only: the node of mode 3 carrying the support, 1 (x_c/l = 0.504) or 2 "
+                 "(0.868, default)");
+  app.add_option(
+      "--beam-stop", beam_stop,
+      "Beam only: fixed (in space, the frame moves in the gap; default) | moving (with the frame)");
 }
 
 core::SystemDescription SystemSource::loadDescription() const {
   if (file.empty() && example.empty())
     throw BadInput("one of --system FILE or --example NAME is required");
+  if ((beam_node != 0 || !beam_stop.empty()) && example != "beam") {
+    throw BadInput(std::string(beam_node != 0 ? "--node" : "--beam-stop") +
+                   ": only with --example beam");
+  }
+  if (example == "beam") {
+    core::BeamParameters p;
+    if (beam_node != 0) {
+      if (beam_node != 1 && beam_node != 2)
+        throw BadInput("--node: " + std::to_string(beam_node) + " (expected 1 or 2)");
+      p.node = beam_node;
+    }
+    if (!beam_stop.empty()) {
+      if (beam_stop != "fixed" && beam_stop != "moving")
+        throw BadInput("--beam-stop: '" + beam_stop + "' (expected fixed or moving)");
+      p.frame_in_gap = beam_stop == "fixed";
+    }
+    return core::beamExample(p);
+  }
   try {
     if (!file.empty()) return core::readSystemFile(file);
     return core::exampleByName(example);

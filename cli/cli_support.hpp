@@ -26,6 +26,8 @@ class BadInput : public std::runtime_error {
 struct SystemSource {
   std::string file;
   std::string example;
+  int beam_node = 0;      ///< --node 1|2 (beam only; 0: the default, 2)
+  std::string beam_stop;  ///< --beam-stop fixed|moving (beam only)
   void addOptions(CLI::App& app);
   /// Loads and validates; throws BadInput with the file/field in the message.
   [[nodiscard]] core::LinearLagrangianSystem load() const;

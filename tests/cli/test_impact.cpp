@@ -37,7 +37,8 @@ BOOST_AUTO_TEST_CASE(both_spellings_of_negative_vectors_agree) {
 }
 
 BOOST_AUTO_TEST_CASE(closed_subset_and_restitution_override) {
-  const auto r = runCli("impact --example double-mass --gamma-minus -1,-1 --closed 1 --restitution 0.5,0.25");
+  const auto r =
+      runCli("impact --example double-mass --gamma-minus -1,-1 --closed 1 --restitution 0.5,0.25");
   BOOST_TEST_REQUIRE(r.exit_code == 0, r.err);
   const auto j = nlohmann::json::parse(r.out);
   BOOST_TEST(j["closed"] == nlohmann::json::array({1}));
@@ -51,6 +52,18 @@ BOOST_AUTO_TEST_CASE(beam_example_answers) {
   BOOST_TEST_REQUIRE(r.exit_code == 0, r.err);
   const auto j = nlohmann::json::parse(r.out);
   BOOST_TEST(double(j["gamma_plus"][0]) == 0.7, boost::test_tools::tolerance(1e-13));
+}
+
+BOOST_AUTO_TEST_CASE(beam_node_and_stop_options) {
+  // The first node of mode 3 sits nearer the clamp: a smaller |v_1(x_c)|, so a larger impulse
+  // for the same gamma- (Lambda = -(1 + e) gamma- / G with G = |W|^2 / (rho A l)).
+  const auto n2 = nlohmann::json::parse(runCli("impact --example beam --gamma-minus=-1").out);
+  const auto n1 = runCli("impact --example beam --node 1 --gamma-minus=-1");
+  BOOST_TEST_REQUIRE(n1.exit_code == 0, n1.err);
+  const auto j1 = nlohmann::json::parse(n1.out);
+  BOOST_TEST(double(j1["Lambda"][0]) > double(n2["Lambda"][0]));
+  const auto moving = runCli("impact --example beam --beam-stop moving --gamma-minus=-1");
+  BOOST_TEST(moving.exit_code == 0, moving.err);
 }
 
 BOOST_AUTO_TEST_CASE(bad_input_is_one_line_and_exit_2) {
@@ -78,7 +91,8 @@ BOOST_AUTO_TEST_CASE(bad_input_is_one_line_and_exit_2) {
 BOOST_AUTO_TEST_CASE(help_is_complete) {
   const auto r = runCli("impact --help");
   BOOST_TEST(r.exit_code == 0);
-  for (const char* opt : {"--system", "--example", "--gamma-minus", "--closed", "--law", "--restitution"}) {
+  for (const char* opt :
+       {"--system", "--example", "--gamma-minus", "--closed", "--law", "--restitution"}) {
     BOOST_TEST(r.out.find(opt) != std::string::npos, opt);
   }
 }
