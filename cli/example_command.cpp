@@ -1,4 +1,5 @@
-// impactkit example NAME: print a built-in example as a system file (a starting point for your own).
+// impactkit example NAME: print a built-in example as a system file (a starting point for your
+// own).
 
 #include <iostream>
 #include <memory>
@@ -11,7 +12,8 @@
 namespace impactkit::cli {
 
 Runner addExampleCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("example", "Print a built-in example (double-mass | beam) as a system file");
+  auto* cmd = app.add_subcommand("example",
+                                 "Print a built-in example (double-mass | beam) as a system file");
   auto name = std::make_shared<std::string>();
   cmd->add_option("name", *name, "Example name: double-mass | beam")->required();
   return [name] {

@@ -47,7 +47,8 @@ int runImpact(const ImpactOptions& o) {
   const double T_plus = laws::constraintKineticEnergy(system.delassusFactor(), outcome.gamma_plus);
   const double scale = std::max(gamma_minus.cwiseAbs().maxCoeff(), 1.0);
   bool consistent = true;
-  for (int j : closed) consistent = consistent && outcome.gamma_plus(j) >= -o.consistency_tolerance * scale;
+  for (int j : closed)
+    consistent = consistent && outcome.gamma_plus(j) >= -o.consistency_tolerance * scale;
 
   nlohmann::json j;
   j["law"] = laws::toString(law.kind);
@@ -72,14 +73,17 @@ int runImpact(const ImpactOptions& o) {
 }  // namespace
 
 Runner addImpactCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("impact", "Evaluate one impact of the system's impact law (eqs. 12-16)");
+  auto* cmd =
+      app.add_subcommand("impact", "Evaluate one impact of the system's impact law (eqs. 12-16)");
   auto o = std::make_shared<ImpactOptions>();
   o->source.addOptions(*cmd);
-  cmd->add_option("--gamma-minus", o->gamma_minus, "Pre-impact constraint velocities v1,v2,... (one per contact)")
+  cmd->add_option("--gamma-minus", o->gamma_minus,
+                  "Pre-impact constraint velocities v1,v2,... (one per contact)")
       ->required();
   cmd->add_option("--closed", o->closed, "Closed contacts i,j,... numbered from 0 (default: all)");
   cmd->add_option("--law", o->law, "Impact law: newton | poisson (default: the system's)");
-  cmd->add_option("--restitution", o->restitution, "Restitution coefficients e1,e2,... in [0, 1] (default: the system's)");
+  cmd->add_option("--restitution", o->restitution,
+                  "Restitution coefficients e1,e2,... in [0, 1] (default: the system's)");
   cmd->add_option("--consistency-tolerance", o->consistency_tolerance,
                   "gamma+_i >= -tol * max(|gamma-|_inf, 1) counts as kinematically consistent")
       ->capture_default_str();

@@ -30,7 +30,8 @@ int main(int argc, char** argv) {
       if (!known.empty()) known += ", ";
       known += name;
     }
-    std::cerr << "impactkit: error: unknown subcommand '" << argv[1] << "' (known: " << known << ")\n";
+    std::cerr << "impactkit: error: unknown subcommand '" << argv[1] << "' (known: " << known
+              << ")\n";
     return kBadInput;
   }
   auto args = joinNegativeValues(argc, argv);

@@ -13,6 +13,9 @@ void RunOptions::addOptions(CLI::App& cmd) {
   cmd.add_option("--out", out_dir,
                  "Output directory (trajectory.csv, events.csv, summary.json, figure.png/svg)")
       ->required();
+  cmd.add_option("--integrator", integrator,
+                 "Smooth-phase integrator: cvode | exact (closed-form flow of each mode)")
+      ->capture_default_str();
   cmd.add_option("--rtol", sim.integrator.rtol, "CVODE relative tolerance")->capture_default_str();
   cmd.add_option("--atol", sim.integrator.atol, "CVODE absolute tolerance")->capture_default_str();
   cmd.add_option("--method", method, "CVODE method: adams | bdf")->capture_default_str();
@@ -40,6 +43,11 @@ void RunOptions::check() {
     sim.integrator.method = core::integrationMethodFromString(method);
   } catch (const std::invalid_argument& e) {
     throw BadInput(std::string("--method: ") + e.what());
+  }
+  try {
+    sim.integrator.kind = core::integratorKindFromString(integrator);
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(std::string("--integrator: ") + e.what());
   }
   try {
     core::validateSimulationOptions(sim);

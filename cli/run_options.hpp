@@ -16,12 +16,13 @@ struct RunOptions {
   double t_end = 0.0;
   core::SimulationOptions sim;
   std::string method = "adams";
+  std::string integrator = "cvode";
   std::string out_dir;
   bool quiet = false;
   bool no_figure = false;
 
   void addOptions(CLI::App& cmd);
-  /// Validates the numbers (BadInput naming the option) and fills sim.integrator.method.
+  /// Validates the numbers (BadInput naming the option) and fills sim.integrator.method and .kind.
   void check();
   /// A progress sink printing "t = .. s, N events, R simulated s per wall s" on stderr at most
   /// every 2 s of wall time (nothing with --quiet).

@@ -13,7 +13,9 @@ void writeFileAtomically(const std::filesystem::path& path, std::string_view con
   namespace fs = std::filesystem;
   std::error_code ec;
   if (path.has_parent_path()) fs::create_directories(path.parent_path(), ec);
-  if (ec) throw std::runtime_error(path.parent_path().string() + ": cannot create directory: " + ec.message());
+  if (ec)
+    throw std::runtime_error(path.parent_path().string() +
+                             ": cannot create directory: " + ec.message());
   const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);

@@ -12,11 +12,13 @@ namespace {
 // Bracketing root solve to full double precision; throws if the bracket holds no sign change.
 template <class F>
 double solveBracketed(F f, double lo, double hi, const char* what) {
-  if (f(lo) * f(hi) > 0.0) throw std::runtime_error(std::string(what) + ": no sign change in bracket");
+  if (f(lo) * f(hi) > 0.0)
+    throw std::runtime_error(std::string(what) + ": no sign change in bracket");
   std::uintmax_t max_iter = 200;
   const auto tol = boost::math::tools::eps_tolerance<double>(52);
   const auto [a, b] = boost::math::tools::toms748_solve(f, lo, hi, tol, max_iter);
-  if (max_iter >= 200) throw std::runtime_error(std::string(what) + ": root solve did not converge");
+  if (max_iter >= 200)
+    throw std::runtime_error(std::string(what) + ": root solve did not converge");
   return 0.5 * (a + b);
 }
 
@@ -47,7 +49,9 @@ double CantileverMode::secondDerivative(double xi) const {
   return b * b * (-std::cos(x) - std::cosh(x) + sigma * (std::sin(x) + std::sinh(x)));
 }
 
-double CantileverMode::integral() const { return -2.0 * sigma / b; }
+double CantileverMode::integral() const {
+  return -2.0 * sigma / b;
+}
 
 std::vector<double> cantileverNodes(int i) {
   const CantileverMode mode(i);

@@ -67,7 +67,9 @@ SystemDescription beamExample(const BeamParameters& p) {
   return s;
 }
 
-std::vector<std::string> exampleNames() { return {"double-mass", "beam"}; }
+std::vector<std::string> exampleNames() {
+  return {"double-mass", "beam"};
+}
 
 SystemDescription exampleByName(const std::string& name) {
   if (name == "double-mass") return doubleMassExample();

@@ -101,14 +101,24 @@ HybridEngine::HybridEngine(const LinearLagrangianSystem& system, const Simulatio
                                 " contacts, the system has " + std::to_string(m_));
   }
 
-  integ_.emplace(
-      n, nroots_, opt_.integrator,
-      [this](double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> yd) {
-        rhs(t, y, yd);
-      },
-      [this](double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> r) {
-        roots(t, y, r);
-      });
+  if (opt_.integrator.kind == IntegratorKind::Exact) {
+    tail_flow_.emplace(sys_, laws::ContactSet{});
+    auto exact = std::make_unique<ExactSmoothIntegrator>(
+        n, nroots_, [this](double t, Eigen::Ref<Eigen::VectorXd> tail) {
+          const Eigen::VectorXd z =
+              tail_flow_->augment(Eigen::VectorXd::Zero(f_), Eigen::VectorXd::Zero(f_), t);
+          tail = z.tail(tail.size());
+        });
+    exact_ = exact.get();
+    integ_ = std::move(exact);
+  } else {
+    integ_ = std::make_unique<CvodeSmoothIntegrator>(CvodeIntegrator(
+        n, nroots_, opt_.integrator,
+        [this](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+               Eigen::Ref<Eigen::VectorXd> yd) { rhs(t, y, yd); },
+        [this](double t, const Eigen::Ref<const Eigen::VectorXd>& y,
+               Eigen::Ref<Eigen::VectorXd> r) { roots(t, y, r); }));
+  }
 }
 
 std::string HybridEngine::at() const {
@@ -237,11 +247,95 @@ void HybridEngine::roots(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
   }
 }
 
+const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
+  std::vector<bool> key = m_stuck_;
+  key.insert(key.end(), s_stuck_.begin(), s_stuck_.end());
+  key.insert(key.end(), s_clutch_.begin(), s_clutch_.end());
+  if (const auto it = exact_modes_.find(key); it != exact_modes_.end()) return it->second;
+
+  // Master and slave modes over their own z = (x, h), x = (q, u): x' = A_xx x + A_xh h,
+  // h' = A_hh h (the harmonics are the same for both).
+  std::optional<ModeFlow> master_flow, slave_flow;
+  if (has_master_) master_flow.emplace(sys_, setOf(m_stuck_));
+  if (has_slave_) slave_flow.emplace(sys_, setOf(s_stuck_));
+  const ModeFlow& any = master_flow ? *master_flow : *slave_flow;
+  const int x = 2 * f_;
+  const int n = static_cast<int>(y_.size());
+  const int nh = any.augmentedSize() - x;
+  const int N = n + nh;
+  const int one = n;  // the constant state in Z
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(N, N);
+  A.bottomRightCorner(nh, nh) = any.generator().bottomRightCorner(nh, nh);
+  auto xx = [&](const ModeFlow& fl) { return fl.generator().topLeftCorner(x, x); };
+  auto xh = [&](const ModeFlow& fl) { return fl.generator().topRightCorner(x, nh); };
+  const ModeFlow& first = has_master_ ? *master_flow : *slave_flow;
+  A.topLeftCorner(x, x) = xx(first);
+  A.block(0, n, x, nh) = xh(first);
+  if (joint()) {
+    // y = (x_m, x_m - x_s): (x_m - x_s)' = (A_m - A_s) x_m + A_s (x_m - x_s) + (b_m - b_s) h.
+    // Equal modes make the x_m block exactly zero, so the error state sees no round-off of x_m.
+    A.block(x, 0, x, x) = xx(*master_flow) - xx(*slave_flow);
+    A.block(x, x, x, x) = xx(*slave_flow);
+    A.block(x, n, x, nh) = xh(*master_flow) - xh(*slave_flow);
+  }
+
+  // A row over a mode's z = (x, h) as a row over Z; `slave_of_joint`: x_s = x_m - (e, v).
+  Eigen::MatrixXd R = Eigen::MatrixXd::Zero(nroots_, N);
+  auto put = [&](int r, const Eigen::Ref<const Eigen::RowVectorXd>& row, bool slave_of_joint) {
+    R.row(r).head(x) = row.head(x);
+    if (slave_of_joint) R.row(r).segment(x, x) = -row.head(x);
+    R.row(r).tail(nh) = row.tail(nh);
+  };
+  auto indexIn = [](const laws::ContactSet& set, int i) {
+    for (int k = 0; k < set.size(); ++k) {
+      if (set[k] == i) return k;
+    }
+    throw std::logic_error("exact integrator: contact missing from its stuck set");
+  };
+  for (int i = 0; has_master_ && i < m_; ++i) {
+    if (m_stuck_[static_cast<std::size_t>(i)]) {
+      put(2 * i, master_flow->forceRows().row(indexIn(master_flow->stuck(), i)), false);
+      R(2 * i + 1, one) = 1.0;
+    } else {
+      put(2 * i, master_flow->gapRows().row(i), false);
+      R(2 * i, one) += opt_.root_offset;
+      if (opt_.grazing_guard) {
+        put(2 * i + 1, master_flow->velocityRows().row(i), false);
+      } else {
+        R(2 * i + 1, one) = 1.0;
+      }
+    }
+  }
+  for (int i = 0; has_slave_ && i < m_; ++i) {
+    const auto ii = static_cast<std::size_t>(i);
+    const int r = slave_root0_ + i;
+    if (s_stuck_[ii]) {
+      put(r, slave_flow->forceRows().row(indexIn(slave_flow->stuck(), i)), joint());
+    } else if (s_clutch_[ii]) {
+      put(r, slave_flow->velocityRows().row(i), joint());  // + s_root_offset_ per phase
+    } else {
+      R(r, one) = 1.0;
+    }
+  }
+  ExactPhaseModel model{LinearMode::make(std::move(A), opt_.integrator.max_step), std::move(R)};
+  return exact_modes_.emplace(std::move(key), std::move(model)).first->second;
+}
+
 void HybridEngine::startPhase() {
   m_forces_.reset(sys_, setOf(m_stuck_));
   s_forces_.reset(sys_, setOf(s_stuck_));
   const double s_scale = s_v_scale_ > 0.0 ? s_v_scale_ : 1.0;
   s_root_offset_ = 0.01 * opt_.contact_velocity_tolerance * s_scale;
+  if (exact_ != nullptr) {
+    const ExactPhaseModel& model = exactPhase();
+    Eigen::MatrixXd R = model.roots;
+    const auto one = static_cast<Eigen::Index>(y_.size());
+    for (int i = 0; has_slave_ && i < m_; ++i) {
+      const auto ii = static_cast<std::size_t>(i);
+      if (s_clutch_[ii] && !s_stuck_[ii]) R(slave_root0_ + i, one) += s_root_offset_;
+    }
+    exact_->setPhase(model.mode, std::move(R));
+  }
   integ_->reinit(t_, y_);
   phase_start_ = t_;
   std::vector<int> dirs(static_cast<std::size_t>(nroots_), -1);

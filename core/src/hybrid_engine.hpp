@@ -9,6 +9,8 @@
 // clutch is on and free, lambda_s,i when stuck).
 
 #include <deque>
+#include <map>
+#include <memory>
 #include <optional>
 
 #include "impactkit/core/accumulation.hpp"
@@ -17,9 +19,11 @@
 #include "impactkit/core/event_log.hpp"
 #include "impactkit/core/integrator_options.hpp"
 #include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/mode_flow.hpp"
 #include "impactkit/core/simulation_result.hpp"
 #include "impactkit/core/slave_simulation.hpp"
 #include "impactkit/laws/impact_law.hpp"
+#include "smooth_integrator.hpp"
 
 namespace impactkit::core::detail {
 
@@ -50,6 +54,15 @@ class HybridEngine {
   void rhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot);
   void roots(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> r);
   void startPhase();
+  /// Exact integrator: the linear dynamics of the whole engine state in the current mode, in
+  /// the augmented state Z = (y, 1, cos_k, sin_k ...) (harmonics as in ModeFlow), and the root
+  /// functions as rows over Z (without the slave's phase-dependent root offset). Cached per
+  /// mode key (master stuck set, slave stuck set, slave clutches).
+  struct ExactPhaseModel {
+    LinearMode mode;
+    Eigen::MatrixXd roots;
+  };
+  const ExactPhaseModel& exactPhase();
 
   // --- events -------------------------------------------------------------------------------
   bool handleRoots();
@@ -75,7 +88,10 @@ class HybridEngine {
   Eigen::VectorXd y_;
   double t_ = 0.0;
   double phase_start_ = 0.0;
-  std::optional<CvodeIntegrator> integ_;
+  std::unique_ptr<SmoothIntegrator> integ_;
+  ExactSmoothIntegrator* exact_ = nullptr;  // integ_ when the exact integrator runs
+  std::optional<ModeFlow> tail_flow_;       // the harmonic tail of Z at a given time
+  std::map<std::vector<bool>, ExactPhaseModel> exact_modes_;
 
   // master contact state
   std::vector<bool> m_stuck_;

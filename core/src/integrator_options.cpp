@@ -15,6 +15,16 @@ IntegrationMethod integrationMethodFromString(const std::string& name) {
   throw std::invalid_argument("unknown integration method '" + name + "' (known: adams, bdf)");
 }
 
+std::string toString(IntegratorKind kind) {
+  return kind == IntegratorKind::Cvode ? "cvode" : "exact";
+}
+
+IntegratorKind integratorKindFromString(const std::string& name) {
+  if (name == "cvode") return IntegratorKind::Cvode;
+  if (name == "exact") return IntegratorKind::Exact;
+  throw std::invalid_argument("unknown integrator '" + name + "' (known: cvode, exact)");
+}
+
 namespace {
 void requirePositive(double value, const char* name) {
   if (!std::isfinite(value) || !(value > 0.0)) {

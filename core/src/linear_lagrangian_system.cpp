@@ -52,8 +52,9 @@ double LinearLagrangianSystem::normK(const Eigen::Ref<const Eigen::VectorXd>& q)
   return std::sqrt(q.dot(d_.K * q));
 }
 
-double LinearLagrangianSystem::incrementalEnergy(const Eigen::Ref<const Eigen::VectorXd>& dq,
-                                                 const Eigen::Ref<const Eigen::VectorXd>& du) const {
+double LinearLagrangianSystem::incrementalEnergy(
+    const Eigen::Ref<const Eigen::VectorXd>& dq,
+    const Eigen::Ref<const Eigen::VectorXd>& du) const {
   return 0.5 * du.dot(d_.M * du) + 0.5 * dq.dot(d_.K * dq);
 }
 

@@ -30,7 +30,8 @@ class Reader {
     for (const auto& kv : map) {
       if (!kv.first.IsScalar() || kv.first.Scalar().empty() || kv.first.Scalar() == "null" ||
           kv.first.Scalar() == "~") {
-        fail(kv.first, where.empty() ? "(top level)" : where, "empty, null or non-scalar key (malformed mapping?)");
+        fail(kv.first, where.empty() ? "(top level)" : where,
+             "empty, null or non-scalar key (malformed mapping?)");
       }
       const auto key = kv.first.as<std::string>();
       if (!allowed.contains(key)) {
@@ -67,7 +68,8 @@ class Reader {
   }
 
   Eigen::MatrixXd matrix(const YAML::Node& node, const std::string& field) const {
-    if (!node.IsSequence() || node.size() == 0) fail(node, field, "expected a non-empty list of rows");
+    if (!node.IsSequence() || node.size() == 0)
+      fail(node, field, "expected a non-empty list of rows");
     const auto rows = static_cast<Eigen::Index>(node.size());
     Eigen::Index cols = -1;
     Eigen::MatrixXd A;
@@ -89,7 +91,9 @@ class Reader {
     requireKeys(node, field, {"type", "amplitude", "omega", "phase"});
     if (!node["type"]) fail(node, field + ".type", "missing (expected 'harmonic')");
     if (node["type"].as<std::string>() != "harmonic") {
-      fail(node["type"], field + ".type", "'" + node["type"].as<std::string>() + "' is not a known signal type (expected 'harmonic')");
+      fail(node["type"], field + ".type",
+           "'" + node["type"].as<std::string>() +
+               "' is not a known signal type (expected 'harmonic')");
     }
     if (!node["amplitude"]) fail(node, field + ".amplitude", "missing");
     Harmonic h;
@@ -110,7 +114,9 @@ class Reader {
     }
     for (std::size_t k = 0; k < terms.size(); ++k) {
       if (terms[k].amplitude.size() != dimension) {
-        fail(node, field, fmt::format("amplitude has {} entries, expected {}", terms[k].amplitude.size(), dimension));
+        fail(node, field,
+             fmt::format("amplitude has {} entries, expected {}", terms[k].amplitude.size(),
+                         dimension));
       }
     }
     return HarmonicSignal(dimension, std::move(terms));
@@ -145,7 +151,8 @@ SystemDescription parseSystemFile(const std::string& text, const std::string& so
     return parseChecked(text, source);
   } catch (const YAML::Exception& e) {
     // A value of the wrong YAML type where a scalar was expected (e.g. a list as a key or name).
-    throw SystemFileError(fmt::format("{}:{}: unexpected value: {}", source, e.mark.line + 1, e.msg));
+    throw SystemFileError(
+        fmt::format("{}:{}: unexpected value: {}", source, e.mark.line + 1, e.msg));
   } catch (const std::invalid_argument& e) {
     throw SystemFileError(fmt::format("{}: {}", source, e.what()));
   }
@@ -158,12 +165,15 @@ SystemDescription parseChecked(const std::string& text, const std::string& sourc
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    throw SystemFileError(fmt::format("{}:{}: malformed YAML/JSON: {}", source, e.mark.line + 1, e.msg));
+    throw SystemFileError(
+        fmt::format("{}:{}: malformed YAML/JSON: {}", source, e.mark.line + 1, e.msg));
   }
   const Reader r(source);
-  if (!root.IsMap()) throw SystemFileError(source + ": expected a mapping of keys at the top level");
-  r.requireKeys(root, "", {"name", "M", "C", "K", "W", "g_r", "forcing", "gap_offset",
-                           "impact_law", "master", "slave", "allow_undamped"});
+  if (!root.IsMap())
+    throw SystemFileError(source + ": expected a mapping of keys at the top level");
+  r.requireKeys(root, "",
+                {"name", "M", "C", "K", "W", "g_r", "forcing", "gap_offset", "impact_law", "master",
+                 "slave", "allow_undamped"});
   SystemDescription s;
   s.name = root["name"] ? root["name"].as<std::string>() : std::string("unnamed");
   s.M = r.matrix(r.required(root, "M"), "M");
@@ -174,7 +184,8 @@ SystemDescription parseChecked(const std::string& text, const std::string& sourc
   const int m = static_cast<int>(s.W.cols());
   s.g_r = root["g_r"] ? r.vector(root["g_r"], "g_r") : Eigen::VectorXd::Zero(m);
   s.forcing = root["forcing"] ? r.signal(root["forcing"], "forcing", f) : HarmonicSignal(f);
-  s.gap_offset = root["gap_offset"] ? r.signal(root["gap_offset"], "gap_offset", m) : HarmonicSignal(m);
+  s.gap_offset =
+      root["gap_offset"] ? r.signal(root["gap_offset"], "gap_offset", m) : HarmonicSignal(m);
   const auto law = r.required(root, "impact_law");
   r.requireKeys(law, "impact_law", {"type", "restitution"});
   if (!law["type"]) r.fail(law, "impact_law.type", "missing (newton or poisson)");
@@ -201,7 +212,9 @@ SystemDescription parseChecked(const std::string& text, const std::string& sourc
 namespace {
 
 // Shortest representation that reads back to the same double.
-std::string formatNumber(double v) { return fmt::format("{}", v); }
+std::string formatNumber(double v) {
+  return fmt::format("{}", v);
+}
 
 std::string formatVector(const Eigen::VectorXd& v) {
   std::string s = "[";
@@ -243,10 +256,12 @@ std::string formatSystemFile(const SystemDescription& d) {
   s += fmt::format("impact_law: {{type: {}, restitution: {}}}\n", laws::toString(d.impact_law.kind),
                    formatVector(d.impact_law.restitution));
   if (d.master) {
-    s += fmt::format("master: {{q0: {}, u0: {}}}\n", formatVector(d.master->q0), formatVector(d.master->u0));
+    s += fmt::format("master: {{q0: {}, u0: {}}}\n", formatVector(d.master->q0),
+                     formatVector(d.master->u0));
   }
   if (d.slave) {
-    s += fmt::format("slave: {{q0: {}, u0: {}}}\n", formatVector(d.slave->q0), formatVector(d.slave->u0));
+    s += fmt::format("slave: {{q0: {}, u0: {}}}\n", formatVector(d.slave->q0),
+                     formatVector(d.slave->u0));
   }
   if (d.allow_undamped) s += "allow_undamped: true\n";
   return s;

@@ -1,10 +1,10 @@
 #include "impactkit/core/validation.hpp"
 
+#include <fmt/format.h>
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <cmath>
-#include <fmt/format.h>
 
 namespace impactkit::core {
 namespace {
@@ -22,7 +22,8 @@ void requireFinite(const std::string& field, const Eigen::Ref<const Eigen::Matri
 void requireShape(const std::string& field, const Eigen::Ref<const Eigen::MatrixXd>& A,
                   Eigen::Index rows, Eigen::Index cols) {
   if (A.rows() != rows || A.cols() != cols) {
-    throw ValidationError(field, fmt::format("is {}x{}, expected {}x{}", A.rows(), A.cols(), rows, cols));
+    throw ValidationError(field,
+                          fmt::format("is {}x{}, expected {}x{}", A.rows(), A.cols(), rows, cols));
   }
 }
 
@@ -30,8 +31,9 @@ void requireSymmetric(const std::string& field, const Eigen::MatrixXd& A, double
   const double scale = A.cwiseAbs().maxCoeff();
   const double asym = (A - A.transpose()).cwiseAbs().maxCoeff();
   if (asym > tol * scale) {
-    throw ValidationError(field, fmt::format("not symmetric (|A - A^T|_max = {:.3g}, relative {:.3g} > {:.1g})",
-                                             asym, asym / scale, tol));
+    throw ValidationError(
+        field, fmt::format("not symmetric (|A - A^T|_max = {:.3g}, relative {:.3g} > {:.1g})", asym,
+                           asym / scale, tol));
   }
 }
 
@@ -43,10 +45,12 @@ bool positiveDefinite(const Eigen::MatrixXd& A) {
 
 void requireState(const std::string& field, const InitialState& s, int f) {
   if (s.q0.size() != f) {
-    throw ValidationError(field + ".q0", fmt::format("has {} entries, expected {}", s.q0.size(), f));
+    throw ValidationError(field + ".q0",
+                          fmt::format("has {} entries, expected {}", s.q0.size(), f));
   }
   if (s.u0.size() != f) {
-    throw ValidationError(field + ".u0", fmt::format("has {} entries, expected {}", s.u0.size(), f));
+    throw ValidationError(field + ".u0",
+                          fmt::format("has {} entries, expected {}", s.u0.size(), f));
   }
   requireFinite(field + ".q0", s.q0);
   requireFinite(field + ".u0", s.u0);
@@ -61,15 +65,19 @@ void validate(const SystemDescription& s, const ValidationOptions& options) {
   requireShape("C", s.C, f, f);
   requireShape("K", s.K, f, f);
   if (s.W.rows() != f) {
-    throw ValidationError("W", fmt::format("has {} rows, expected {} (one per degree of freedom)", s.W.rows(), f));
+    throw ValidationError(
+        "W", fmt::format("has {} rows, expected {} (one per degree of freedom)", s.W.rows(), f));
   }
   const auto m = s.W.cols();
   if (m == 0) throw ValidationError("W", "has no columns (no contacts)");
   if (m > f) {
-    throw ValidationError("W", fmt::format("has {} columns for {} degrees of freedom: cannot have full column rank", m, f));
+    throw ValidationError(
+        "W", fmt::format("has {} columns for {} degrees of freedom: cannot have full column rank",
+                         m, f));
   }
   if (s.g_r.size() != m) {
-    throw ValidationError("g_r", fmt::format("has {} entries, expected {} (one per contact)", s.g_r.size(), m));
+    throw ValidationError(
+        "g_r", fmt::format("has {} entries, expected {} (one per contact)", s.g_r.size(), m));
   }
   requireFinite("M", s.M);
   requireFinite("C", s.C);
@@ -83,25 +91,31 @@ void validate(const SystemDescription& s, const ValidationOptions& options) {
   const Eigen::MatrixXd C_sym = 0.5 * (s.C + s.C.transpose());
   if (!s.allow_undamped) {
     if (!positiveDefinite(C_sym)) {
-      throw ValidationError("C", "symmetric part not positive definite (Theorem 1 needs C > 0; "
-                                 "set allow_undamped: true to permit it)");
+      throw ValidationError("C",
+                            "symmetric part not positive definite (Theorem 1 needs C > 0; "
+                            "set allow_undamped: true to permit it)");
     }
   } else {
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(C_sym, Eigen::EigenvaluesOnly);
-    if (eig.eigenvalues().minCoeff() < -options.symmetry_tolerance * std::max(1.0, C_sym.cwiseAbs().maxCoeff())) {
+    if (eig.eigenvalues().minCoeff() <
+        -options.symmetry_tolerance * std::max(1.0, C_sym.cwiseAbs().maxCoeff())) {
       throw ValidationError("C", "symmetric part has a negative eigenvalue (energy source)");
     }
   }
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(s.W);
   const auto& sv = svd.singularValues();
   if (sv(m - 1) <= options.rank_tolerance * sv(0)) {
-    throw ValidationError("W", fmt::format("columns are linearly dependent (singular values {:.3g} .. {:.3g})", sv(0), sv(m - 1)));
+    throw ValidationError(
+        "W", fmt::format("columns are linearly dependent (singular values {:.3g} .. {:.3g})", sv(0),
+                         sv(m - 1)));
   }
   if (s.forcing.dimension() != f) {
-    throw ValidationError("forcing", fmt::format("has dimension {}, expected {}", s.forcing.dimension(), f));
+    throw ValidationError("forcing",
+                          fmt::format("has dimension {}, expected {}", s.forcing.dimension(), f));
   }
   if (s.gap_offset.dimension() != m) {
-    throw ValidationError("gap_offset", fmt::format("has dimension {}, expected {}", s.gap_offset.dimension(), m));
+    throw ValidationError(
+        "gap_offset", fmt::format("has dimension {}, expected {}", s.gap_offset.dimension(), m));
   }
   try {
     laws::validateImpactLaw(s.impact_law, static_cast<int>(m));
@@ -113,7 +127,8 @@ void validate(const SystemDescription& s, const ValidationOptions& options) {
     const Eigen::VectorXd g = s.W.transpose() * s.master->q0 + s.g_r + s.gap_offset.value(0.0);
     for (Eigen::Index i = 0; i < m; ++i) {
       if (g(i) < -options.initial_gap_tolerance) {
-        throw ValidationError("master.q0", fmt::format("violates contact {}: g = {:.6g} < 0 at t = 0", i, g(i)));
+        throw ValidationError("master.q0",
+                              fmt::format("violates contact {}: g = {:.6g} < 0 at t = 0", i, g(i)));
       }
     }
   }

@@ -7,9 +7,12 @@ namespace impactkit::laws {
 
 std::string toString(ConstraintKind kind) {
   switch (kind) {
-    case ConstraintKind::Kinematic: return "kinematic";
-    case ConstraintKind::SwitchedKinematic: return "switched-kinematic";
-    case ConstraintKind::Geometric: return "geometric";
+    case ConstraintKind::Kinematic:
+      return "kinematic";
+    case ConstraintKind::SwitchedKinematic:
+      return "switched-kinematic";
+    case ConstraintKind::Geometric:
+      return "geometric";
   }
   return "unknown";
 }
@@ -26,7 +29,8 @@ std::vector<bool> chiGeneratedByGap(const Eigen::Ref<const Eigen::VectorXd>& g,
 ContactSet activeContacts(ConstraintKind kind, int contacts, const std::vector<bool>& chi,
                           const Eigen::Ref<const Eigen::VectorXd>& g, double gap_tolerance) {
   switch (kind) {
-    case ConstraintKind::Kinematic: return ContactSet::all(contacts);
+    case ConstraintKind::Kinematic:
+      return ContactSet::all(contacts);
     case ConstraintKind::SwitchedKinematic:
       if (static_cast<int>(chi.size()) != contacts) {
         throw std::invalid_argument("chi has " + std::to_string(chi.size()) + " entries for " +

@@ -8,9 +8,8 @@
 namespace impactkit::proofs_checks {
 
 EnergyIdentityResult checkEnergyIdentity(const Eigen::Ref<const Eigen::MatrixXd>& G,
-                                         const laws::ImpactLaw& law,
-                                         const laws::ContactSet& closed, int samples,
-                                         std::uint64_t seed) {
+                                         const laws::ImpactLaw& law, const laws::ContactSet& closed,
+                                         int samples, std::uint64_t seed) {
   const laws::ConstraintVelocityMap S(G, law, closed);
   const auto m = G.rows();
   std::mt19937_64 rng(seed);
@@ -32,7 +31,8 @@ EnergyIdentityResult checkEnergyIdentity(const Eigen::Ref<const Eigen::MatrixXd>
       const auto dual = laws::dualPoint(gamma, out);
       const double scale = std::max({T_minus, T_plus, 1e-300});
       r.max_relative_residual =
-          std::max(r.max_relative_residual, std::abs(T_plus - T_minus - dual.gamma_bar.dot(dual.Lambda)) / scale);
+          std::max(r.max_relative_residual,
+                   std::abs(T_plus - T_minus - dual.gamma_bar.dot(dual.Lambda)) / scale);
       if (pass == 1) {
         r.max_relative_energy_gain_geometric =
             std::max(r.max_relative_energy_gain_geometric, (T_plus - T_minus) / scale);

@@ -26,13 +26,15 @@ inline CliResult runCli(const std::string& args, const std::string& directory = 
   const auto err_file = std::filesystem::temp_directory_path() /
                         ("impactkit_cli_err_" + std::to_string(::getpid()) + ".txt");
   const std::string cd = directory.empty() ? "" : "cd '" + directory + "' && ";
-  const std::string command = cd + "'" + IMPACTKIT_CLI + "' " + args + " 2>'" + err_file.string() + "'";
+  const std::string command =
+      cd + "'" + IMPACTKIT_CLI + "' " + args + " 2>'" + err_file.string() + "'";
   CliResult r;
   FILE* pipe = ::popen(command.c_str(), "r");
   if (!pipe) return r;
   std::array<char, 4096> buffer{};
   std::size_t n = 0;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    r.out.append(buffer.data(), n);
   const int status = ::pclose(pipe);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   std::ifstream in(err_file);

@@ -47,7 +47,8 @@ BOOST_AUTO_TEST_CASE(orthonormality_stiffness_and_forcing_by_quadrature) {
       const CantileverMode vj(j);
       const double mass = integrate([&](double x) { return vi.value(x) * vj.value(x); });
       BOOST_TEST(mass == (i == j ? 1.0 : 0.0), boost::test_tools::tolerance(1e-10));
-      const double stiff = integrate([&](double x) { return vi.secondDerivative(x) * vj.secondDerivative(x); });
+      const double stiff =
+          integrate([&](double x) { return vi.secondDerivative(x) * vj.secondDerivative(x); });
       const double expected = i == j ? std::pow(vi.b, 4) : 0.0;
       BOOST_TEST(std::abs(stiff - expected) < 1e-8 * std::pow(vi.b, 4));
     }
@@ -68,7 +69,8 @@ BOOST_AUTO_TEST_CASE(beam_example_assembly) {
   BOOST_TEST(beam.contacts() == 1);
   BOOST_TEST(beam.M().isApprox(Eigen::Matrix3d::Identity()));
   BOOST_TEST(beam.C().isApprox(0.085 * Eigen::Matrix3d::Identity()));
-  for (int i = 0; i < 3; ++i) BOOST_TEST(beam.K()(i, i) == std::pow(cantileverEigenvalue(i + 1), 4));
+  for (int i = 0; i < 3; ++i)
+    BOOST_TEST(beam.K()(i, i) == std::pow(cantileverEigenvalue(i + 1), 4));
   // The support sits on a node of mode 3: W_3 = 0 (mode 3 is decoupled from the impact).
   BOOST_TEST(std::abs(beam.W()(2, 0)) < 1e-12);
   // With eq. 49 as printed v_1(x_c) < 0, so W = -v(x_c) has W_1 > 0.

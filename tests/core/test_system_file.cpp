@@ -32,7 +32,8 @@ void expectError(const std::string& text, std::initializer_list<std::string> fra
   } catch (const SystemFileError& e) {
     const std::string msg = e.what();
     BOOST_TEST(msg.find('\n') == std::string::npos, "one line: " << msg);
-    for (const auto& f : fragments) BOOST_TEST(msg.find(f) != std::string::npos, "'" << f << "' in: " << msg);
+    for (const auto& f : fragments)
+      BOOST_TEST(msg.find(f) != std::string::npos, "'" << f << "' in: " << msg);
   }
 }
 
@@ -71,7 +72,8 @@ BOOST_AUTO_TEST_CASE(json_is_valid_yaml) {
 }
 
 BOOST_AUTO_TEST_CASE(shipped_example_files_load_and_match_builtins) {
-  const std::filesystem::path dir = std::filesystem::path(IMPACTKIT_SOURCE_DIR) / "docs" / "examples";
+  const std::filesystem::path dir =
+      std::filesystem::path(IMPACTKIT_SOURCE_DIR) / "docs" / "examples";
   const auto dm = loadSystemFile(dir / "double-mass.yaml");
   BOOST_TEST(dm.K().isApprox(doubleMassExample().K));
   const auto beam = loadSystemFile(dir / "beam.yaml");
@@ -87,18 +89,25 @@ BOOST_AUTO_TEST_CASE(schema_errors_name_line_and_field) {
   expectError("- 1\n- 2\n", {"mapping"});
   expectError(kDoubleMassYaml + "mass: 3\n", {"sys.yaml:11:", "mass", "unknown key"});
   expectError(replaced(kDoubleMassYaml, "K: [[2, -1], [-1, 1]]\n", ""), {"K", "missing"});
-  expectError(replaced(kDoubleMassYaml, "impact_law: {type: poisson, restitution: [0.8, 0.8]}\n", ""),
-              {"impact_law", "missing"});
-  expectError(replaced(kDoubleMassYaml, "[-1, 1]]", "[-1, x]]"), {"sys.yaml:4:", "K[1][1]", "'x' is not a number"});
+  expectError(
+      replaced(kDoubleMassYaml, "impact_law: {type: poisson, restitution: [0.8, 0.8]}\n", ""),
+      {"impact_law", "missing"});
+  expectError(replaced(kDoubleMassYaml, "[-1, 1]]", "[-1, x]]"),
+              {"sys.yaml:4:", "K[1][1]", "'x' is not a number"});
   expectError(replaced(kDoubleMassYaml, "[-1, 1]]", "[-1, .nan]]"), {"K[1][1]", "not finite"});
-  expectError(replaced(kDoubleMassYaml, "[[2, 0], [0, 2]]", "[[2, 0], [0]]"), {"M[1]", "row has 1 entries"});
-  expectError(replaced(kDoubleMassYaml, "type: poisson", "type: hertz"), {"impact_law.type", "hertz"});
-  expectError(replaced(kDoubleMassYaml, "type: harmonic", "type: square"), {"forcing.type", "square"});
+  expectError(replaced(kDoubleMassYaml, "[[2, 0], [0, 2]]", "[[2, 0], [0]]"),
+              {"M[1]", "row has 1 entries"});
+  expectError(replaced(kDoubleMassYaml, "type: poisson", "type: hertz"),
+              {"impact_law.type", "hertz"});
+  expectError(replaced(kDoubleMassYaml, "type: harmonic", "type: square"),
+              {"forcing.type", "square"});
   expectError(replaced(kDoubleMassYaml, "amplitude: [0, 5]", "amplitude: [0, 5, 1]"),
               {"forcing", "3 entries, expected 2"});
-  expectError(replaced(kDoubleMassYaml, "u0: [1, 1]}", "u0: [1, 1], p0: [0]}"), {"master.p0", "unknown key"});
-  expectError(replaced(kDoubleMassYaml, "master: {q0: [1.6, 1.8], u0: [1, 1]}", "master: {q0: [1.6, 1.8]}"),
-              {"master.u0", "missing"});
+  expectError(replaced(kDoubleMassYaml, "u0: [1, 1]}", "u0: [1, 1], p0: [0]}"),
+              {"master.p0", "unknown key"});
+  expectError(
+      replaced(kDoubleMassYaml, "master: {q0: [1.6, 1.8], u0: [1, 1]}", "master: {q0: [1.6, 1.8]}"),
+      {"master.u0", "missing"});
 }
 
 BOOST_AUTO_TEST_CASE(validation_errors_carry_the_file_name) {
@@ -113,7 +122,8 @@ BOOST_AUTO_TEST_CASE(validation_errors_carry_the_file_name) {
     (void)loadSystemFile(path);
     BOOST_ERROR("expected an error");
   } catch (const SystemFileError& e) {
-    BOOST_TEST(std::string(e.what()).find(path.string() + ": K: not positive definite") != std::string::npos,
+    BOOST_TEST(std::string(e.what()).find(path.string() + ": K: not positive definite") !=
+                   std::string::npos,
                e.what());
   }
   BOOST_CHECK_THROW((void)readSystemFile(dir / "missing.yaml"), SystemFileError);

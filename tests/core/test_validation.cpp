@@ -43,8 +43,10 @@ BOOST_AUTO_TEST_CASE(delassus_matrix_of_double_mass) {
   const Eigen::Vector2d q(1.6, 1.8);
   BOOST_TEST(std::abs(s.gap(q, 0.0)(0)) < 1e-15);
   BOOST_TEST(std::abs(s.gap(q, 0.0)(1) - 0.3) < 1e-15);
-  // V of eq. 47 for an error (dq, du) by hand: 1/2 (2*1 + 2*0) + 1/2 dq^T K dq with K = [[2,-1],[-1,1]].
-  BOOST_TEST(std::abs(s.incrementalEnergy(Eigen::Vector2d(1, 0), Eigen::Vector2d(1, 0)) - (1.0 + 1.0)) < 1e-15);
+  // V of eq. 47 for an error (dq, du) by hand: 1/2 (2*1 + 2*0) + 1/2 dq^T K dq with K =
+  // [[2,-1],[-1,1]].
+  BOOST_TEST(std::abs(s.incrementalEnergy(Eigen::Vector2d(1, 0), Eigen::Vector2d(1, 0)) -
+                      (1.0 + 1.0)) < 1e-15);
 }
 
 BOOST_AUTO_TEST_CASE(coupled_delassus_by_solve_matches_closed_form) {
@@ -78,7 +80,8 @@ BOOST_AUTO_TEST_CASE(every_validation_error_names_its_field) {
   expectInvalid([](auto& d) { d.C << 0.02, 0.0, 0.0, -0.01; }, "C", "not positive definite");
   expectInvalid([](auto& d) { d.W << 1.0, 2.0, 1.0, 2.0; }, "W", "linearly dependent");
   expectInvalid([](auto& d) { d.impact_law.restitution(1) = 1.2; }, "impact_law", "outside [0, 1]");
-  expectInvalid([](auto& d) { d.impact_law.restitution(0) = -0.1; }, "impact_law", "outside [0, 1]");
+  expectInvalid([](auto& d) { d.impact_law.restitution(0) = -0.1; }, "impact_law",
+                "outside [0, 1]");
   expectInvalid([](auto& d) { d.impact_law.restitution = Eigen::VectorXd::Constant(3, 0.5); },
                 "impact_law", "3 coefficients");
   expectInvalid([](auto& d) { d.forcing = HarmonicSignal(3); }, "forcing", "dimension 3");

@@ -14,7 +14,7 @@ BOOST_AUTO_TEST_CASE(energy_identity_and_dissipativity_hold_for_both_laws) {
     const laws::ImpactLaw law{kind, Eigen::Vector3d(0.7, 0.7, 0.7)};
     const auto r = proofs_checks::checkEnergyIdentity(G, law, laws::ContactSet{0, 1, 2}, 500, 7);
     BOOST_TEST(r.samples == 500);
-    BOOST_TEST(r.max_relative_residual < 1e-12);            // eq. 15 to round-off
+    BOOST_TEST(r.max_relative_residual < 1e-12);                // eq. 15 to round-off
     BOOST_TEST(r.max_relative_energy_gain_geometric <= 1e-12);  // Remark 2
   }
 }

@@ -11,8 +11,9 @@
 int main() {
   const impactkit::core::LinearLagrangianSystem system(impactkit::core::doubleMassExample());
   const Eigen::Vector2d gamma_minus(-1.0, 0.5);
-  const auto out = impactkit::laws::applyImpactLaw(system.impactLaw(), system.delassus(), gamma_minus,
-                                                   impactkit::laws::ContactSet{0});
-  std::cout << "impactkit " << impactkit::kVersion << " gamma+ = " << out.gamma_plus.transpose() << "\n";
+  const auto out = impactkit::laws::applyImpactLaw(system.impactLaw(), system.delassus(),
+                                                   gamma_minus, impactkit::laws::ContactSet{0});
+  std::cout << "impactkit " << impactkit::kVersion << " gamma+ = " << out.gamma_plus.transpose()
+            << "\n";
   return std::abs(out.gamma_plus(0) - 0.8) < 1e-12 ? 0 : 1;
 }

@@ -12,9 +12,9 @@ namespace impactkit::core {
 /// Example 1 (eq. 46, Figure 2): two masses on spring-dampers, the upper one forced, each with a
 /// stop; generalized Poisson law, the paper's parameters and initial conditions.
 struct DoubleMassParameters {
-  double m1 = 2.0, m2 = 2.0;    // kg
-  double k1 = 1.0, k2 = 1.0;    // N/m
-  double c1 = 0.02, c2 = 0.02;  // Ns/m
+  double m1 = 2.0, m2 = 2.0;        // kg
+  double k1 = 1.0, k2 = 1.0;        // N/m
+  double c1 = 0.02, c2 = 0.02;      // Ns/m
   double g_r1 = -1.6, g_r2 = -1.5;  // m
   double f0 = 5.0;                  // N, on mass 2
   double omega = 3.0;               // rad/s

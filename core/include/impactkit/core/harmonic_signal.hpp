@@ -35,7 +35,8 @@ class HarmonicSignal {
   [[nodiscard]] Eigen::VectorXd value(double t) const;
   [[nodiscard]] Eigen::VectorXd derivative(double t) const;
 
-  /// An upper bound of sup_t |value(t)|_2: sum_k |a_k|_2 (Assumption A2's f_max; exact for one term).
+  /// An upper bound of sup_t |value(t)|_2: sum_k |a_k|_2 (Assumption A2's f_max; exact for one
+  /// term).
   [[nodiscard]] double bound() const;
   /// The largest omega_k (0 for the empty sum).
   [[nodiscard]] double maxFrequency() const;

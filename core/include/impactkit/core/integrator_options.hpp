@@ -20,8 +20,20 @@ enum class IntegrationMethod { Adams, Bdf };
 /// "adams" | "bdf"; throws std::invalid_argument naming the value otherwise.
 [[nodiscard]] IntegrationMethod integrationMethodFromString(const std::string& name);
 
-/// The smooth-phase integrator (SUNDIALS CVODE, dense direct linear solver).
+/// Which integrator runs the smooth phases between events. Cvode: SUNDIALS CVODE (variable
+/// order, variable step, rtol/atol below). Exact: the closed-form flow of each mode
+/// (ExactIntegrator: matrix exponential of the augmented linear system, roots bracketed on the
+/// sampled root functions and bisected to round-off); rtol, atol, method and
+/// max_internal_steps do not apply to it, max_step bounds its sampling step.
+enum class IntegratorKind { Cvode, Exact };
+
+[[nodiscard]] std::string toString(IntegratorKind kind);
+/// "cvode" | "exact"; throws std::invalid_argument naming the value otherwise.
+[[nodiscard]] IntegratorKind integratorKindFromString(const std::string& name);
+
+/// The smooth-phase integrator (SUNDIALS CVODE, dense direct linear solver, or the exact flow).
 struct IntegratorOptions {
+  IntegratorKind kind = IntegratorKind::Cvode;
   IntegrationMethod method = IntegrationMethod::Adams;
   /// CVODE relative tolerance on every state component.
   double rtol = 1e-10;

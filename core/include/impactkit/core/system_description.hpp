@@ -22,11 +22,11 @@ struct InitialState {
 /// (eq. 4 with the rheonomic offset r(t); r = 0 gives the paper's autonomous constraints).
 struct SystemDescription {
   std::string name;
-  Eigen::MatrixXd M;    ///< mass, f x f, symmetric positive definite
-  Eigen::MatrixXd C;    ///< damping, f x f, symmetric part positive definite (Theorem 1 needs C > 0)
-  Eigen::MatrixXd K;    ///< stiffness, f x f, symmetric positive definite
-  Eigen::MatrixXd W;    ///< generalized force directions, f x m, full column rank
-  Eigen::VectorXd g_r;  ///< constant gap offset, m
+  Eigen::MatrixXd M;  ///< mass, f x f, symmetric positive definite
+  Eigen::MatrixXd C;  ///< damping, f x f, symmetric part positive definite (Theorem 1 needs C > 0)
+  Eigen::MatrixXd K;  ///< stiffness, f x f, symmetric positive definite
+  Eigen::MatrixXd W;  ///< generalized force directions, f x m, full column rank
+  Eigen::VectorXd g_r;        ///< constant gap offset, m
   HarmonicSignal forcing;     ///< f(t), dimension f
   HarmonicSignal gap_offset;  ///< r(t), dimension m
   laws::ImpactLaw impact_law;

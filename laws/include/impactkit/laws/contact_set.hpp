@@ -28,7 +28,8 @@ class ContactSet {
   [[nodiscard]] int operator[](int k) const { return indices_[static_cast<std::size_t>(k)]; }
   [[nodiscard]] auto begin() const { return indices_.begin(); }
   [[nodiscard]] auto end() const { return indices_.end(); }
-  /// Largest index + 1 (0 for the empty set): the set fits a system with at least this many contacts.
+  /// Largest index + 1 (0 for the empty set): the set fits a system with at least this many
+  /// contacts.
   [[nodiscard]] int requiredContacts() const { return empty() ? 0 : indices_.back() + 1; }
   /// "{0,1}".
   [[nodiscard]] std::string toString() const;

@@ -45,9 +45,9 @@ struct ImpactOutcome {
   Eigen::VectorXd Lambda;      ///< total impulse (zero on open contacts), eq. 3
   Eigen::VectorXd gamma_plus;  ///< post-impact constraint velocities
   // Poisson only (empty for Newton):
-  Eigen::VectorXd Lambda_C;    ///< compression impulse, eq. 13
-  Eigen::VectorXd Lambda_E;    ///< expansion impulse, eq. 14
-  Eigen::VectorXd gamma_C;     ///< constraint velocities after compression, eq. 13
+  Eigen::VectorXd Lambda_C;               ///< compression impulse, eq. 13
+  Eigen::VectorXd Lambda_E;               ///< expansion impulse, eq. 14
+  Eigen::VectorXd gamma_C;                ///< constraint velocities after compression, eq. 13
   double complementarity_residual = 0.0;  ///< largest relative LCP residual of the solves
 };
 

@@ -34,7 +34,8 @@ class ConstraintVelocityMap {
   /// gamma+ = S(gamma-).
   void apply(const Eigen::Ref<const Eigen::VectorXd>& gamma_minus, ImpactOutcome& out,
              ImpactWorkspace& ws) const;
-  [[nodiscard]] Eigen::VectorXd operator()(const Eigen::Ref<const Eigen::VectorXd>& gamma_minus) const;
+  [[nodiscard]] Eigen::VectorXd operator()(
+      const Eigen::Ref<const Eigen::VectorXd>& gamma_minus) const;
 
   /// |x|_{G^-1} = sqrt(x^T G^-1 x).
   [[nodiscard]] double normGInverse(const Eigen::Ref<const Eigen::VectorXd>& x) const;

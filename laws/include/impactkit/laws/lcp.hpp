@@ -41,10 +41,10 @@ struct LcpOptions {
 
 /// Solution of one LCP.
 struct LcpSolution {
-  Eigen::VectorXd z;       ///< the complementary variable (impulses in the impact laws)
-  Eigen::VectorXd w;       ///< w = A z + q (velocities in the impact laws)
-  double residual = 0.0;   ///< |min(z, w)|_inf / scale: zero for an exact solution
-  int candidates = 0;      ///< active sets tried (enumeration) or pivots + 1 (pivoting)
+  Eigen::VectorXd z;      ///< the complementary variable (impulses in the impact laws)
+  Eigen::VectorXd w;      ///< w = A z + q (velocities in the impact laws)
+  double residual = 0.0;  ///< |min(z, w)|_inf / scale: zero for an exact solution
+  int candidates = 0;     ///< active sets tried (enumeration) or pivots + 1 (pivoting)
   LcpMethod method = LcpMethod::Automatic;  ///< the method actually used
 };
 
@@ -57,8 +57,9 @@ class LcpError : public std::runtime_error {
 
 /// Solves 0 <= z ⊥ A z + q >= 0 into `out`, reusing its storage (no allocation when the sizes
 /// match the previous call and m <= 8). Throws LcpError on failure, never returns a wrong answer.
-void solveLcp(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& q,
-              LcpSolution& out, const LcpOptions& options = {});
+void solveLcp(const Eigen::Ref<const Eigen::MatrixXd>& A,
+              const Eigen::Ref<const Eigen::VectorXd>& q, LcpSolution& out,
+              const LcpOptions& options = {});
 
 /// Convenience overload returning a fresh solution.
 [[nodiscard]] LcpSolution solveLcp(const Eigen::Ref<const Eigen::MatrixXd>& A,

@@ -1,0 +1,177 @@
+#define BOOST_TEST_MODULE core.exact_integrator
+#include <boost/test/unit_test.hpp>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "impactkit/core/exact_integrator.hpp"
+#include "impactkit/core/examples.hpp"
+#include "impactkit/core/master_simulation.hpp"
+#include "impactkit/core/slave_simulation.hpp"
+
+using namespace impactkit;
+
+namespace {
+
+std::vector<double> impactTimes(const core::EventLog& log, double before) {
+  std::vector<double> t;
+  for (const auto& e : log.events()) {
+    if (e.kind == core::EventKind::Impact && e.t < before) t.push_back(e.t);
+  }
+  return t;
+}
+
+core::SimulationOptions exactOptions() {
+  core::SimulationOptions o;
+  o.integrator.kind = core::IntegratorKind::Exact;
+  return o;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(single_mass_on_a_stop_matches_the_closed_form) {
+  // x'' + x = 0, stop at g = x + 1 >= 0, Newton e = 0.8, x(0) = 0, u(0) = -2: x = -2 sin t hits
+  // x = -1 at t1 = pi/6 with gamma- = -sqrt(3). A flight from x = -1 with u+ = a > 0 is
+  // x = -cos s + a sin s, back at -1 after s = 2 pi - 2 atan(a) with speed a (energy): the
+  // impact speeds are e^k sqrt(3), the flight times 2 pi - 2 atan(e^k sqrt(3)).
+  core::SystemDescription s;
+  s.name = "one-dof";
+  s.M = Eigen::MatrixXd::Identity(1, 1);
+  s.C = Eigen::MatrixXd::Zero(1, 1);
+  s.K = Eigen::MatrixXd::Identity(1, 1);
+  s.W = Eigen::MatrixXd::Identity(1, 1);
+  s.g_r = Eigen::VectorXd::Constant(1, 1.0);
+  s.forcing = core::HarmonicSignal(1);
+  s.gap_offset = core::HarmonicSignal(1);
+  const double e = 0.8;
+  s.impact_law = {laws::ImpactLawKind::Newton, Eigen::VectorXd::Constant(1, e)};
+  s.allow_undamped = true;
+  const core::LinearLagrangianSystem sys(s);
+  const core::InitialState x0{Eigen::VectorXd::Zero(1), Eigen::VectorXd::Constant(1, -2.0)};
+  const auto r = core::simulateMaster(sys, x0, 40.0, exactOptions());
+  const auto t = impactTimes(r.log, 40.0);
+  BOOST_TEST_REQUIRE(t.size() >= 6u);
+  double t_ref = std::numbers::pi / 6.0;
+  double speed = std::sqrt(3.0);
+  for (std::size_t k = 0; k < 6; ++k) {
+    BOOST_TEST(std::abs(t[k] - t_ref) < 1e-12, "impact " << k << ": " << t[k] << " vs " << t_ref);
+    speed *= e;
+    t_ref += 2.0 * std::numbers::pi - 2.0 * std::atan(speed);
+  }
+}
+
+BOOST_AUTO_TEST_CASE(double_mass_impact_times_agree_with_tight_cvode) {
+  // The double-mass master is chaotic: differences grow by about 10x per few impacts, so the
+  // comparison with CVODE at its tightest useful tolerance is done on the first impacts, and the
+  // exact integrator is compared with itself at a 10x smaller sampling step (a different
+  // sequence of matrix exponentials, Taylor expansions and root brackets) on all 25 impacts
+  // before t = 18 s.
+  const core::LinearLagrangianSystem sys(core::doubleMassExample());
+  const auto& d = sys.description();
+  core::SimulationOptions cv;
+  cv.integrator.rtol = 1e-13;
+  cv.integrator.atol = 1e-16;
+  const auto t_cvode = impactTimes(core::simulateMaster(sys, *d.master, 18.0, cv).log, 18.0);
+  const auto t_exact =
+      impactTimes(core::simulateMaster(sys, *d.master, 18.0, exactOptions()).log, 18.0);
+  core::SimulationOptions fine = exactOptions();
+  fine.integrator.max_step = 0.01;
+  const auto t_fine = impactTimes(core::simulateMaster(sys, *d.master, 18.0, fine).log, 18.0);
+  BOOST_TEST_REQUIRE(t_exact.size() == 25u);
+  BOOST_TEST_REQUIRE(t_cvode.size() == t_exact.size());
+  BOOST_TEST_REQUIRE(t_fine.size() == t_exact.size());
+  // Before the slow impacts that approach the accumulation near t = 18 s (impacts 18-25 have
+  // |gamma-| ~ 1e-2, so a gap difference shows up 100x larger in time), both exact runs agree to
+  // 1e-10; after it the chaos has amplified their ~1e-13 round-off differences at the first
+  // impact to about 2e-9 (measured), so 1e-8 there.
+  auto worst = [](const std::vector<double>& a, const std::vector<double>& b, std::size_t n) {
+    double w = 0.0;
+    for (std::size_t k = 0; k < n; ++k) w = std::max(w, std::abs(a[k] - b[k]));
+    return w;
+  };
+  const double cvode10 = worst(t_cvode, t_exact, 10);
+  const double fine17 = worst(t_fine, t_exact, 17);
+  const double fine25 = worst(t_fine, t_exact, 25);
+  BOOST_TEST_MESSAGE("vs CVODE 1e-13, first 10 impacts: " << cvode10 << "; vs h/10, first 17: "
+                                                          << fine17 << ", all 25: " << fine25);
+  BOOST_TEST(cvode10 < 1e-9);  // CVODE's own error dominates (measured 2.6e-10)
+  BOOST_TEST(fine17 < 1e-10);
+  BOOST_TEST(fine25 < 1e-8);
+}
+
+BOOST_AUTO_TEST_CASE(double_mass_observer_V_never_increases) {
+  const core::LinearLagrangianSystem sys(core::doubleMassExample());
+  const auto& d = sys.description();
+  double V0 = -1.0, V_prev = 0.0, V_end = 0.0, max_increase = 0.0;
+  core::RunHooks hooks;
+  hooks.on_sample = [&](const core::Sample& s) {
+    const double V = sys.incrementalEnergy(s.e, s.v);
+    if (V0 < 0.0) V0 = V_prev = V;
+    max_increase = std::max(max_increase, V - V_prev);
+    V_prev = V_end = V;
+  };
+  const auto r = core::simulateObserver(sys, *d.master, *d.slave, 200.0, exactOptions(), {}, hooks);
+  BOOST_TEST_MESSAGE("exact observer: V0 " << V0 << ", V(200) " << V_end << ", max increase "
+                                           << max_increase << ", events " << r.log.size());
+  BOOST_TEST(r.log.size() > 50u);
+  BOOST_TEST(max_increase <= 1e-12 * V0);
+  BOOST_TEST(V_end < 1e-6 * V0);
+}
+
+BOOST_AUTO_TEST_CASE(double_mass_observer_V_agrees_with_cvode_up_to_t_10) {
+  // Both integrators on the same grid (dt_output = 0.01): V(t) of the observer for t <= 10, the
+  // horizon over which the chaotic master is still reproducible.
+  const core::LinearLagrangianSystem sys(core::doubleMassExample());
+  const auto& d = sys.description();
+  auto trace = [&](const core::SimulationOptions& o) {
+    std::vector<double> V;
+    core::RunHooks hooks;
+    hooks.on_sample = [&](const core::Sample& s) {
+      if (s.kind == core::SampleKind::Grid) V.push_back(sys.incrementalEnergy(s.e, s.v));
+    };
+    (void)core::simulateObserver(sys, *d.master, *d.slave, 10.0, o, {}, hooks);
+    return V;
+  };
+  core::SimulationOptions cv;
+  cv.integrator.rtol = 1e-12;
+  cv.integrator.atol = 1e-14;
+  const auto V_cvode = trace(cv);
+  const auto V_exact = trace(exactOptions());
+  BOOST_TEST_REQUIRE(V_cvode.size() == V_exact.size());
+  double worst = 0.0;
+  for (std::size_t k = 0; k < V_exact.size(); ++k)
+    worst = std::max(worst, std::abs(V_cvode[k] - V_exact[k]));
+  BOOST_TEST_MESSAGE("observer V(t <= 10), exact vs CVODE 1e-12: " << worst << " (V0 "
+                                                                   << V_exact.front() << ")");
+  BOOST_TEST(worst < 1e-8 * V_exact.front());
+}
+
+BOOST_AUTO_TEST_CASE(a_dip_between_two_samples_is_found) {
+  // z = (c, s, 1) with c = cos t, s = sin t; r = 1 - eps - cos t is positive at both samples
+  // t = -0.3 and t = 0.3 (sampling step 0.6) and negative for |t| < acos(1 - eps).
+  const double eps = 1e-3;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(3, 3);
+  A(0, 1) = -1.0;
+  A(1, 0) = 1.0;
+  const core::LinearMode mode = core::LinearMode::make(A, 0.6);
+  BOOST_TEST(mode.sample_step == 0.6);
+  Eigen::MatrixXd R(1, 3);
+  R << -1.0, 0.0, 1.0 - eps;
+  core::ExactIntegrator integ(2, 1);
+  integ.setPhase(mode, R);
+  const double t0 = -0.3;
+  integ.reinit(t0, Eigen::Vector3d(std::cos(t0), std::sin(t0), 1.0));
+  integ.setRootDirections({-1});
+  double t = 0.0;
+  Eigen::VectorXd y(2);
+  const auto status = integ.advance(1.0, t, y);
+  BOOST_TEST_REQUIRE((status == core::ExactIntegrator::Status::Root));
+  BOOST_TEST(integ.rootsFound()[0] == -1);
+  BOOST_TEST(std::abs(t + std::acos(1.0 - eps)) < 1e-14);
+  BOOST_TEST(std::abs(y(0) - std::cos(t)) < 1e-15);
+  // Only decreasing crossings were asked for: the way back up is not a root.
+  BOOST_TEST((integ.advance(1.0, t, y) == core::ExactIntegrator::Status::ReachedOutput));
+  BOOST_TEST(std::abs(y(0) - std::cos(1.0)) < 1e-14);
+}
