@@ -77,22 +77,6 @@ void applyParameter(core::SystemDescription& d, const ParameterRange& p, double 
   }
 }
 
-// chi that breaks Assumption A1: contact i is closed for ever from t_from on.
-core::EventLog holdClosed(const core::EventLog& log, int contact, double t_from) {
-  core::EventLog out(log.contacts());
-  bool inserted = log.closedAfter(contact, t_from);
-  for (const auto& e : log.events()) {
-    if (!inserted && e.t > t_from) {
-      out.append({t_from, contact, core::EventKind::Close, NAN, NAN});
-      inserted = true;
-    }
-    if (e.contact == contact && e.t > t_from) continue;
-    out.append(e);
-  }
-  if (!inserted) out.append({t_from, contact, core::EventKind::Close, NAN, NAN});
-  return out;
-}
-
 // V along one slave run against a reference on the grid, and what a trial reports of it.
 class EnergyTrack {
  public:
@@ -310,7 +294,7 @@ class Study {
         };
         auto result = core::simulateMaster(*run->system, *d.master, o_.t_end, o_.simulation, hooks);
         run->log = o_.control == NegativeControl::HoldClosed
-                       ? holdClosed(result.log, o_.hold_contact, o_.hold_from)
+                       ? core::heldClosedFrom(result.log, o_.hold_contact, o_.hold_from)
                        : std::move(result.log);
       } catch (const std::exception& e) {
         run->error = std::string("master: ") + e.what();

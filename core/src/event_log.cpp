@@ -228,4 +228,22 @@ EventLog EventLog::readCsvFile(const std::filesystem::path& path, int contacts) 
   return readCsv(is, contacts, path.string());
 }
 
+EventLog heldClosedFrom(const EventLog& log, int contact, double t_from) {
+  if (contact < 0 || contact >= log.contacts()) {
+    throw EventLogError("held-closed contact " + std::to_string(contact) + " does not exist");
+  }
+  EventLog out(log.contacts());
+  bool inserted = log.closedAfter(contact, t_from);
+  for (const auto& e : log.events()) {
+    if (!inserted && e.t > t_from) {
+      out.append({t_from, contact, EventKind::Close, NAN, NAN});
+      inserted = true;
+    }
+    if (e.contact == contact && e.t > t_from) continue;
+    out.append(e);
+  }
+  if (!inserted) out.append({t_from, contact, EventKind::Close, NAN, NAN});
+  return out;
+}
+
 }  // namespace impactkit::core

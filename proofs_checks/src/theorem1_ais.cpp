@@ -142,17 +142,7 @@ CheckResult checkTheorem1(const core::LinearLagrangianSystem& s, const Theorem1O
   // The contrast: contact 0 held closed from t_hold on breaks A1.
   const double t_hold = o.hold_fraction * o.t_end;
   const auto base = randomSwitchingSignal(s.contacts(), o.t_end, o.seed * 7919 + 1000003ULL);
-  core::EventLog held(s.contacts());
-  bool inserted = base.closedAfter(0, t_hold);
-  for (const auto& e : base.events()) {
-    if (!inserted && e.t > t_hold) {
-      held.append({t_hold, 0, core::EventKind::Close, NAN, NAN});
-      inserted = true;
-    }
-    if (e.contact == 0 && e.t > t_hold) continue;
-    held.append(e);
-  }
-  if (!inserted) held.append({t_hold, 0, core::EventKind::Close, NAN, NAN});
+  const core::EventLog held = core::heldClosedFrom(base, 0, t_hold);
   const auto stalled = runPair(s, held, rng, o);
   const double stall_ratio = stalled.V.back() / stalled.V.front();
   // A stall: V stops decreasing (V(t_end) / V(t_end / 2) near 1) while the velocity error dies

@@ -72,3 +72,26 @@ BOOST_AUTO_TEST_CASE(malformed_logs_are_rejected_with_the_line) {
              std::string::npos);
   BOOST_TEST(errorOf("").find("empty event log") != std::string::npos);
 }
+
+BOOST_AUTO_TEST_CASE(held_closed_from_breaks_a1_by_hand) {
+  using impactkit::core::EventKind;
+  impactkit::core::EventLog log(2);
+  log.append({1.0, 0, EventKind::Close, NAN, NAN});
+  log.append({2.0, 0, EventKind::Open, NAN, NAN});
+  log.append({2.5, 1, EventKind::Impact, -1.0, 0.5});
+  log.append({3.0, 0, EventKind::Close, NAN, NAN});
+  log.append({4.0, 0, EventKind::Open, NAN, NAN});
+  const auto held = impactkit::core::heldClosedFrom(log, 0, 2.2);
+  // Kept: close 1, open 2; added: close 2.2; kept: contact 1's impact; dropped: 3 and 4.
+  BOOST_REQUIRE(held.size() == 4u);
+  BOOST_TEST(held.events()[2].t == 2.2);
+  BOOST_TEST((held.events()[2].kind == EventKind::Close));
+  BOOST_TEST(held.events()[3].contact == 1);
+  BOOST_TEST(!held.chi(0, 2.1));
+  BOOST_TEST(held.chi(0, 100.0));
+  // Already closed at t_from: no new Close, and the later Open is gone.
+  const auto held2 = impactkit::core::heldClosedFrom(log, 0, 3.5);
+  BOOST_TEST(held2.size() == 4u);
+  BOOST_TEST(held2.chi(0, 100.0));
+  BOOST_CHECK_THROW((void)impactkit::core::heldClosedFrom(log, 2, 1.0), impactkit::core::EventLogError);
+}

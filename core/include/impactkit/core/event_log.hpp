@@ -79,4 +79,9 @@ class EventLog {
   std::vector<bool> closed_;  // per contact: closed after the last appended event
 };
 
+/// The log with `contact` held closed for ever from t_from on (a Close at t_from unless it is
+/// already closed there, and none of its later events): a chi that breaks Assumption A1 (the
+/// negative control of Theorem 1, eq. 40).
+[[nodiscard]] EventLog heldClosedFrom(const EventLog& log, int contact, double t_from);
+
 }  // namespace impactkit::core
