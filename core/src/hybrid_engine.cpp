@@ -101,6 +101,10 @@ HybridEngine::HybridEngine(const LinearLagrangianSystem& system, const Simulatio
                                 " contacts, the system has " + std::to_string(m_));
   }
 
+  if (opt_.integrator.kind == IntegratorKind::TimeStep) {
+    // The time stepper is a different algorithm, not a smooth-phase integrator of this engine.
+    throw std::invalid_argument("integrator: 'timestep' is not an event-driven integrator");
+  }
   if (opt_.integrator.kind == IntegratorKind::Exact) {
     tail_flow_.emplace(sys_, laws::ContactSet{});
     auto exact = std::make_unique<ExactSmoothIntegrator>(

@@ -16,13 +16,30 @@ IntegrationMethod integrationMethodFromString(const std::string& name) {
 }
 
 std::string toString(IntegratorKind kind) {
-  return kind == IntegratorKind::Cvode ? "cvode" : "exact";
+  switch (kind) {
+    case IntegratorKind::Cvode: return "cvode";
+    case IntegratorKind::Exact: return "exact";
+    case IntegratorKind::TimeStep: return "timestep";
+  }
+  return "unknown";
 }
 
 IntegratorKind integratorKindFromString(const std::string& name) {
   if (name == "cvode") return IntegratorKind::Cvode;
   if (name == "exact") return IntegratorKind::Exact;
-  throw std::invalid_argument("unknown integrator '" + name + "' (known: cvode, exact)");
+  if (name == "timestep") return IntegratorKind::TimeStep;
+  throw std::invalid_argument("unknown integrator '" + name + "' (known: cvode, exact, timestep)");
+}
+
+std::string toString(TimeSteppingScheme scheme) {
+  return scheme == TimeSteppingScheme::VPreserving ? "v-preserving" : "moreau-jean";
+}
+
+TimeSteppingScheme timeSteppingSchemeFromString(const std::string& name) {
+  if (name == "v-preserving") return TimeSteppingScheme::VPreserving;
+  if (name == "moreau-jean") return TimeSteppingScheme::MoreauJean;
+  throw std::invalid_argument("unknown time-stepping scheme '" + name +
+                              "' (known: v-preserving, moreau-jean)");
 }
 
 namespace {
@@ -38,6 +55,11 @@ void validateSimulationOptions(const SimulationOptions& o) {
   requirePositive(o.integrator.atol, "atol");
   if (!std::isfinite(o.integrator.max_step) || o.integrator.max_step < 0.0) {
     throw std::invalid_argument("max_step: must be finite and >= 0 (0 = automatic)");
+  }
+  requirePositive(o.integrator.time_stepping.step, "time_stepping.step");
+  if (!std::isfinite(o.integrator.time_stepping.theta) || o.integrator.time_stepping.theta < 0.0 ||
+      o.integrator.time_stepping.theta > 1.0) {
+    throw std::invalid_argument("time_stepping.theta: must be in [0, 1]");
   }
   if (o.integrator.max_internal_steps < 1) {
     throw std::invalid_argument("max_internal_steps: must be >= 1");

@@ -25,11 +25,37 @@ enum class IntegrationMethod { Adams, Bdf };
 /// (ExactIntegrator: matrix exponential of the augmented linear system, roots bracketed on the
 /// sampled root functions and bisected to round-off); rtol, atol, method and
 /// max_internal_steps do not apply to it, max_step bounds its sampling step.
-enum class IntegratorKind { Cvode, Exact };
+/// TimeStep: a fixed-step time-stepping scheme (TimeSteppingOptions below) in place of the
+/// event-driven engine: impacts are applied at step midpoints on the predicted closed set, so
+/// accumulation points are passed in finitely many steps; rtol, atol, method, max_step and the
+/// root-finding tolerances do not apply to it.
+enum class IntegratorKind { Cvode, Exact, TimeStep };
 
 [[nodiscard]] std::string toString(IntegratorKind kind);
-/// "cvode" | "exact"; throws std::invalid_argument naming the value otherwise.
+/// "cvode" | "exact" | "timestep"; throws std::invalid_argument naming the value otherwise.
 [[nodiscard]] IntegratorKind integratorKindFromString(const std::string& name);
+
+/// The time-stepping schemes of IntegratorKind::TimeStep.
+///  - VPreserving: trapezoidal half step, the continuous impact law at the midpoint on the
+///    master's predicted closed set (the same set and law for the slave), trapezoidal half step.
+///    V between master and slave is non-increasing at every step for any h whenever the impact
+///    law is maximal monotone (docs/theory.md).
+///  - MoreauJean: the field's standard theta-method step with the Newton law at velocity level
+///    on the predicted active set (theta = 1/2), for comparison with other platforms.
+enum class TimeSteppingScheme { VPreserving, MoreauJean };
+
+[[nodiscard]] std::string toString(TimeSteppingScheme scheme);
+/// "v-preserving" | "moreau-jean"; throws std::invalid_argument naming the value otherwise.
+[[nodiscard]] TimeSteppingScheme timeSteppingSchemeFromString(const std::string& name);
+
+/// Options of IntegratorKind::TimeStep.
+struct TimeSteppingOptions {
+  TimeSteppingScheme scheme = TimeSteppingScheme::VPreserving;
+  /// Fixed step h (simulated seconds).
+  double step = 1e-4;
+  /// Moreau-Jean's theta (0.5 = trapezoidal smooth part); the V-preserving scheme ignores it.
+  double theta = 0.5;
+};
 
 /// The smooth-phase integrator (SUNDIALS CVODE, dense direct linear solver, or the exact flow).
 struct IntegratorOptions {
@@ -47,6 +73,8 @@ struct IntegratorOptions {
   double max_step = 0.0;
   /// CVODE's cap on internal steps between two outputs (CVodeSetMaxNumSteps).
   long max_internal_steps = 100000;
+  /// Only for kind == TimeStep.
+  TimeSteppingOptions time_stepping;
 };
 
 /// Everything an event-driven run needs besides the system and the horizon.
