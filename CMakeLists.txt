@@ -19,6 +19,7 @@ option(IMPACTKIT_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
 option(IMPACTKIT_WARNINGS_AS_ERRORS "Treat warnings as errors" OFF)
 option(IMPACTKIT_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(IMPACTKIT_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
+option(IMPACTKIT_WITH_MPI "Let impactkit montecarlo spread trials over MPI ranks (OpenMPI)" OFF)
 
 if(IMPACTKIT_SANITIZE)
   # Any report aborts the process, so a ctest run fails on the first finding.
@@ -45,6 +46,9 @@ find_package(CLI11 REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # header-only Boost.Math root finding and quadrature
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+if(IMPACTKIT_WITH_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)  # linked privately by the cli executable only
+endif()
 
 # Warnings for our own targets only.
 add_library(impactkit_warnings INTERFACE)

@@ -1,7 +1,9 @@
 /// \file
 /// \brief Benchmarks of the impact laws (eqs. 12-14) and the exact LCP solvers: Newton and
 /// Poisson impacts for m = 1, 2, 3, 8 on random SPD Delassus matrices, with enumeration and with
-/// principal pivoting. Results and the command are recorded in docs/benchmarks.md.
+/// principal pivoting forced (the general kernel of lcp.cpp) and with LcpMethod::Automatic (what
+/// the library uses by default: the closed-form path of impact_law.cpp for |J| <= 3). Results
+/// and the command are recorded in docs/benchmarks.md.
 ///
 /// Each benchmark cycles through a fixed bank of pre-impact velocities (fixed seed) so branch
 /// prediction does not see one input forever; ImpactOutcome and ImpactWorkspace are reused, so
@@ -51,9 +53,21 @@ Problem makeProblem(int m) {
   return p;
 }
 
-laws::LcpOptions options(int method) {
+// The benchmark argument "method": 0 enumeration, 1 pivoting, 2 automatic.
+laws::LcpMethod method(int index) {
+  switch (index) {
+    case 0:
+      return laws::LcpMethod::Enumeration;
+    case 1:
+      return laws::LcpMethod::PrincipalPivoting;
+    default:
+      return laws::LcpMethod::Automatic;
+  }
+}
+
+laws::LcpOptions options(int index) {
   laws::LcpOptions o;
-  o.method = method == 0 ? laws::LcpMethod::Enumeration : laws::LcpMethod::PrincipalPivoting;
+  o.method = method(index);
   return o;
 }
 
@@ -76,7 +90,7 @@ void BM_Impact(benchmark::State& state) {
     benchmark::DoNotOptimize(out.gamma_plus.data());
     benchmark::ClobberMemory();
   }
-  state.SetLabel(state.range(1) == 0 ? "enumeration" : "pivoting");
+  state.SetLabel(laws::toString(method(static_cast<int>(state.range(1)))));
 }
 
 // One LCP (the unit Siconos' Lemke is compared with): 0 <= z ⊥ G z + q >= 0.
@@ -92,13 +106,13 @@ void BM_Lcp(benchmark::State& state) {
     benchmark::DoNotOptimize(s.z.data());
     benchmark::ClobberMemory();
   }
-  state.SetLabel(state.range(1) == 0 ? "enumeration" : "pivoting");
+  state.SetLabel(laws::toString(method(static_cast<int>(state.range(1)))));
 }
 
 void sizes(benchmark::internal::Benchmark* b) {
   b->ArgNames({"m", "method"});
-  for (int method : {0, 1}) {
-    for (int m : {1, 2, 3, 8}) b->Args({m, method});
+  for (int index : {0, 1, 2}) {
+    for (int m : {1, 2, 3, 8}) b->Args({m, index});
   }
 }
 

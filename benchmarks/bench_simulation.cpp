@@ -28,8 +28,9 @@ void BM_DoubleMassMaster(benchmark::State& state) {
 }
 BENCHMARK(BM_DoubleMassMaster)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
 
-void BM_DoubleMassObserver(benchmark::State& state) {
-  const core::LinearLagrangianSystem sys(core::doubleMassExample());
+// Master + slave (observer) over T = state.range(0) simulated seconds of `description`.
+void runObserverBenchmark(benchmark::State& state, const core::SystemDescription& description) {
+  const core::LinearLagrangianSystem sys(description);
   const auto& d = sys.description();
   const double T = static_cast<double>(state.range(0));
   core::SimulationOptions opt;
@@ -41,20 +42,14 @@ void BM_DoubleMassObserver(benchmark::State& state) {
   state.counters["simulated_s_per_wall_s"] =
       benchmark::Counter(T * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
+
+void BM_DoubleMassObserver(benchmark::State& state) {
+  runObserverBenchmark(state, core::doubleMassExample());
+}
 BENCHMARK(BM_DoubleMassObserver)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
 
 void BM_BeamObserver(benchmark::State& state) {
-  const core::LinearLagrangianSystem sys(core::beamExample());
-  const auto& d = sys.description();
-  const double T = static_cast<double>(state.range(0));
-  core::SimulationOptions opt;
-  opt.dt_output = 1.0;
-  for (auto _ : state) {
-    const auto r = core::simulateObserver(sys, *d.master, *d.slave, T, opt);
-    benchmark::DoNotOptimize(r.final_state.e.data());
-  }
-  state.counters["simulated_s_per_wall_s"] =
-      benchmark::Counter(T * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  runObserverBenchmark(state, core::beamExample());
 }
 BENCHMARK(BM_BeamObserver)->Arg(100)->Unit(benchmark::kMillisecond);
 

@@ -16,5 +16,6 @@ Runner addObserveCommand(CLI::App& app);
 Runner addExampleCommand(CLI::App& app);
 Runner addMonteCarloCommand(CLI::App& app);
 Runner addCheckCommand(CLI::App& app);
+Runner addAccuracyCommand(CLI::App& app);
 
 }  // namespace impactkit::cli

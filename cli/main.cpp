@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   runners["example"] = addExampleCommand(app);
   runners["montecarlo"] = addMonteCarloCommand(app);
   runners["check"] = addCheckCommand(app);
+  runners["accuracy"] = addAccuracyCommand(app);
 
   if (argc > 1 && argv[1][0] != '-' && !runners.contains(argv[1])) {
     std::string known;

@@ -4,7 +4,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <csignal>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -12,19 +11,12 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
+#include "interrupt.hpp"
+#include "montecarlo_mpi.hpp"
 #include "run_options.hpp"
 
 namespace impactkit::cli {
 namespace {
-
-// Set by SIGINT/SIGTERM: the study stops taking new trials and keeps every finished one. A
-// signal flag is the one piece of process-wide state the toolkit has; it lives here, in the CLI.
-std::atomic<bool> g_stop{false};
-volatile std::sig_atomic_t g_signal = 0;
-extern "C" void onSignal(int signo) {
-  g_signal = signo;
-  g_stop.store(true);
-}
 
 struct MonteCarloCliOptions {
   RunOptions run;
@@ -55,6 +47,8 @@ std::vector<std::pair<double, double>> parseBox(const std::string& text) {
 }
 
 int runMonteCarloCommand(MonteCarloCliOptions& o) {
+  // First: under mpirun, MPI_Init before anything else (and before the signal handlers below).
+  const MpiSession mpi;
   o.run.check();
   const auto system = o.run.source.loadDescription();
   analysis::MonteCarloOptions mc;
@@ -70,7 +64,7 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   mc.sync_tolerance = o.sync_tolerance;
   mc.progress = !o.run.quiet;
   mc.command_line = o.command_line;
-  mc.stop = &g_stop;
+  mc.distributor = mpi.distributor();
   if (!o.box.empty() && !o.gauss.empty())
     throw BadInput("--slave-box and --slave-gauss exclude each other");
   if (!o.box.empty()) mc.box = parseBox(o.box);
@@ -106,20 +100,22 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
     throw BadInput("--control: '" + o.control +
                    "' (expected none, newton-slave or hold-closed:CONTACT,T)");
   }
-  std::signal(SIGINT, onSignal);
-  std::signal(SIGTERM, onSignal);
+  // SIGINT/SIGTERM: the study stops taking new trials and keeps every finished one.
+  mc.stop = &installInterruptHandlers();
   analysis::MonteCarloOutcome outcome;
   try {
     outcome = analysis::runMonteCarlo(system, mc);
   } catch (const std::invalid_argument& e) {
     throw BadInput(e.what());
   }
-  std::cout << fmt::format(
-      "montecarlo: {} trials, {:.4f} synchronised{}{}\n", outcome.trials_done,
-      outcome.fraction_synchronized,
-      outcome.trials_failed ? fmt::format(", {} failed", outcome.trials_failed) : "",
-      outcome.complete ? "" : " (incomplete: --resume continues)");
-  if (g_signal != 0) return 128 + g_signal;
+  if (mpi.rank() == 0) {  // the other ranks' outcome is rank 0's
+    std::cout << fmt::format(
+        "montecarlo: {} trials, {:.4f} synchronised{}{}\n", outcome.trials_done,
+        outcome.fraction_synchronized,
+        outcome.trials_failed ? fmt::format(", {} failed", outcome.trials_failed) : "",
+        outcome.complete ? "" : " (incomplete: --resume continues)");
+  }
+  if (interruptSignal() != 0) return interruptExitCode();
   return kOk;
 }
 

@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "interrupt.hpp"
 #include "run_options.hpp"
 
 namespace impactkit::cli {
@@ -70,7 +71,7 @@ int runObserve(ObserveOptions& o) {
   rq.system_label = o.run.source.file.empty() ? o.run.source.example : o.run.source.file;
   rq.figure = !o.run.no_figure;
   rq.progress = o.run.progress();
-  return reportRun(analysis::runToDirectory(system, rq), o.run);
+  return runInterruptibly(system, rq, o.run);
 }
 
 }  // namespace

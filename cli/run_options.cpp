@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <memory>
 
 namespace impactkit::cli {
@@ -14,7 +15,15 @@ void RunOptions::addOptions(CLI::App& cmd) {
                  "Output directory (trajectory.csv, events.csv, summary.json, figure.png/svg)")
       ->required();
   cmd.add_option("--integrator", integrator,
-                 "Smooth-phase integrator: cvode | exact (closed-form flow of each mode)")
+                 "Integrator: cvode | exact (closed-form flow of each mode) | timestep "
+                 "(fixed-step time stepping, --step, --scheme)")
+      ->capture_default_str();
+  cmd.add_option("--step", sim.integrator.time_stepping.step,
+                 "Time-stepper step h [s] (--integrator timestep)")
+      ->capture_default_str();
+  cmd.add_option("--scheme", scheme,
+                 "Time-stepping scheme: v-preserving (V non-increasing at every step) | "
+                 "moreau-jean (theta = 1/2)")
       ->capture_default_str();
   cmd.add_option("--rtol", sim.integrator.rtol, "CVODE relative tolerance")->capture_default_str();
   cmd.add_option("--atol", sim.integrator.atol, "CVODE absolute tolerance")->capture_default_str();
@@ -50,6 +59,14 @@ void RunOptions::check() {
     throw BadInput(std::string("--integrator: ") + e.what());
   }
   try {
+    sim.integrator.time_stepping.scheme = core::timeSteppingSchemeFromString(scheme);
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(std::string("--scheme: ") + e.what());
+  }
+  // Below the unit round-off no integrator can deliver the accuracy (CVODE: CV_TOO_MUCH_ACC).
+  if (sim.integrator.rtol > 0.0 && sim.integrator.rtol < std::numeric_limits<double>::epsilon())
+    throw BadInput("--rtol: below the unit round-off 2.2e-16 (no integrator can meet it)");
+  try {
     core::validateSimulationOptions(sim);
   } catch (const std::invalid_argument& e) {
     std::string what = e.what();
@@ -58,6 +75,7 @@ void RunOptions::check() {
              {"rtol", "--rtol"},
              {"atol", "--atol"},
              {"max_step", "--max-step"},
+             {"time_stepping.step", "--step"},
              {"dt_output", "--dt-output"},
              {"zeno_velocity_tolerance", "--zeno-tolerance"},
              {"max_events_per_second", "--max-events-per-second"}}) {

@@ -17,6 +17,7 @@ struct RunOptions {
   core::SimulationOptions sim;
   std::string method = "adams";
   std::string integrator = "cvode";
+  std::string scheme = "v-preserving";  // --scheme (time stepper)
   std::string out_dir;
   bool quiet = false;
   bool no_figure = false;

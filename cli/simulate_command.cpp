@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "interrupt.hpp"
 #include "run_options.hpp"
 
 namespace impactkit::cli {
@@ -27,7 +28,7 @@ Runner addSimulateCommand(CLI::App& app) {
     rq.system_label = o->source.file.empty() ? o->source.example : o->source.file;
     rq.figure = !o->no_figure;
     rq.progress = o->progress();
-    return reportRun(analysis::runToDirectory(system, rq), *o);
+    return runInterruptibly(system, rq, *o);
   };
 }
 

@@ -1,6 +1,9 @@
 # One Boost.Test module per unit; tests/ mirrors the module folders. Every file
 # tests/<module>/test_<unit>.cpp is a Boost.Test module registered with ctest as <module>.<unit>.
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
+if(NOT IMPACTKIT_WITH_MPI)  # test_*_mpi.cpp run `mpirun ... impactkit`: only with MPI built in
+  list(FILTER test_sources EXCLUDE REGEX "_mpi\\.cpp$")
+endif()
 foreach(src IN LISTS test_sources)
   get_filename_component(unit ${src} NAME_WE)
   string(REGEX REPLACE "^test_" "" unit ${unit})
@@ -18,6 +21,9 @@ foreach(src IN LISTS test_sources)
   add_test(NAME ${name} COMMAND test_${name} --report_level=short)
   set_tests_properties(${name} PROPERTIES LABELS ${module})
 endforeach()
+if(IMPACTKIT_WITH_MPI AND TARGET test_cli.montecarlo_mpi)
+  target_compile_definitions(test_cli.montecarlo_mpi PRIVATE IMPACTKIT_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
 
 # A downstream project built against the installed tree: find_package(impactkit) must work.
 # (Not in sanitized trees: the downstream program is built without the sanitizer runtime.)
@@ -26,4 +32,14 @@ add_test(NAME package.downstream
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run.cmake)
 set_tests_properties(package.downstream PROPERTIES LABELS package)
+endif()
+
+# Scripts and docs run end to end against this tree's CLI (tests/scripts/). Not in sanitized trees:
+# they exercise no code the C++ tests do not, and the sanitizers would multiply their minutes.
+if(NOT IMPACTKIT_SANITIZE)
+foreach(unit reproduce_paper tutorial)
+  add_test(NAME scripts.${unit} COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_${unit}.py
+           $<TARGET_FILE:impactkit> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(scripts.${unit} PROPERTIES LABELS scripts TIMEOUT 600)
+endforeach()
 endif()

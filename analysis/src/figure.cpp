@@ -3,10 +3,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cstdlib>
-#include <stdexcept>
+#include <system_error>
 
-#include "impactkit/analysis/atomic_file.hpp"
+#include "impactkit/analysis/gnuplot.hpp"
 
 namespace impactkit::analysis {
 
@@ -106,18 +105,8 @@ std::string figureScript(const ObserverRecorder& r, FigureLayout layout, const s
 
 void renderFigure(const std::filesystem::path& dir, const ObserverRecorder& recorder,
                   FigureLayout layout, const std::string& title) {
-  writeFileAtomically(dir / "figure.gp", figureScript(recorder, layout, title, "trajectory.csv"));
   // gnuplot's own messages (e.g. about V = 0 on the log axis at t = 0) go to figure.log.
-  std::string dir_s = dir.string();
-  std::string quoted_dir = "'";
-  for (char c : dir_s) quoted_dir += (c == '\'') ? std::string("'\\''") : std::string(1, c);
-  quoted_dir += "'";
-  const std::string cmd = "cd " + quoted_dir + " && gnuplot figure.gp > figure.log 2>&1";
-  const int status = std::system(cmd.c_str());
-  if (status != 0) {
-    throw std::runtime_error("figure: gnuplot failed (status " + std::to_string(status) +
-                             "), see " + (dir / "figure.log").string());
-  }
+  runGnuplot(dir, "figure", figureScript(recorder, layout, title, "trajectory.csv"));
   std::error_code ec;  // an empty log is noise
   if (std::filesystem::file_size(dir / "figure.log", ec) == 0 && !ec) {
     std::filesystem::remove(dir / "figure.log", ec);

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -14,6 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -36,6 +39,9 @@ constexpr double kRateFloor = 1e-14;
 constexpr int kEnvelopePoints = 101;
 // log10(V / V0) histogram for the envelope: bins of 0.05 decades on [-40, 2].
 constexpr double kHistLo = -40.0, kHistHi = 2.0, kHistBin = 0.05;
+// How long the thread that talks to the other ranks sleeps between polls when nothing happens:
+// short against a trial (~ms), long enough that polling takes no measurable CPU from the workers.
+constexpr std::chrono::milliseconds kPollInterval{2};
 const std::vector<double> kCheckpoints = {1, 2, 5, 10, 20, 50, 100, 200, 500, 1000};
 
 std::string timeKey(double t) {
@@ -45,6 +51,9 @@ std::string timeKey(double t) {
 json vectorJson(const Eigen::VectorXd& v) {
   return std::vector<double>(v.data(), v.data() + v.size());
 }
+
+// A reference's (q, u) at one grid index, or two nullptrs past its end.
+using ReferenceState = std::pair<const Eigen::VectorXd*, const Eigen::VectorXd*>;
 
 // The master of one group: its system, its (possibly modified) event log, its grid states.
 struct MasterRun {
@@ -174,66 +183,176 @@ class Study {
 
   MonteCarloOutcome run() {
     namespace fs = std::filesystem;
-    fs::create_directories(o_.out);
+    TrialDistributor* const dist = o_.distributor;
+    const int rank = dist ? dist->rank() : 0, ranks = dist ? dist->ranks() : 1;
+    const bool root = rank == 0;
     const fs::path trials_path = o_.out / "trials.jsonl";
-    std::map<std::pair<int, int>, json> done;  // (kind, index) -> line; kind 0 trial, 1 pair
-    if (o_.resume) {
-      readTrials(trials_path, done);
-    } else if (fs::exists(trials_path)) {
-      throw std::invalid_argument("--out: " + trials_path.string() +
-                                  " exists (use --resume to continue it, or another directory)");
+    // (kind, index) -> line; kind 0 trial, 1 pair. Only the root keeps the lines.
+    std::map<std::pair<int, int>, json> done;
+    // The root reads what is done; a failure there must reach every rank (the others would wait
+    // in the broadcast forever otherwise), so it travels as a message and is thrown everywhere.
+    json start_message = json::object();
+    std::ofstream out;
+    if (root) {
+      try {
+        fs::create_directories(o_.out);
+        if (o_.resume) {
+          readTrials(trials_path, done);
+        } else if (fs::exists(trials_path)) {
+          throw std::invalid_argument(
+              "--out: " + trials_path.string() +
+              " exists (use --resume to continue it, or another directory)");
+        }
+        out.open(trials_path, std::ios::app);
+        if (!out) throw std::runtime_error(trials_path.string() + ": cannot open for appending");
+        json keys = json::array();
+        for (const auto& entry : done) keys.push_back({entry.first.first, entry.first.second});
+        start_message["done"] = std::move(keys);
+      } catch (const std::invalid_argument& e) {
+        start_message = {{"invalid", e.what()}};
+      } catch (const std::exception& e) {
+        start_message = {{"error", e.what()}};
+      }
     }
-    std::vector<std::pair<int, int>> todo;
+    if (dist) start_message = json::parse(dist->broadcast(root ? start_message.dump() : ""));
+    if (start_message.contains("invalid"))
+      throw std::invalid_argument(start_message["invalid"].get<std::string>());
+    if (start_message.contains("error"))
+      throw std::runtime_error(start_message["error"].get<std::string>());
+    std::set<std::pair<int, int>> done_keys;
+    for (const auto& k : start_message["done"]) done_keys.emplace(k[0].get<int>(), k[1].get<int>());
+
+    // Every rank lists the same trials to do; rank r takes positions r, r + R, ...
+    std::vector<std::pair<int, int>> all_todo, todo;
     for (int i = 0; i < o_.trials; ++i) {
-      if (!done.contains({0, i})) todo.emplace_back(0, i);
+      if (!done_keys.contains({0, i})) all_todo.emplace_back(0, i);
     }
     for (int p = 0; p < o_.pairs; ++p) {
-      if (!done.contains({1, p})) todo.emplace_back(1, p);
+      if (!done_keys.contains({1, p})) all_todo.emplace_back(1, p);
     }
+    for (std::size_t k = static_cast<std::size_t>(rank); k < all_todo.size();
+         k += static_cast<std::size_t>(ranks))
+      todo.push_back(all_todo[k]);
     for (const auto& [kind, index] : todo)
       ++remaining_[static_cast<std::size_t>(groupOf(kind, index))];
 
-    std::ofstream out(trials_path, std::ios::app);
-    if (!out) throw std::runtime_error(trials_path.string() + ": cannot open for appending");
     std::mutex write_mutex;
+    // Appends one finished line to trials.jsonl (the root) and keeps it for the aggregate.
+    auto write = [&](std::string text, json line) {
+      text += "\n";
+      const int kind = line["kind"] == "pair" ? 1 : 0;
+      const int index = line["index"];
+      const std::lock_guard<std::mutex> lock(write_mutex);
+      out << text;
+      out.flush();  // a whole line, or nothing
+      done[{kind, index}] = std::move(line);
+    };
+    // Not the root: finished lines wait here until the calling thread sends them.
+    std::deque<std::string> outbox;
+    std::condition_variable outbox_cv;
     std::atomic<std::size_t> cursor{0};
-    std::atomic<int> finished{0};
+    std::atomic<int> finished{0}, active{0};
     const auto start = std::chrono::steady_clock::now();
     const int threads = std::max(
         1, o_.threads > 0 ? o_.threads : static_cast<int>(std::thread::hardware_concurrency()));
     auto worker = [&] {
       for (;;) {
-        if (o_.stop && o_.stop->load()) return;
+        if (o_.stop && o_.stop->load()) break;
         const std::size_t k = cursor.fetch_add(1);
-        if (k >= todo.size()) return;
+        if (k >= todo.size()) break;
         const auto [kind, index] = todo[k];
         json line = kind == 0 ? runTrial(index) : runPair(index);
-        const std::string text = line.dump() + "\n";
-        {
+        if (root) {
+          std::string text = line.dump();  // before `line` is moved from
+          write(std::move(text), std::move(line));
+          ++finished;
+        } else {
           const std::lock_guard<std::mutex> lock(write_mutex);
-          out << text;
-          out.flush();  // a whole line, or nothing
-          done[{kind, index}] = std::move(line);
+          outbox.push_back(line.dump());
         }
+        outbox_cv.notify_one();
         release(groupOf(kind, index));
-        ++finished;
       }
+      const std::lock_guard<std::mutex> lock(write_mutex);
+      --active;
+      outbox_cv.notify_one();
     };
+    active = threads;
     std::vector<std::thread> pool;
     for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
     std::thread progress;
     std::atomic<bool> all_done{false};
-    if (o_.progress && !todo.empty()) {
-      progress = std::thread([&] { reportProgress(finished, todo.size(), start, all_done); });
+    if (root && o_.progress && !all_todo.empty()) {
+      progress = std::thread([&] { reportProgress(finished, all_todo.size(), start, all_done); });
+    }
+    if (dist) {
+      // This thread talks to the other ranks while the workers compute. It waits on the outbox
+      // with a short timeout instead of spinning, so that it takes no core from the workers.
+      // Once this rank's workers are done (the root may still wait for others), the wait is
+      // a plain 2 ms sleep: nothing wakes it any more.
+      bool workers_done = false;
+      for (;;) {
+        std::vector<std::string> to_send;
+        {
+          std::unique_lock<std::mutex> lock(write_mutex);
+          outbox_cv.wait_for(lock, kPollInterval, [&] {
+            return !outbox.empty() || (!workers_done && active.load() == 0);
+          });
+          workers_done = active.load() == 0;
+          to_send.assign(std::make_move_iterator(outbox.begin()),
+                         std::make_move_iterator(outbox.end()));
+          outbox.clear();
+        }
+        for (const auto& line : to_send) dist->send(line);
+        if (root) {
+          while (auto line = dist->receive()) {
+            json j = json::parse(*line);
+            write(std::move(*line), std::move(j));
+            ++finished;
+          }
+        }
+        if (workers_done) {
+          if (!root) {
+            dist->finish();
+            break;
+          }
+          if (dist->othersFinished()) break;
+        }
+      }
     }
     for (auto& t : pool) t.join();
     all_done = true;
     if (progress.joinable()) progress.join();
-    if (!out) throw std::runtime_error(trials_path.string() + ": write failed");
-    out.close();
     wall_time_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     threads_ = threads;
-    return aggregate(done);
+    ranks_ = ranks;
+    // The root aggregates; its outcome (or its failure) reaches every rank.
+    json end_message;
+    MonteCarloOutcome outcome;
+    if (root) {
+      try {
+        if (!out) throw std::runtime_error(trials_path.string() + ": write failed");
+        out.close();
+        outcome = aggregate(done);
+        end_message = {{"trials_done", outcome.trials_done},
+                       {"trials_failed", outcome.trials_failed},
+                       {"complete", outcome.complete},
+                       {"fraction_synchronized", outcome.fraction_synchronized}};
+      } catch (const std::exception& e) {
+        if (!dist) throw;
+        end_message = {{"error", e.what()}};
+      }
+    }
+    if (!dist) return outcome;
+    end_message = json::parse(dist->broadcast(root ? end_message.dump() : ""));
+    if (end_message.contains("error"))
+      throw std::runtime_error(end_message["error"].get<std::string>());
+    outcome.trials_done = end_message["trials_done"];
+    outcome.trials_failed = end_message["trials_failed"];
+    outcome.complete = end_message["complete"];
+    outcome.fraction_synchronized = end_message["fraction_synchronized"];
+    outcome.ranks = ranks;
+    return outcome;
   }
 
  private:
@@ -332,7 +451,8 @@ class Study {
     return s;
   }
 
-  // Runs one slave from x0 and feeds V against `reference(k)` (grid index k) into track.
+  // Runs one slave from x0 and feeds V against `reference(k)` (grid index k: the reference's
+  // (q, u) there, or nullptr past its end) into track.
   template <class Reference>
   core::SimulationResult runSlave(const MasterRun& m, const Eigen::VectorXd& x0, EnergyTrack& track,
                                   Reference reference) const {
@@ -340,12 +460,17 @@ class Study {
     const core::InitialState init{x0.head(f), x0.tail(f)};
     core::RunHooks hooks;
     const double dt = o_.simulation.dt_output;
+    // Called at every grid sample (20,000 per 200 s trial at the default grid): the error lives
+    // in buffers of this trial, so the hook allocates nothing.
+    Eigen::VectorXd dq(f), du(f);
     hooks.on_sample = [&](const core::Sample& s) {
       if (s.kind != core::SampleKind::Grid) return;
       const auto k = static_cast<std::size_t>(std::llround(s.t / dt));
-      Eigen::VectorXd q_ref, u_ref;
-      if (!reference(k, q_ref, u_ref)) return;
-      track.add(s.t, m.system->incrementalEnergy(q_ref - s.q_s, u_ref - s.u_s));
+      const auto [q_ref, u_ref] = reference(k);
+      if (q_ref == nullptr) return;
+      dq.noalias() = *q_ref - s.q_s;
+      du.noalias() = *u_ref - s.u_s;
+      track.add(s.t, m.system->incrementalEnergy(dq, du));
     };
     return core::simulateSlave(*m.system, m.log, init, o_.t_end, o_.simulation, slaveOptions(),
                                hooks);
@@ -384,13 +509,10 @@ class Study {
       j["params"] = m.params;
       if (!m.error.empty()) throw std::runtime_error(m.error);
       EnergyTrack track(o_.t_end, o_.simulation.dt_output, o_.sync_tolerance);
-      const auto result =
-          runSlave(m, x0, track, [&](std::size_t k, Eigen::VectorXd& q, Eigen::VectorXd& u) {
-            if (k >= m.q.size()) return false;
-            q = m.q[k];
-            u = m.u[k];
-            return true;
-          });
+      const auto result = runSlave(m, x0, track, [&](std::size_t k) -> ReferenceState {
+        if (k >= m.q.size()) return {nullptr, nullptr};
+        return {&m.q[k], &m.u[k]};
+      });
       track.write(j);
       j["impacts"] = result.slave.impacts;
       j["inadmissible_impacts"] = result.slave.inadmissible_impacts;
@@ -417,11 +539,9 @@ class Study {
                                   o_.simulation, slaveOptions(), hooks);
       }
       EnergyTrack track(o_.t_end, o_.simulation.dt_output, o_.sync_tolerance);
-      (void)runSlave(m, xb, track, [&](std::size_t k, Eigen::VectorXd& q, Eigen::VectorXd& u) {
-        if (k >= qa.size()) return false;
-        q = qa[k];
-        u = ua[k];
-        return true;
+      (void)runSlave(m, xb, track, [&](std::size_t k) -> ReferenceState {
+        if (k >= qa.size()) return {nullptr, nullptr};
+        return {&qa[k], &ua[k]};
       });
       track.write(j);
     });
@@ -433,16 +553,26 @@ class Study {
     if (!in) return;  // nothing yet
     std::string line;
     int number = 0;
+    std::uintmax_t line_start = 0;  // byte offset of the current line
+    bool unterminated = false;      // the last line has no newline (cut just before it)
     while (std::getline(in, line)) {
       ++number;
+      const std::uintmax_t start = line_start;
+      unterminated = in.eof();
+      line_start += line.size() + 1;
       if (line.empty()) continue;
       json j;
       try {
         j = json::parse(line);
       } catch (const json::exception&) {
         // Lines are written whole and flushed, so only a kill during the write itself can leave
-        // a torn last line: drop it (its trial is simply run again).
-        if (in.peek() == std::char_traits<char>::eof()) break;
+        // a torn last line: drop it (its trial is simply run again), and cut it from the file,
+        // or the next line appended would continue it.
+        if (in.peek() == std::char_traits<char>::eof()) {
+          in.close();
+          std::filesystem::resize_file(path, start);
+          return;
+        }
         throw std::invalid_argument(
             fmt::format("--resume: {}:{}: not a JSON line", path.string(), number));
       }
@@ -458,6 +588,10 @@ class Study {
                         path.string(), number, kind ? "pair" : "trial", index));
       }
       done[{kind, index}] = std::move(j);
+    }
+    if (unterminated) {  // a whole last line without its newline: complete it before appending
+      in.close();
+      std::ofstream(path, std::ios::app) << "\n";
     }
   }
 
@@ -500,7 +634,8 @@ class Study {
   std::vector<int> remaining_;
   std::mutex master_mutex_;
   double wall_time_ = 0;
-  int threads_ = 1;
+  int threads_ = 1;  // per rank
+  int ranks_ = 1;
 };
 
 double quantile(std::vector<double> v, double p) {
@@ -617,7 +752,7 @@ MonteCarloOutcome Study::aggregate(const std::map<std::pair<int, int>, json>& do
   run["complete"] = complete;
   run["wall_time_s"] = wall_time_;
   run["threads"] = threads_;
-  run["ranks"] = 1;
+  run["ranks"] = ranks_;
   run["command_line"] = o_.command_line;
   char host[256] = {0};
   ::gethostname(host, sizeof(host) - 1);

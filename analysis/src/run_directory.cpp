@@ -1,15 +1,89 @@
 #include "impactkit/analysis/run_directory.hpp"
 
+#include <fmt/format.h>
+
 #include <chrono>
+#include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/figure.hpp"
 #include "impactkit/analysis/run_report.hpp"
 #include "impactkit/core/master_simulation.hpp"
 #include "impactkit/laws/impact_law.hpp"
 
 namespace impactkit::analysis {
+
+namespace {
+
+// Thrown through the engine by the sample sink when RunRequest::stop is set. Not a
+// std::exception, so that nothing on the way mistakes it for a failure.
+struct StopRequested {};
+
+bool finiteSample(const core::Sample& s) {
+  return std::isfinite(s.t) && s.q_m.allFinite() && s.u_m.allFinite() && s.q_s.allFinite() &&
+         s.u_s.allFinite() && s.e.allFinite() && s.v.allFinite();
+}
+
+std::string vectorText(const Eigen::VectorXd& x) {
+  std::string out = "(";
+  for (Eigen::Index i = 0; i < x.size(); ++i) out += fmt::format("{}{:.17g}", i ? ", " : "", x(i));
+  return out + ")";
+}
+
+/// "t = ..: q_m = (..), u_m = (..)[, q_s = (..), u_s = (..)]", or "none" before the first sample.
+std::string stateText(const core::Sample& s, long samples) {
+  if (samples == 0) return "none (no sample was taken)";
+  std::string out = fmt::format("t = {:.17g}", s.t);
+  if (s.q_m.size() > 0) out += ": q_m = " + vectorText(s.q_m) + ", u_m = " + vectorText(s.u_m);
+  if (s.q_s.size() > 0) {
+    out += (s.q_m.size() > 0 ? ", " : ": ");
+    out += "q_s = " + vectorText(s.q_s) + ", u_s = " + vectorText(s.u_s);
+  }
+  return out;
+}
+
+/// summary.json of a run that stopped before t_end: the fields the recorder collected up to the
+/// last good sample (V, the states at the report times reached, the options), the state at
+/// t_reached as *_end, and no field that needs the engine's result (event counts, CVODE
+/// statistics), which a failed run does not return.
+std::string stoppedSummaryJson(const core::LinearLagrangianSystem& system,
+                               const core::Sample& last_good, long samples,
+                               const ObserverSummary& summary,
+                               const core::SimulationOptions& options, const RunReport& report,
+                               double t_end, const std::string& status, const std::string& error) {
+  core::SimulationResult partial;
+  partial.t_end = samples > 0 ? last_good.t : 0.0;
+  partial.log = core::EventLog(system.contacts());
+  partial.final_state = last_good;
+  auto j = nlohmann::json::parse(summaryJson(system, partial, summary, options, report));
+  for (const char* lost :
+       {"impacts_per_contact", "closures_per_contact", "accumulations", "first_impacts", "cvode",
+        "events", "max_position_projection", "max_velocity_projection"}) {
+    j.erase(lost);
+  }
+  if (j.contains("slave")) {
+    // Only what the request says; the slave's counters are part of the lost result.
+    const nlohmann::json slave = {{"law", report.slave_law},
+                                  {"events_from_file", report.events_from_file}};
+    j["slave"] = slave;
+  }
+  if (samples == 0) {
+    for (const char* none : {"q_m_end", "u_m_end", "q_s_end", "u_s_end", "V0", "V_end"}) {
+      if (j.contains(none)) j[none] = nullptr;
+    }
+  }
+  j["status"] = status;
+  j["error"] = error;
+  j["t_end"] = t_end;
+  j["t_reached"] = samples > 0 ? nlohmann::json(last_good.t) : nlohmann::json();
+  j["samples"] = samples;
+  return j.dump(2) + "\n";
+}
+
+}  // namespace
 
 RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunRequest& rq) {
   const bool has_master = rq.mode != RunMode::ObserveLog;
@@ -29,8 +103,20 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   if (!csv) throw std::runtime_error(csv_path.string() + ": cannot open for writing");
 
   ObserverRecorder recorder(system, has_master, has_slave, &csv);
+  // The last sample that passed the NaN/Inf check (same sizes every time: no allocation after
+  // the first copy).
+  core::Sample last_good;
+  long good_samples = 0;
   core::RunHooks hooks;
-  hooks.on_sample = [&recorder](const core::Sample& s) { recorder(s); };
+  hooks.on_sample = [&](const core::Sample& s) {
+    if (rq.stop != nullptr && rq.stop->load(std::memory_order_relaxed)) throw StopRequested{};
+    if (!finiteSample(s)) {
+      throw core::SimulationError(fmt::format("non-finite state (NaN or Inf) at t = {:.17g}", s.t));
+    }
+    recorder(s);
+    last_good = s;
+    ++good_samples;
+  };
   hooks.on_progress = rq.progress;
   RunOutcome out;
   const auto start = std::chrono::steady_clock::now();
@@ -38,34 +124,79 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   // V_at, q_m_at, ...: sample exactly at the report times whatever the grid.
   options.extra_output_times.insert(options.extra_output_times.end(), reportTimes().begin(),
                                     reportTimes().end());
-  switch (rq.mode) {
-    case RunMode::Simulate:
-      out.result = core::simulateMaster(system, *rq.master, rq.t_end, options, hooks);
-      break;
-    case RunMode::Observe:
-      out.result = core::simulateObserver(system, *rq.master, *rq.slave, rq.t_end, options,
-                                          rq.slave_options, hooks);
-      break;
-    case RunMode::ObserveLog:
-      out.result = core::simulateSlave(system, *rq.log, *rq.slave, rq.t_end, options,
-                                       rq.slave_options, hooks);
-      break;
+  RunReport report;
+  report.command = rq.mode == RunMode::Simulate ? "simulate" : "observe";
+  report.system = rq.system_label;
+  report.slave_law = laws::toString(rq.slave_options.law.value_or(system.impactLaw().kind));
+  report.events_from_file = rq.mode == RunMode::ObserveLog;
+  core::SimulationOptions effective = rq.options;
+  if (effective.integrator.max_step == 0.0)
+    effective.integrator.max_step = core::automaticMaxStep(system);
+
+  // A run that stops early: keep the whole lines written so far, write the partial summary
+  // atomically (a stale events.csv of an earlier run would contradict it: removed), rethrow.
+  auto stopped = [&](const std::string& status, const std::string& error) {
+    out.wall_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    report.wall_time_s = out.wall_time_s;
+    std::string note;
+    try {
+      const ObserverSummary summary = recorder.finish();
+      csv.close();
+      std::filesystem::remove(rq.out_dir / "events.csv");
+      writeFileAtomically(rq.out_dir / "summary.json",
+                          stoppedSummaryJson(system, last_good, good_samples, summary, effective,
+                                             report, rq.t_end, status, error));
+    } catch (const std::exception& e) {
+      note = fmt::format("; summary.json not written: {}", e.what());
+    }
+    return note;
+  };
+  try {
+    switch (rq.mode) {
+      case RunMode::Simulate:
+        out.result = core::simulateMaster(system, *rq.master, rq.t_end, options, hooks);
+        break;
+      case RunMode::Observe:
+        out.result = core::simulateObserver(system, *rq.master, *rq.slave, rq.t_end, options,
+                                            rq.slave_options, hooks);
+        break;
+      case RunMode::ObserveLog:
+        out.result = core::simulateSlave(system, *rq.log, *rq.slave, rq.t_end, options,
+                                         rq.slave_options, hooks);
+        break;
+    }
+  } catch (const StopRequested&) {
+    const std::string note = stopped("interrupted", "interrupted");
+    throw RunInterrupted(
+        fmt::format("{} interrupted; last good state {}; partial output in {} "
+                    "(summary.json status interrupted){}",
+                    report.command, stateText(last_good, good_samples), rq.out_dir.string(), note),
+        good_samples > 0 ? last_good.t : 0.0);
+  } catch (const std::invalid_argument&) {
+    throw;  // bad input the engine found before running: nothing to keep
+  } catch (const std::exception& e) {
+    const std::string error = e.what();
+    const std::string note = stopped("incomplete", error);
+    throw RunFailed(
+        fmt::format("{}; last good state {}; partial output in {} (summary.json "
+                    "status incomplete){}",
+                    error, stateText(last_good, good_samples), rq.out_dir.string(), note),
+        good_samples > 0 ? last_good.t : 0.0);
   }
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   out.summary = recorder.finish();
   csv.close();
   if (!csv) throw std::runtime_error(csv_path.string() + ": write failed");
 
-  RunReport report;
-  report.command = rq.mode == RunMode::Simulate ? "simulate" : "observe";
-  report.system = rq.system_label;
-  report.slave_law = laws::toString(rq.slave_options.law.value_or(system.impactLaw().kind));
-  report.events_from_file = rq.mode == RunMode::ObserveLog;
   report.wall_time_s = out.wall_time_s;
-  core::SimulationOptions effective = rq.options;
-  if (effective.integrator.max_step == 0.0)
-    effective.integrator.max_step = core::automaticMaxStep(system);
-  writeRunReport(rq.out_dir, system, out.result, out.summary, effective, report);
+  // writeRunReport's two files, with "status": "complete" so that every summary.json says
+  // whether its run reached t_end.
+  writeFileAtomically(rq.out_dir / "events.csv", out.result.log.toCsv());
+  auto summary_json =
+      nlohmann::json::parse(summaryJson(system, out.result, out.summary, effective, report));
+  summary_json["status"] = "complete";
+  writeFileAtomically(rq.out_dir / "summary.json", summary_json.dump(2) + "\n");
   if (rq.figure) {
     const FigureLayout layout = chooseLayout(system.dofs(), has_master, has_slave);
     renderFigure(rq.out_dir, recorder, layout, rq.system_label + ": " + report.command);

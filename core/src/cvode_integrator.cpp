@@ -182,7 +182,10 @@ CvodeIntegrator::Status CvodeIntegrator::advance(double t_out, double& t,
   const int flag = CVode(p.mem, t_out, p.y, &tret, CV_NORMAL);
   if (flag < 0) {
     std::ostringstream os;
-    os << "CVODE failed at t = " << tret << ": " << CVodeGetReturnFlagName(flag);
+    // tret is not set when CVode fails: report the integrator's own time.
+    realtype t_failed = tret;
+    (void)CVodeGetCurrentTime(p.mem, &t_failed);
+    os << "CVODE failed at t = " << t_failed << ": " << CVodeGetReturnFlagName(flag);
     if (!p.callback_error.empty()) os << " (" << p.callback_error << ")";
     if (!p.last_message.empty()) os << " (" << p.last_message << ")";
     throw IntegratorError(os.str());

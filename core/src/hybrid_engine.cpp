@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "impactkit/core/master_simulation.hpp"
+#include "impactkit/core/time_stepping.hpp"
 #include "impactkit/laws/impact_map.hpp"
 
 namespace impactkit::core {
@@ -82,6 +83,7 @@ HybridEngine::HybridEngine(const LinearLagrangianSystem& system, const Simulatio
   s_stuck_.assign(static_cast<std::size_t>(m_), false);
   sequences_ = ImpactSequenceTracker(m_);
   F_.setZero(f_);
+  root_work_.setZero(nroots_);
   a_m_.setZero(f_);
   lambda_m_.setZero(m_);
   q_s_.setZero(f_);
@@ -249,6 +251,11 @@ void HybridEngine::roots(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
       r(slave_root0_ + i) = value;
     }
   }
+}
+
+bool HybridEngine::anyRootExactlyZero() {
+  roots(t_, y_, root_work_);
+  return (root_work_.array() == 0.0).any();
 }
 
 const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
@@ -782,7 +789,15 @@ SimulationResult HybridEngine::run(double t_end, const RunHooks& hooks) {
       advanceTarget(target);
     } else if (status == CvodeIntegrator::Status::Root) {
       t_ = tret;
-      if (handleRoots()) startPhase();
+      if (handleRoots()) {
+        startPhase();
+      } else if (anyRootExactlyZero()) {
+        // A root without an event (e.g. the guard gamma_i of a contact just released with
+        // lambda_i -> 0, which stays at round-off zero): CVODE stops with CV_ILL_INPUT
+        // ("root found at and very near t") when a root function is exactly zero at the root
+        // and just after it. A restart deactivates such a root until it leaves zero.
+        startPhase();
+      }
     } else {  // StopTime: the next logged event (slave-only runs)
       t_ = ev[log_cursor_].t;
       std::size_t k = log_cursor_;
@@ -814,6 +829,8 @@ SimulationResult HybridEngine::run(double t_end, const RunHooks& hooks) {
 SimulationResult simulateMaster(const LinearLagrangianSystem& system, const InitialState& initial,
                                 double t_end, const SimulationOptions& options,
                                 const RunHooks& hooks) {
+  if (options.integrator.kind == IntegratorKind::TimeStep)
+    return timeStepMaster(system, initial, t_end, options, hooks);
   detail::EngineSetup setup;
   setup.master = initial;
   detail::HybridEngine engine(system, options, std::move(setup));
@@ -824,6 +841,8 @@ SimulationResult simulateObserver(const LinearLagrangianSystem& system, const In
                                   const InitialState& slave, double t_end,
                                   const SimulationOptions& options,
                                   const SlaveOptions& slave_options, const RunHooks& hooks) {
+  if (options.integrator.kind == IntegratorKind::TimeStep)
+    return timeStepObserver(system, master, slave, t_end, options, slave_options, hooks);
   detail::EngineSetup setup;
   setup.master = master;
   setup.slave = slave;
@@ -836,6 +855,8 @@ SimulationResult simulateSlave(const LinearLagrangianSystem& system, const Event
                                const InitialState& slave, double t_end,
                                const SimulationOptions& options, const SlaveOptions& slave_options,
                                const RunHooks& hooks) {
+  if (options.integrator.kind == IntegratorKind::TimeStep)
+    return timeStepSlave(system, log, slave, t_end, options, slave_options, hooks);
   detail::EngineSetup setup;
   setup.slave = slave;
   setup.external_log = &log;

@@ -54,6 +54,8 @@ class HybridEngine {
   void rhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot);
   void roots(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> r);
   void startPhase();
+  /// Some root function is exactly 0 at (t_, y_) (see the Root branch of run()).
+  bool anyRootExactlyZero();
   /// Exact integrator: the linear dynamics of the whole engine state in the current mode, in
   /// the augmented state Z = (y, 1, cos_k, sin_k ...) (harmonics as in ModeFlow), and the root
   /// functions as rows over Z (without the slave's phase-dependent root offset). Cached per
@@ -106,7 +108,8 @@ class HybridEngine {
   std::size_t log_cursor_ = 0;
 
   // work vectors of the right-hand side (no allocation in the hot path)
-  Eigen::VectorXd F_, a_m_, lambda_m_, q_s_, u_s_, a_s_, lambda_s_, r0_, r1_, fv_, ev_, dl_;
+  Eigen::VectorXd root_work_, F_, a_m_, lambda_m_, q_s_, u_s_, a_s_, lambda_s_, r0_, r1_, fv_, ev_,
+      dl_;
 
   SimulationResult result_;
   RunHooks hooks_;

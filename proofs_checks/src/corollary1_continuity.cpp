@@ -152,7 +152,145 @@ double naturalHalfPeriod(const core::LinearLagrangianSystem& s) {
   return kPi / std::sqrt(lambda_min);
 }
 
+// The contact of the first impact of a run: -1 none, -2 two contacts at the same instant.
+int firstImpact(const core::EventLog& log) {
+  const auto& ev = log.events();
+  for (std::size_t k = 0; k < ev.size(); ++k) {
+    if (ev[k].kind != core::EventKind::Impact) continue;
+    for (std::size_t l = k + 1; l < ev.size() && ev[l].t == ev[k].t; ++l) {
+      if (ev[l].kind == core::EventKind::Impact && ev[l].contact != ev[k].contact) return -2;
+    }
+    return ev[k].contact;
+  }
+  return -1;
+}
+
+// M^-1 W_J and G_JJ for J = {i, j}.
+struct PairBlock {
+  Eigen::MatrixXd MinvW;  // f x 2
+  Eigen::Matrix2d G;
+};
+
+PairBlock pairBlock(const core::LinearLagrangianSystem& s, int i, int j) {
+  PairBlock b;
+  b.MinvW.resize(s.dofs(), 2);
+  b.MinvW.col(0) = s.massInverseW().col(i);
+  b.MinvW.col(1) = s.massInverseW().col(j);
+  b.G(0, 0) = s.W().col(i).dot(b.MinvW.col(0));
+  b.G(0, 1) = s.W().col(i).dot(b.MinvW.col(1));
+  b.G(1, 0) = b.G(0, 1);
+  b.G(1, 1) = s.W().col(j).dot(b.MinvW.col(1));
+  return b;
+}
+
+// Part (c): a corner of the most coupled pair, reached in free flight from a projection of the
+// master's initial state x0; t* = a quarter of the shortest natural period (or 1/16 of it if a
+// gap closes on the way back).
+std::optional<CornerState> findCorner(const core::LinearLagrangianSystem& s,
+                                      const core::InitialState& x0, double speed) {
+  int bi = -1, bj = -1;
+  double best = -1.0;
+  const Eigen::MatrixXd& G = s.delassus();
+  for (int i = 0; i < s.contacts(); ++i) {
+    for (int j = i + 1; j < s.contacts(); ++j) {
+      const double c = std::abs(G(i, j)) / std::sqrt(G(i, i) * G(j, j));
+      if (c > best) {
+        best = c;
+        bi = i;
+        bj = j;
+      }
+    }
+  }
+  if (bi < 0) return std::nullopt;
+  const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eig(s.K(), s.M(),
+                                                                      Eigen::EigenvaluesOnly);
+  if (eig.info() != Eigen::Success)
+    throw std::runtime_error("corollary1_continuity: eigenvalues of (K, M) failed");
+  const double omega_max = std::sqrt(eig.eigenvalues().maxCoeff());
+  const PairBlock b = pairBlock(s, bi, bj);
+  const Eigen::LDLT<Eigen::Matrix2d> Gf(b.G);
+  for (const double fraction : {0.5, 0.125}) {
+    const double t_star = fraction * kPi / omega_max;
+    const Eigen::VectorXd g = s.gap(x0.q0, t_star);
+    const Eigen::VectorXd gamma = s.constraintVelocity(x0.u0, t_star);
+    const Eigen::Vector2d gJ(g(bi), g(bj));
+    const Eigen::Vector2d target(-speed * std::sqrt(b.G(0, 0)), -speed * std::sqrt(b.G(1, 1)));
+    const Eigen::Vector2d dgamma = Eigen::Vector2d(gamma(bi), gamma(bj)) - target;
+    const core::InitialState at{x0.q0 - b.MinvW * Gf.solve(gJ), x0.u0 - b.MinvW * Gf.solve(dgamma)};
+    auto c = cornerThrough(s, bi, bj, at, t_star);
+    if (c) return c;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
+
+std::optional<CornerState> cornerThrough(const core::LinearLagrangianSystem& s, int i, int j,
+                                         const core::InitialState& at, double t_corner) {
+  constexpr int kSteps = 20000;
+  constexpr double kCornerGapTolerance = 1e-9;  // relative to 1 + |q|_inf
+  const int m = s.contacts();
+  if (i == j || i < 0 || j < 0 || i >= m || j >= m)
+    throw std::invalid_argument("cornerThrough: contacts i and j must be two distinct indices");
+  if (!(t_corner > 0.0)) throw std::invalid_argument("cornerThrough: t_corner must be > 0");
+  if (at.q0.size() != s.dofs() || at.u0.size() != s.dofs())
+    throw std::invalid_argument("cornerThrough: the corner state must have f entries");
+  const Eigen::VectorXd g = s.gap(at.q0, t_corner);
+  const Eigen::VectorXd gamma = s.constraintVelocity(at.u0, t_corner);
+  const double gap_tol = kCornerGapTolerance * (1.0 + at.q0.cwiseAbs().maxCoeff());
+  if (std::abs(g(i)) > gap_tol || std::abs(g(j)) > gap_tol)
+    throw std::invalid_argument("cornerThrough: g_i and g_j must be 0 at the corner");
+  if (!(gamma(i) < 0.0 && gamma(j) < 0.0))
+    throw std::invalid_argument("cornerThrough: both contacts must approach (gamma < 0)");
+  bool open = true;
+  const auto back =
+      rk4(s, {at.q0, at.u0}, t_corner, 0.0, kSteps, true, [&](const FreeState& x, double t) {
+        const Eigen::VectorXd gt = s.gap(x.q, t);
+        for (int k = 0; k < m; ++k) {
+          const bool at_corner = (k == i || k == j) && t > 0.99 * t_corner;
+          if (gt(k) <= 0.0 && !at_corner) open = false;
+        }
+      });
+  if (!open) return std::nullopt;
+  // q shifted by M^-1 W_J G_JJ^-1 (e_i - e_j) at t*: g_i + 1, g_j - 1, the other gaps as they
+  // come; carried back by the homogeneous flow (differences of solutions of the forced flow).
+  const PairBlock b = pairBlock(s, i, j);
+  const Eigen::VectorXd dq = b.MinvW * b.G.ldlt().solve(Eigen::Vector2d(1.0, -1.0));
+  const auto pert = rk4(s, {dq, Eigen::VectorXd::Zero(s.dofs())}, t_corner, 0.0, kSteps, false,
+                        [](const FreeState&, double) {});
+  const double norm = energyDistance(s, pert.q, pert.u);
+  CornerState c;
+  c.i = i;
+  c.j = j;
+  c.coupling = b.G(0, 1) / std::sqrt(b.G(0, 0) * b.G(1, 1));
+  c.t_corner = t_corner;
+  c.corner = at;
+  c.x = {back.q, back.u};
+  c.dir = {pert.q / norm, pert.u / norm};
+  return c;
+}
+
+CornerJump cornerJump(const core::LinearLagrangianSystem& s, const CornerState& c,
+                      const std::vector<double>& deltas, double T,
+                      const core::SimulationOptions& options) {
+  if (!(T > c.t_corner)) throw std::invalid_argument("cornerJump: T must exceed t_corner");
+  CornerJump r;
+  r.T = T;
+  for (const double delta : deltas) {
+    if (!(delta > 0.0)) throw std::invalid_argument("cornerJump: every delta must be > 0");
+    const core::InitialState xm{c.x.q0 - delta * c.dir.q0, c.x.u0 - delta * c.dir.u0};
+    const core::InitialState xp{c.x.q0 + delta * c.dir.q0, c.x.u0 + delta * c.dir.u0};
+    const auto rm = core::simulateMaster(s, xm, T, options);
+    const auto rp = core::simulateMaster(s, xp, T, options);
+    r.deltas.push_back(delta);
+    r.dist0.push_back(energyDistance(s, xp.q0 - xm.q0, xp.u0 - xm.u0));
+    r.distT.push_back(energyDistance(s, rp.final_state.q_m - rm.final_state.q_m,
+                                     rp.final_state.u_m - rm.final_state.u_m));
+    r.first_minus.push_back(firstImpact(rm.log));
+    r.first_plus.push_back(firstImpact(rp.log));
+  }
+  return r;
+}
 
 double SlavePairDistance::maxRatio() const {
   if (dist.empty()) return 0.0;
@@ -257,74 +395,122 @@ CheckResult checkCorollary1(const core::LinearLagrangianSystem& s, const Corolla
       o.directions, log.size(), o.t_end, slave_msg, allowance);
 
   // (b) the master contrast.
-  if (!o.master_contrast || !master || o.master_deltas.empty()) {
-    r.message += "(b) master contrast not computed.";
-    return r;
-  }
-  const double window = o.graze_window > 0.0 ? o.graze_window : naturalHalfPeriod(s);
-  const Graze g = findGraze(s, *master, window);
-  r.figures["graze_window"] = window;
-  r.figures["master_contrast_shown"] = 0.0;
-  if (!g.found) {
-    r.message +=
-        "(b) master contrast not shown: no contact admits a grazing state reached in free flight "
-        "from the master's "
-        "initial state (see the header).";
-    return r;
-  }
-  const double T = 2.0 * g.t_graze;
-  const core::InitialState& xg = g.x;
-  const auto graze_run = core::simulateMaster(s, xg, T, o.simulation);
-  // The touch itself: an event of contact i up to t* (later impacts are the run's own business).
-  bool graze_hits = false;
-  double graze_v = 0.0;
-  for (const auto& e : graze_run.log.events()) {
-    if (e.contact == g.contact && e.t <= 1.01 * g.t_graze) {
-      graze_hits = true;
-      graze_v = std::max(graze_v, std::abs(e.gamma_minus));
+  [&] {
+    if (!o.master_contrast || !master || o.master_deltas.empty()) {
+      r.message += "(b) master contrast not computed.";
+      return;
     }
+    const double window = o.graze_window > 0.0 ? o.graze_window : naturalHalfPeriod(s);
+    const Graze g = findGraze(s, *master, window);
+    r.figures["graze_window"] = window;
+    r.figures["master_contrast_shown"] = 0.0;
+    if (!g.found) {
+      r.message +=
+          "(b) master contrast not shown: no contact admits a grazing state reached in free flight "
+          "from the master's "
+          "initial state (see the header).";
+      return;
+    }
+    const double T = 2.0 * g.t_graze;
+    const core::InitialState& xg = g.x;
+    const auto graze_run = core::simulateMaster(s, xg, T, o.simulation);
+    // The touch itself: an event of contact i up to t* (later impacts are the run's own business).
+    bool graze_hits = false;
+    double graze_v = 0.0;
+    for (const auto& e : graze_run.log.events()) {
+      if (e.contact == g.contact && e.t <= 1.01 * g.t_graze) {
+        graze_hits = true;
+        graze_v = std::max(graze_v, std::abs(e.gamma_minus));
+      }
+    }
+    r.figures["graze_contact"] = g.contact;
+    r.figures["graze_time"] = g.t_graze;
+    r.figures["graze_impact_velocity"] = graze_hits ? graze_v : 0.0;
+    r.figures["graze_T"] = T;
+    double first_ratio = NAN, last_ratio = NAN, worst_slave = 0.0;
+    std::string master_msg;
+    for (double delta : o.master_deltas) {
+      const core::InitialState xp{xg.q0 + delta * g.dir.q0, xg.u0 + delta * g.dir.u0};
+      const auto run = core::simulateMaster(s, xp, T, o.simulation);
+      const auto [hits, v_imp] = firstEvent(run.log, g.contact);
+      const double d0 = energyDistance(s, xp.q0 - xg.q0, xp.u0 - xg.u0);
+      const double dT = energyDistance(s, run.final_state.q_m - graze_run.final_state.q_m,
+                                       run.final_state.u_m - graze_run.final_state.u_m);
+      const auto slaves = slavePairDistance(s, graze_run.log, xg, xp, T, o.simulation);
+      const double slave_ratio = slaves.dist.back() / slaves.dist.front();
+      worst_slave = std::max(worst_slave, slaves.maxRatio());
+      const double ratio = dT / d0;
+      if (std::isnan(first_ratio)) first_ratio = ratio;
+      last_ratio = ratio;
+      r.figures[fmt::format("master_ratio_delta_{:.0e}", delta)] = ratio;
+      r.figures[fmt::format("slave_ratio_delta_{:.0e}", delta)] = slave_ratio;
+      master_msg += fmt::format(
+          "delta {:.0e}: master dist(T)/dist(0) = {:.4g} ({}, |gamma-| = {:.2e}), slave {:.4f}; ",
+          delta, ratio, hits ? "impacts" : "NO impact", v_imp, slave_ratio);
+    }
+    const double growth = last_ratio / first_ratio;
+    const bool shown =
+        growth >= o.growth_factor && worst_slave <= 1.0 + allowance / o.master_deltas.back();
+    r.figures["master_ratio_growth"] = growth;
+    r.figures["slave_contrast_max_ratio"] = worst_slave;
+    r.figures["master_contrast_shown"] = shown ? 1.0 : 0.0;
+    r.message += fmt::format(
+        "(b) master from a state grazing contact {} at t = {:.3g} s (impact velocity there {:.2e}) "
+        "vs "
+        "perturbed towards the stop, distance at "
+        "T = {:.3g} s: {}growth of dist(T)/dist(0) from the largest to the smallest delta {:.3g} "
+        "({}; Lipschitz dependence would "
+        "keep it bounded, a graze gives delta^-1/2); slaves under the grazing run's chi: sup "
+        "dist/dist(0) = {:.6f}.",
+        g.contact, g.t_graze, graze_hits ? graze_v : 0.0, T, master_msg, growth,
+        shown ? "no continuous (Lipschitz) dependence shown" : "not shown", worst_slave);
+  }();
+
+  // (c) corner impacts (>= 2 contacts).
+  if (!o.master_contrast || !master || o.master_deltas.empty()) return r;
+  if (s.contacts() < 2) {
+    r.message += " (c) corner impacts: not applicable (one contact).";
+    return r;
   }
-  r.figures["graze_contact"] = g.contact;
-  r.figures["graze_time"] = g.t_graze;
-  r.figures["graze_impact_velocity"] = graze_hits ? graze_v : 0.0;
-  r.figures["graze_T"] = T;
-  double first_ratio = NAN, last_ratio = NAN, worst_slave = 0.0;
-  std::string master_msg;
-  for (double delta : o.master_deltas) {
-    const core::InitialState xp{xg.q0 + delta * g.dir.q0, xg.u0 + delta * g.dir.u0};
-    const auto run = core::simulateMaster(s, xp, T, o.simulation);
-    const auto [hits, v_imp] = firstEvent(run.log, g.contact);
-    const double d0 = energyDistance(s, xp.q0 - xg.q0, xp.u0 - xg.u0);
-    const double dT = energyDistance(s, run.final_state.q_m - graze_run.final_state.q_m,
-                                     run.final_state.u_m - graze_run.final_state.u_m);
-    const auto slaves = slavePairDistance(s, graze_run.log, xg, xp, T, o.simulation);
-    const double slave_ratio = slaves.dist.back() / slaves.dist.front();
-    worst_slave = std::max(worst_slave, slaves.maxRatio());
-    const double ratio = dT / d0;
-    if (std::isnan(first_ratio)) first_ratio = ratio;
-    last_ratio = ratio;
-    r.figures[fmt::format("master_ratio_delta_{:.0e}", delta)] = ratio;
-    r.figures[fmt::format("slave_ratio_delta_{:.0e}", delta)] = slave_ratio;
-    master_msg += fmt::format(
-        "delta {:.0e}: master dist(T)/dist(0) = {:.4g} ({}, |gamma-| = {:.2e}), slave {:.4f}; ",
-        delta, ratio, hits ? "impacts" : "NO impact", v_imp, slave_ratio);
+  const double speed = o.corner_speed > 0.0 ? o.corner_speed : [&] {
+    const double v = std::sqrt(master->u0.dot(s.M() * master->u0));
+    return v > 0.0 ? v : 1.0;
+  }();
+  const auto corner = findCorner(s, *master, speed);
+  r.figures["corner_order_matters"] = 0.0;
+  if (!corner) {
+    r.message +=
+        " (c) corner not shown: no corner of the most coupled pair is reached in free flight "
+        "from the master's initial state.";
+    return r;
   }
-  const double growth = last_ratio / first_ratio;
-  const bool shown =
-      growth >= o.growth_factor && worst_slave <= 1.0 + allowance / o.master_deltas.back();
-  r.figures["master_ratio_growth"] = growth;
-  r.figures["slave_contrast_max_ratio"] = worst_slave;
-  r.figures["master_contrast_shown"] = shown ? 1.0 : 0.0;
+  const auto jump = cornerJump(s, *corner, o.master_deltas, 2.0 * corner->t_corner, o.simulation);
+  r.figures["corner_contact_i"] = corner->i;
+  r.figures["corner_contact_j"] = corner->j;
+  r.figures["corner_coupling"] = corner->coupling;
+  r.figures["corner_time"] = corner->t_corner;
+  r.figures["corner_speed"] = speed;
+  r.figures["corner_T"] = jump.T;
+  std::string corner_msg;
+  bool orders_ok = true;
+  for (std::size_t k = 0; k < jump.deltas.size(); ++k) {
+    r.figures[fmt::format("corner_dist_T_delta_{:.0e}", jump.deltas[k])] = jump.distT[k];
+    orders_ok = orders_ok && jump.first_minus[k] == corner->i && jump.first_plus[k] == corner->j;
+    corner_msg += fmt::format("delta {:.0e}: dist(T) = {:.4g} (dist(0) = {:.1e}); ", jump.deltas[k],
+                              jump.distT[k], jump.dist0[k]);
+  }
+  const double last = jump.distT.back();
+  const bool matters = last > o.corner_jump_fraction * speed;
+  r.figures["corner_order_matters"] = matters ? 1.0 : 0.0;
+  r.figures["corner_orders_as_built"] = orders_ok ? 1.0 : 0.0;
   r.message += fmt::format(
-      "(b) master from a state grazing contact {} at t = {:.3g} s (impact velocity there {:.2e}) "
-      "vs "
-      "perturbed towards the stop, distance at "
-      "T = {:.3g} s: {}growth of dist(T)/dist(0) from the largest to the smallest delta {:.3g} "
-      "({}; Lipschitz dependence would "
-      "keep it bounded, a graze gives delta^-1/2); slaves under the grazing run's chi: sup "
-      "dist/dist(0) = {:.6f}.",
-      g.contact, g.t_graze, graze_hits ? graze_v : 0.0, T, master_msg, growth,
-      shown ? "no continuous (Lipschitz) dependence shown" : "not shown", worst_slave);
+      " (c) corner of contacts {} and {} (normalised coupling G_ij/sqrt(G_ii G_jj) = {:.3g}) at "
+      "t = {:.3g} s, approach speed {:.3g}, the two impact orders{} compared at T = {:.3g} s: "
+      "{}{}.",
+      corner->i, corner->j, corner->coupling, corner->t_corner, speed,
+      orders_ok ? "" : " (NOT both realised as built)", jump.T, corner_msg,
+      matters ? "the order matters: an outright jump (no continuous dependence)"
+              : "the order does not matter (dist(T) -> 0 with delta)");
   return r;
 }
 

@@ -62,18 +62,20 @@ AffineNormalisedPiece normalisedPiece(const CertificationProblem& problem, const
   return p;
 }
 
-// min 1/2 |e - eps|^2  s.t.  |y|^2 = 1,  |N(e) y|^2 >= target;  x = (e, y), 0 <= e <= 1.
-class BreakMonotonicityNlp : public Ipopt::TNLP {
+// The one TNLP of both margin searches: the projection
+//     min 1/2 |e - eps|^2  over x = (e, extra),  0 <= e <= 1,  extra free,
+// subject to constraints g_l <= g(x) <= g_u that a derived problem supplies, with a dense
+// Jacobian and a dense Lagrangian Hessian (both problems are tiny: n <= 2m, m contacts).
+class ProjectionNlp : public Ipopt::TNLP {
  public:
-  BreakMonotonicityNlp(const AffineNormalisedPiece& piece, Eigen::VectorXd eps,
-                       Eigen::VectorXd start, double target)
-      : piece_(piece), eps_(std::move(eps)), start_(std::move(start)), target_(target) {}
+  ProjectionNlp(Eigen::VectorXd eps, Eigen::VectorXd start, Index constraints)
+      : eps_(std::move(eps)), start_(std::move(start)), constraints_(constraints) {}
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override {
-    n = 2 * dim();
-    m = 2;
-    nnz_jac_g = 2 * n;
+    n = variables();
+    m = constraints_;
+    nnz_jac_g = n * m;            // dense, row-major
     nnz_h_lag = n * (n + 1) / 2;  // dense lower triangle
     index_style = C_STYLE;
     return true;
@@ -84,9 +86,7 @@ class BreakMonotonicityNlp : public Ipopt::TNLP {
       x_l[i] = i < dim() ? 0.0 : -kInfinity;
       x_u[i] = i < dim() ? 1.0 : kInfinity;
     }
-    g_l[0] = g_u[0] = 1.0;
-    g_l[1] = target_;
-    g_u[1] = kInfinity;
+    constraintBounds(g_l, g_u);
     return true;
   }
   bool get_starting_point(Index n, bool, Number* x, bool, Number*, Number*, Index, bool,
@@ -103,148 +103,7 @@ class BreakMonotonicityNlp : public Ipopt::TNLP {
     return true;
   }
   bool eval_g(Index, const Number* x, bool, Index, Number* g) override {
-    g[0] = y(x).squaredNorm();
-    g[1] = (piece_.at(e(x)) * y(x)).squaredNorm();
-    return true;
-  }
-  bool eval_jac_g(Index n, const Number* x, bool, Index, Index, Index* iRow, Index* jCol,
-                  Number* values) override {
-    if (values == nullptr) {
-      for (Index c = 0; c < 2; ++c) {
-        for (Index i = 0; i < n; ++i) {
-          iRow[c * n + i] = c;
-          jCol[c * n + i] = i;
-        }
-      }
-      return true;
-    }
-    const Eigen::VectorXd yy = y(x);
-    const Eigen::MatrixXd N = piece_.at(e(x));
-    const Eigen::VectorXd r = N * yy;
-    // d|y|^2 = 2 y; d|N y|^2/de_i = 2 r^T N_i y; d|N y|^2/dy = 2 N^T r.
-    for (Index i = 0; i < dim(); ++i) {
-      values[i] = 0.0;
-      values[dim() + i] = 2.0 * yy(i);
-      values[n + i] = 2.0 * r.dot(piece_.N[static_cast<std::size_t>(i)] * yy);
-    }
-    const Eigen::VectorXd gy = 2.0 * N.transpose() * r;
-    for (Index i = 0; i < dim(); ++i) values[n + dim() + i] = gy(i);
-    return true;
-  }
-  // Lagrangian Hessian. With r = N(e) y and A = [N_1 y, ..., N_m y] (= dr/de):
-  // d2|y|^2 = 2 I on y; d2|N y|^2 = 2 [A^T A, A^T N + R; (A^T N + R)^T, N^T N] with
-  // R_ij = (N_i^T r)_j (r is bilinear in (e, y), so d2 r / de dy = N_i is the only curvature).
-  bool eval_h(Index n, const Number* x, bool, Number obj_factor, Index, const Number* lambda, bool,
-              Index, Index* iRow, Index* jCol, Number* values) override {
-    if (values == nullptr) {
-      Index k = 0;
-      for (Index i = 0; i < n; ++i) {
-        for (Index j = 0; j <= i; ++j, ++k) {
-          iRow[k] = i;
-          jCol[k] = j;
-        }
-      }
-      return true;
-    }
-    const Index d = dim();
-    const Eigen::VectorXd yy = y(x);
-    const Eigen::MatrixXd N = piece_.at(e(x));
-    const Eigen::VectorXd r = N * yy;
-    Eigen::MatrixXd A(d, d), R(d, d);
-    for (Index i = 0; i < d; ++i) {
-      const auto& Ni = piece_.N[static_cast<std::size_t>(i)];
-      A.col(i) = Ni * yy;
-      R.row(i) = (Ni.transpose() * r).transpose();
-    }
-    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
-    H.topLeftCorner(d, d) =
-        obj_factor * Eigen::MatrixXd::Identity(d, d) + 2.0 * lambda[1] * A.transpose() * A;
-    H.bottomLeftCorner(d, d) = 2.0 * lambda[1] * (A.transpose() * N + R).transpose();
-    H.bottomRightCorner(d, d) =
-        2.0 * lambda[0] * Eigen::MatrixXd::Identity(d, d) + 2.0 * lambda[1] * N.transpose() * N;
-    Index k = 0;
-    for (Index i = 0; i < n; ++i) {
-      for (Index j = 0; j <= i; ++j, ++k) values[k] = H(i, j);
-    }
-    return true;
-  }
-  void finalize_solution(Ipopt::SolverReturn status, Index n, const Number* x, const Number*,
-                         const Number*, Index, const Number*, const Number*, Number,
-                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
-    status_ = status;
-    solution_ = Eigen::Map<const Eigen::VectorXd>(x, n);
-  }
-  [[nodiscard]] Ipopt::SolverReturn status() const { return status_; }
-  [[nodiscard]] Eigen::VectorXd restitution() const { return solution_.head(dim()); }
-
- private:
-  [[nodiscard]] Index dim() const { return static_cast<Index>(eps_.size()); }
-  [[nodiscard]] Eigen::VectorXd e(const Number* x) const {
-    return Eigen::Map<const Eigen::VectorXd>(x, dim());
-  }
-  [[nodiscard]] Eigen::VectorXd y(const Number* x) const {
-    return Eigen::Map<const Eigen::VectorXd>(x + dim(), dim());
-  }
-  const AffineNormalisedPiece& piece_;
-  Eigen::VectorXd eps_;
-  Eigen::VectorXd start_;
-  double target_;
-  Ipopt::SolverReturn status_ = Ipopt::INTERNAL_ERROR;
-  Eigen::VectorXd solution_;
-};
-
-// One cut: |N_P(e) y|^2 <= 1, convex in e.
-struct Cut {
-  AffineNormalisedPiece piece;
-  Eigen::VectorXd y;
-};
-
-// min 1/2 |e - eps|^2  s.t.  every cut,  0 <= e <= 1: a convex QCQP.
-class RestoreMonotonicityNlp : public Ipopt::TNLP {
- public:
-  RestoreMonotonicityNlp(const std::vector<Cut>& cuts, Eigen::VectorXd eps, Eigen::VectorXd start)
-      : cuts_(cuts), eps_(std::move(eps)), start_(std::move(start)) {}
-
-  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
-                    IndexStyleEnum& index_style) override {
-    n = dim();
-    m = static_cast<Index>(cuts_.size());
-    nnz_jac_g = n * m;
-    nnz_h_lag = n * (n + 1) / 2;
-    index_style = C_STYLE;
-    return true;
-  }
-  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l,
-                       Number* g_u) override {
-    for (Index i = 0; i < n; ++i) {
-      x_l[i] = 0.0;
-      x_u[i] = 1.0;
-    }
-    for (Index k = 0; k < m; ++k) {
-      g_l[k] = -kInfinity;
-      g_u[k] = 1.0;
-    }
-    return true;
-  }
-  bool get_starting_point(Index n, bool, Number* x, bool, Number*, Number*, Index, bool,
-                          Number*) override {
-    for (Index i = 0; i < n; ++i) x[i] = start_(i);
-    return true;
-  }
-  bool eval_f(Index n, const Number* x, bool, Number& f) override {
-    f = 0.5 * (Eigen::Map<const Eigen::VectorXd>(x, n) - eps_).squaredNorm();
-    return true;
-  }
-  bool eval_grad_f(Index n, const Number* x, bool, Number* grad) override {
-    for (Index i = 0; i < n; ++i) grad[i] = x[i] - eps_(i);
-    return true;
-  }
-  bool eval_g(Index n, const Number* x, bool, Index m, Number* g) override {
-    const Eigen::VectorXd e = Eigen::Map<const Eigen::VectorXd>(x, n);
-    for (Index k = 0; k < m; ++k) {
-      const auto& c = cuts_[static_cast<std::size_t>(k)];
-      g[k] = (c.piece.at(e) * c.y).squaredNorm();
-    }
+    constraintValues(x, g);
     return true;
   }
   bool eval_jac_g(Index n, const Number* x, bool, Index m, Index, Index* iRow, Index* jCol,
@@ -258,19 +117,12 @@ class RestoreMonotonicityNlp : public Ipopt::TNLP {
       }
       return true;
     }
-    const Eigen::VectorXd e = Eigen::Map<const Eigen::VectorXd>(x, n);
-    for (Index k = 0; k < m; ++k) {
-      const auto& c = cuts_[static_cast<std::size_t>(k)];
-      const Eigen::VectorXd r = c.piece.at(e) * c.y;
-      for (Index i = 0; i < n; ++i) {
-        values[k * n + i] = 2.0 * r.dot(c.piece.N[static_cast<std::size_t>(i)] * c.y);
-      }
-    }
+    constraintJacobian(x, values);
     return true;
   }
-  // Lagrangian Hessian: obj_factor I + sum_k lambda_k 2 A_k^T A_k, A_k = [N_k1 y_k, ...]
-  // (constant: each cut is a convex quadratic in e).
-  bool eval_h(Index n, const Number*, bool, Number obj_factor, Index m, const Number* lambda, bool,
+  // Lagrangian Hessian: obj_factor on the e-block diagonal (the objective's) plus the
+  // constraints' part, sum_k lambda_k d2 g_k, from the derived problem.
+  bool eval_h(Index n, const Number* x, bool, Number obj_factor, Index, const Number* lambda, bool,
               Index, Index* iRow, Index* jCol, Number* values) override {
     if (values == nullptr) {
       Index k = 0;
@@ -282,13 +134,8 @@ class RestoreMonotonicityNlp : public Ipopt::TNLP {
       }
       return true;
     }
-    Eigen::MatrixXd H = obj_factor * Eigen::MatrixXd::Identity(n, n);
-    for (Index c = 0; c < m; ++c) {
-      const auto& cut = cuts_[static_cast<std::size_t>(c)];
-      Eigen::MatrixXd A(n, n);
-      for (Index i = 0; i < n; ++i) A.col(i) = cut.piece.N[static_cast<std::size_t>(i)] * cut.y;
-      H += 2.0 * lambda[c] * A.transpose() * A;
-    }
+    Eigen::MatrixXd H = constraintHessian(x, lambda);
+    H.diagonal().head(dim()).array() += obj_factor;
     Index k = 0;
     for (Index i = 0; i < n; ++i) {
       for (Index j = 0; j <= i; ++j, ++k) values[k] = H(i, j);
@@ -302,15 +149,142 @@ class RestoreMonotonicityNlp : public Ipopt::TNLP {
     solution_ = Eigen::Map<const Eigen::VectorXd>(x, n);
   }
   [[nodiscard]] Ipopt::SolverReturn status() const { return status_; }
-  [[nodiscard]] const Eigen::VectorXd& solution() const { return solution_; }
+  /// The restitution part e of the solution.
+  [[nodiscard]] Eigen::VectorXd restitution() const { return solution_.head(dim()); }
+
+ protected:
+  [[nodiscard]] Index dim() const { return static_cast<Index>(eps_.size()); }
+  [[nodiscard]] Index variables() const { return static_cast<Index>(start_.size()); }
+  [[nodiscard]] Eigen::VectorXd e(const Number* x) const {
+    return Eigen::Map<const Eigen::VectorXd>(x, dim());
+  }
+  virtual void constraintBounds(Number* g_l, Number* g_u) const = 0;
+  virtual void constraintValues(const Number* x, Number* g) const = 0;
+  /// Row-major, constraints x variables.
+  virtual void constraintJacobian(const Number* x, Number* values) const = 0;
+  /// sum_k lambda_k d2 g_k(x), variables x variables (only the lower triangle is read).
+  [[nodiscard]] virtual Eigen::MatrixXd constraintHessian(const Number* x,
+                                                          const Number* lambda) const = 0;
 
  private:
-  [[nodiscard]] Index dim() const { return static_cast<Index>(eps_.size()); }
-  const std::vector<Cut>& cuts_;
   Eigen::VectorXd eps_;
   Eigen::VectorXd start_;
+  Index constraints_;
   Ipopt::SolverReturn status_ = Ipopt::INTERNAL_ERROR;
   Eigen::VectorXd solution_;
+};
+
+// min 1/2 |e - eps|^2  s.t.  |y|^2 = 1,  |N(e) y|^2 >= target;  x = (e, y), 0 <= e <= 1.
+class BreakMonotonicityNlp : public ProjectionNlp {
+ public:
+  BreakMonotonicityNlp(const AffineNormalisedPiece& piece, Eigen::VectorXd eps,
+                       Eigen::VectorXd start, double target)
+      : ProjectionNlp(std::move(eps), std::move(start), 2), piece_(piece), target_(target) {}
+
+ private:
+  void constraintBounds(Number* g_l, Number* g_u) const override {
+    g_l[0] = g_u[0] = 1.0;
+    g_l[1] = target_;
+    g_u[1] = kInfinity;
+  }
+  void constraintValues(const Number* x, Number* g) const override {
+    g[0] = y(x).squaredNorm();
+    g[1] = (piece_.at(e(x)) * y(x)).squaredNorm();
+  }
+  void constraintJacobian(const Number* x, Number* values) const override {
+    const Index n = variables();
+    const Eigen::VectorXd yy = y(x);
+    const Eigen::MatrixXd N = piece_.at(e(x));
+    const Eigen::VectorXd r = N * yy;
+    // d|y|^2 = 2 y; d|N y|^2/de_i = 2 r^T N_i y; d|N y|^2/dy = 2 N^T r.
+    for (Index i = 0; i < dim(); ++i) {
+      values[i] = 0.0;
+      values[dim() + i] = 2.0 * yy(i);
+      values[n + i] = 2.0 * r.dot(piece_.N[static_cast<std::size_t>(i)] * yy);
+    }
+    const Eigen::VectorXd gy = 2.0 * N.transpose() * r;
+    for (Index i = 0; i < dim(); ++i) values[n + dim() + i] = gy(i);
+  }
+  // With r = N(e) y and A = [N_1 y, ..., N_m y] (= dr/de):
+  // d2|y|^2 = 2 I on y; d2|N y|^2 = 2 [A^T A, A^T N + R; (A^T N + R)^T, N^T N] with
+  // R_ij = (N_i^T r)_j (r is bilinear in (e, y), so d2 r / de dy = N_i is the only curvature).
+  Eigen::MatrixXd constraintHessian(const Number* x, const Number* lambda) const override {
+    const Index d = dim();
+    const Eigen::VectorXd yy = y(x);
+    const Eigen::MatrixXd N = piece_.at(e(x));
+    const Eigen::VectorXd r = N * yy;
+    Eigen::MatrixXd A(d, d), R(d, d);
+    for (Index i = 0; i < d; ++i) {
+      const auto& Ni = piece_.N[static_cast<std::size_t>(i)];
+      A.col(i) = Ni * yy;
+      R.row(i) = (Ni.transpose() * r).transpose();
+    }
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(2 * d, 2 * d);
+    H.topLeftCorner(d, d) = 2.0 * lambda[1] * A.transpose() * A;
+    H.bottomLeftCorner(d, d) = 2.0 * lambda[1] * (A.transpose() * N + R).transpose();
+    H.bottomRightCorner(d, d) =
+        2.0 * lambda[0] * Eigen::MatrixXd::Identity(d, d) + 2.0 * lambda[1] * N.transpose() * N;
+    return H;
+  }
+  [[nodiscard]] Eigen::VectorXd y(const Number* x) const {
+    return Eigen::Map<const Eigen::VectorXd>(x + dim(), dim());
+  }
+  const AffineNormalisedPiece& piece_;
+  double target_;
+};
+
+// One cut: |N_P(e) y|^2 <= 1, convex in e.
+struct Cut {
+  AffineNormalisedPiece piece;
+  Eigen::VectorXd y;
+};
+
+// min 1/2 |e - eps|^2  s.t.  every cut,  0 <= e <= 1: a convex QCQP (x = e).
+class RestoreMonotonicityNlp : public ProjectionNlp {
+ public:
+  RestoreMonotonicityNlp(const std::vector<Cut>& cuts, Eigen::VectorXd eps, Eigen::VectorXd start)
+      : ProjectionNlp(std::move(eps), std::move(start), static_cast<Index>(cuts.size())),
+        cuts_(cuts) {}
+
+ private:
+  void constraintBounds(Number* g_l, Number* g_u) const override {
+    for (std::size_t k = 0; k < cuts_.size(); ++k) {
+      g_l[k] = -kInfinity;
+      g_u[k] = 1.0;
+    }
+  }
+  void constraintValues(const Number* x, Number* g) const override {
+    const Eigen::VectorXd ee = e(x);
+    for (std::size_t k = 0; k < cuts_.size(); ++k) {
+      g[k] = (cuts_[k].piece.at(ee) * cuts_[k].y).squaredNorm();
+    }
+  }
+  void constraintJacobian(const Number* x, Number* values) const override {
+    const Index n = dim();
+    const Eigen::VectorXd ee = e(x);
+    for (std::size_t k = 0; k < cuts_.size(); ++k) {
+      const auto& c = cuts_[k];
+      const Eigen::VectorXd r = c.piece.at(ee) * c.y;
+      for (Index i = 0; i < n; ++i) {
+        values[static_cast<Index>(k) * n + i] =
+            2.0 * r.dot(c.piece.N[static_cast<std::size_t>(i)] * c.y);
+      }
+    }
+  }
+  // sum_k lambda_k 2 A_k^T A_k, A_k = [N_k1 y_k, ...] (constant: each cut is a convex quadratic
+  // in e).
+  Eigen::MatrixXd constraintHessian(const Number*, const Number* lambda) const override {
+    const Index n = dim();
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+    for (std::size_t c = 0; c < cuts_.size(); ++c) {
+      const auto& cut = cuts_[c];
+      Eigen::MatrixXd A(n, n);
+      for (Index i = 0; i < n; ++i) A.col(i) = cut.piece.N[static_cast<std::size_t>(i)] * cut.y;
+      H += 2.0 * lambda[c] * A.transpose() * A;
+    }
+    return H;
+  }
+  const std::vector<Cut>& cuts_;
 };
 
 Ipopt::SmartPtr<Ipopt::IpoptApplication> makeIpopt(const MarginOptions& o) {
@@ -433,7 +407,7 @@ RobustnessMargin restoreMonotonicity(const CertificationProblem& problem, const 
       ++r.ipopt_failures;
       break;
     }
-    const Eigen::VectorXd e = nlp->solution().cwiseMax(0.0).cwiseMin(1.0);
+    const Eigen::VectorXd e = nlp->restitution().cwiseMax(0.0).cwiseMin(1.0);
     const auto cert = certifyExactly(problem.withRestitution(e), solver, exact);
     if (cert.monotone) {
       r.found = true;

@@ -2,12 +2,14 @@
 /// \brief Tests of the generalized Newton (eq. 12) and Poisson (eqs. 13-14) impact laws against
 /// single-contact closed forms, hand-derived coupled cases, the energy identity (15), Remark 2
 /// (dissipativity), kinematic consistency (Section 4.2) and the law's own complementarity
-/// conditions checked directly; plus every validation error.
+/// conditions checked directly; plus every validation error. The closed-form path of small
+/// closed sets against the general LCP kernels and against the laws composed from solveLcp.
 #define BOOST_TEST_MODULE laws.impact_law
 #include <boost/test/unit_test.hpp>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -492,3 +494,127 @@ BOOST_AUTO_TEST_CASE(impact_size_errors) {
   BOOST_CHECK_THROW(laws::applyImpactLaw({kPoisson, e}, indefinite, gm, {0, 1}, out, ws),
                     laws::LcpError);
 }
+
+// The closed-form path (|J| <= 3 under LcpMethod::Automatic, impact_law.cpp) against the
+// general LCP kernels of lcp.cpp (forced Enumeration and forced PrincipalPivoting run the
+// runtime-size kernel) and against the laws composed here from eqs. 12-14 with solveLcp on
+// G_JJ, on thousands of random SPD G, scales, restitutions, velocities and closed sets.
+BOOST_AUTO_TEST_SUITE(closed_form_path)
+
+namespace {
+
+laws::ImpactOutcome withMethod(laws::ImpactLawKind kind, const Eigen::MatrixXd& G,
+                               const Eigen::VectorXd& e, const Eigen::VectorXd& gm,
+                               const laws::ContactSet& J, laws::LcpMethod method) {
+  laws::LcpOptions o;
+  o.method = method;
+  return laws::applyImpactLaw(laws::ImpactLaw{kind, e}, G, gm, J, o);
+}
+
+// The laws written from the paper with Eigen expressions and one solveLcp per LCP (forced
+// enumeration): Newton eq. 12, Poisson eqs. 13-14, gamma+ = gamma- + G Lambda.
+laws::ImpactOutcome composed(laws::ImpactLawKind kind, const Eigen::MatrixXd& G,
+                             const Eigen::VectorXd& e, const Eigen::VectorXd& gm,
+                             const laws::ContactSet& J) {
+  const int k = J.size();
+  const auto m = gm.size();
+  Eigen::MatrixXd GJJ(k, k);
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(m, k);  // scatters J-packed vectors to R^m
+  for (int a = 0; a < k; ++a) {
+    P(J[a], a) = 1.0;
+    for (int b = 0; b < k; ++b) GJJ(a, b) = G(J[a], J[b]);
+  }
+  const Eigen::VectorXd eJ = P.transpose() * e;
+  const Eigen::VectorXd gJ = P.transpose() * gm;
+  laws::LcpOptions o;
+  o.method = laws::LcpMethod::Enumeration;
+  laws::ImpactOutcome out;
+  if (kind == kNewton) {
+    const Eigen::VectorXd q = (Eigen::VectorXd::Ones(k) + eJ).cwiseProduct(gJ);
+    out.Lambda = P * laws::solveLcp(GJJ, q, o).z;
+  } else {
+    const Eigen::VectorXd LC = laws::solveLcp(GJJ, gJ, o).z;
+    out.Lambda_C = P * LC;
+    out.gamma_C = gm + G * out.Lambda_C;
+    const Eigen::VectorXd ELC = eJ.cwiseProduct(LC);
+    const Eigen::VectorXd q = P.transpose() * out.gamma_C + GJJ * ELC;
+    out.Lambda_E = P * (laws::solveLcp(GJJ, q, o).z + ELC);
+    out.Lambda = out.Lambda_C + out.Lambda_E;
+  }
+  out.gamma_plus = gm + G * out.Lambda;
+  return out;
+}
+
+// |a - b|_inf <= kRoundOff * scale (both empty passes: Newton has no phases).
+bool agree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double scale) {
+  if (a.size() != b.size()) return false;
+  return infNorm(a - b) <= kRoundOff * scale;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(agrees_with_general_kernels_and_composed_laws) {
+  std::mt19937 rng(2026);
+  std::uniform_real_distribution<double> exponent(-3.0, 3.0);
+  std::bernoulli_distribution endpoint(0.1);
+  int closed_form_calls = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const int m = 1 + trial % 5;
+    const double scale_G = std::pow(10.0, exponent(rng));
+    const double scale_v = std::pow(10.0, exponent(rng));
+    const Eigen::MatrixXd G = scale_G * randomSpd(m, rng);
+    Eigen::VectorXd e = uniform(m, 0.0, 1.0, rng);
+    for (int i = 0; i < m; ++i) {
+      if (endpoint(rng)) e(i) = (i % 2) ? 1.0 : 0.0;  // the ends of [0, 1] too
+    }
+    const Eigen::VectorXd gm = scale_v * uniform(m, -1.5, 0.5, rng);
+    const laws::ContactSet J = randomClosedSet(m, rng);
+    if (J.size() >= 1 && J.size() <= 3) ++closed_form_calls;
+    // Scales: velocities |gamma-|; impulses |G_SS^-1 q| <= 2 |gamma-| / lambda_min(G) for any
+    // principal block (Cauchy interlacing) and |q| <= 2 |gamma-| in both phases.
+    const double v = std::max(infNorm(gm), std::numeric_limits<double>::min());
+    const double lambda_min = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(G).eigenvalues()(0);
+    const double L = 4.0 * v / lambda_min;
+    for (auto kind : {kNewton, kPoisson}) {
+      const auto fast = impact(kind, G, e, gm, J);  // Automatic
+      const auto references = {withMethod(kind, G, e, gm, J, laws::LcpMethod::Enumeration),
+                               withMethod(kind, G, e, gm, J, laws::LcpMethod::PrincipalPivoting),
+                               composed(kind, G, e, gm, J)};
+      for (const auto& ref : references) {
+        BOOST_TEST(agree(fast.Lambda, ref.Lambda, L), "trial " << trial << " Lambda");
+        BOOST_TEST(agree(fast.gamma_plus, ref.gamma_plus, v), "trial " << trial << " gamma+");
+        BOOST_TEST(agree(fast.Lambda_C, ref.Lambda_C, L), "trial " << trial << " Lambda^C");
+        BOOST_TEST(agree(fast.Lambda_E, ref.Lambda_E, L), "trial " << trial << " Lambda^E");
+        BOOST_TEST(agree(fast.gamma_C, ref.gamma_C, v), "trial " << trial << " gamma^C");
+      }
+      BOOST_TEST(fast.complementarity_residual <= laws::LcpOptions{}.residual_tolerance);
+    }
+  }
+  // The closed sets drawn must actually exercise the closed-form path (|J| = 1, 2, 3).
+  BOOST_TEST(closed_form_calls > 1500);
+}
+
+BOOST_AUTO_TEST_CASE(reports_the_same_failures_as_the_general_kernel) {
+  // Not positive definite on the closed block, NaN in G_JJ, NaN in a closed contact's gamma-:
+  // every method throws LcpError, the closed form included.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Matrix2d indefinite;
+  indefinite << 1, 2, 2, 1;
+  Eigen::Matrix2d with_nan = Eigen::Matrix2d::Identity();
+  with_nan(1, 0) = nan;
+  const Eigen::Vector2d e(0.5, 0.5);
+  const Eigen::Vector2d gm(-1, -1);
+  const Eigen::Vector2d gm_nan(-1, nan);
+  const auto J = laws::ContactSet::all(2);
+  for (auto kind : {kNewton, kPoisson}) {
+    for (auto method : {laws::LcpMethod::Automatic, laws::LcpMethod::Enumeration,
+                        laws::LcpMethod::PrincipalPivoting}) {
+      BOOST_CHECK_THROW(withMethod(kind, indefinite, e, gm, J, method), laws::LcpError);
+      BOOST_CHECK_THROW(withMethod(kind, with_nan, e, gm, J, method), laws::LcpError);
+      BOOST_CHECK_THROW(withMethod(kind, Eigen::Matrix2d::Identity(), e, gm_nan, J, method),
+                        laws::LcpError);
+    }
+  }
+}
+
+BOOST_AUTO_TEST_SUITE_END()

@@ -7,6 +7,7 @@
 #include <Eigen/SVD>
 #include <random>
 
+#include "certification_fixtures.hpp"
 #include "impactkit/laws/impact_law.hpp"
 #include "impactkit/laws/impact_map.hpp"
 #include "impactkit/proofs_checks/exact_certificate.hpp"
@@ -15,28 +16,13 @@ namespace pc = impactkit::proofs_checks;
 namespace laws = impactkit::laws;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
+using pc::test::coupled;
+using pc::test::kDomains;
+using pc::test::kKinds;
+using pc::test::problem;
+using pc::test::realisingW;
 
 namespace {
-
-const laws::ImpactLawKind kKinds[] = {laws::ImpactLawKind::Newton, laws::ImpactLawKind::Poisson};
-const pc::CertificationDomain kDomains[] = {pc::CertificationDomain::Switched,
-                                            pc::CertificationDomain::Geometric};
-
-pc::CertificationProblem problem(const MatrixXd& M, const MatrixXd& W, laws::ImpactLawKind kind,
-                                 const VectorXd& eps, pc::CertificationDomain domain) {
-  return pc::CertificationProblem(M, W, laws::ImpactLaw{kind, eps}, domain,
-                                  {laws::ContactSet::all(static_cast<int>(W.cols()))});
-}
-
-// M = I and W = L^T give G = W^T W = L L^T: a system realising a prescribed Delassus matrix
-// with f = m.
-MatrixXd realisingW(const MatrixXd& G) {
-  return MatrixXd(Eigen::LLT<MatrixXd>(G).matrixU());
-}
-
-MatrixXd coupled(double c) {
-  return (MatrixXd(2, 2) << 1.0, c, c, 1.0).finished();
-}
 
 MatrixXd randomSpd(int n, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);

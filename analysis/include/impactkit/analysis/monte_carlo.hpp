@@ -13,6 +13,7 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,31 @@ enum class NegativeControl {
   NewtonSlave,  ///< the slave uses the Newton law (Section 4.1: not compatible with switched
                 ///< constraints)
   HoldClosed    ///< chi breaks Assumption A1: a contact is held closed forever from a time on
+};
+
+/// Spreads one study over several processes (ranks), e.g. MPI ranks: the CLI implements it with
+/// MPI (cli/montecarlo_mpi.cpp), so the library itself knows nothing of MPI. Rank r runs the
+/// trials at positions r, r + R, r + 2R, ... of the list of trials still to do, each with its own
+/// worker threads; the root (rank 0) alone reads trials.jsonl (for --resume: it broadcasts the
+/// done set), appends every finished line as it arrives, and writes summary.json, report.md and
+/// the figures. Since a trial depends only on (seed, index), `results` does not depend on R.
+/// Every method is called from the thread that called runMonteCarlo, never from a worker thread
+/// (so an MPI library initialised with MPI_THREAD_FUNNELED suffices).
+class TrialDistributor {
+ public:
+  virtual ~TrialDistributor() = default;
+  [[nodiscard]] virtual int rank() const = 0;
+  [[nodiscard]] virtual int ranks() const = 0;
+  /// Collective (every rank calls it): returns the root's `text` on every rank.
+  [[nodiscard]] virtual std::string broadcast(const std::string& text) = 0;
+  /// Not the root: hands one finished trials.jsonl line (without newline) to the root.
+  virtual void send(const std::string& line) = 0;
+  /// Not the root: this rank has sent its last line.
+  virtual void finish() = 0;
+  /// The root: a line another rank has sent, if one has arrived; never blocks.
+  [[nodiscard]] virtual std::optional<std::string> receive() = 0;
+  /// The root: every other rank has called finish() and each of their lines was received.
+  [[nodiscard]] virtual bool othersFinished() const = 0;
 };
 
 struct MonteCarloOptions {
@@ -72,6 +98,8 @@ struct MonteCarloOptions {
   std::string command_line;
   /// Set from outside (e.g. a signal handler) to stop taking new trials; finished ones are kept.
   const std::atomic<bool>* stop = nullptr;
+  /// Several processes share the study (see TrialDistributor); nullptr: this process alone.
+  TrialDistributor* distributor = nullptr;
 };
 
 struct MonteCarloOutcome {
@@ -79,11 +107,14 @@ struct MonteCarloOutcome {
   int trials_failed = 0;  ///< status "error"
   bool complete = false;  ///< every trial is in trials.jsonl
   double fraction_synchronized = 0.0;
+  int ranks = 1;  ///< processes that shared the study (every rank returns the root's outcome)
 };
 
 /// Runs the study into options.out (trials.jsonl, summary.json, report.md, sync_times.png/svg,
 /// envelope.png/svg). Throws std::invalid_argument on bad options (naming the option) and
-/// std::runtime_error on I/O failures; a failing trial is recorded, not thrown.
+/// std::runtime_error on I/O failures; a failing trial is recorded, not thrown. With
+/// options.distributor every rank calls it with the same arguments; a failure the root finds
+/// (e.g. trials.jsonl exists without resume) is thrown on every rank, so none waits forever.
 [[nodiscard]] MonteCarloOutcome runMonteCarlo(const core::SystemDescription& system,
                                               const MonteCarloOptions& options);
 

@@ -2,10 +2,14 @@
 /// \file
 /// \brief One simulate/observe run into an output directory: the run itself (master, observer,
 /// or slave replaying a log), trajectory.csv streamed in whole lines, events.csv and
-/// summary.json written atomically, and the figure rendered by gnuplot.
+/// summary.json written atomically, and the figure rendered by gnuplot. A run that stops early
+/// (a numerical failure or a stop request) still leaves a valid directory: the trajectory up to
+/// the last good sample and summary.json with "status": "incomplete" or "interrupted".
 
+#include <atomic>
 #include <filesystem>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "impactkit/analysis/observer_result.hpp"
@@ -35,6 +39,37 @@ struct RunRequest {
   std::string system_label;
   bool figure = true;
   core::ProgressSink progress;
+  /// Polled at every sample (e.g. set by a SIGINT handler); once true the run stops at the next
+  /// sample and runToDirectory throws RunInterrupted. Null: the run is never stopped.
+  const std::atomic<bool>* stop = nullptr;
+};
+
+/// A run that ended before t_end. trajectory.csv holds every sample up to t_reached (whole
+/// lines), summary.json is written with "status" ("incomplete" or "interrupted"), "t_reached",
+/// "error" and the state at t_reached (q_m_end, ...); events.csv is not written (a stale one is
+/// removed) because the engine's log does not survive the failure.
+class RunStopped : public std::runtime_error {
+ public:
+  RunStopped(const std::string& message, double t_reached)
+      : std::runtime_error(message), t_reached_(t_reached) {}
+  /// Time of the last good sample (the last line of trajectory.csv).
+  [[nodiscard]] double tReached() const { return t_reached_; }
+
+ private:
+  double t_reached_;
+};
+
+/// A numerical failure (CVODE, an LCP, the event cap, a NaN/Inf in the state): the message is
+/// one line with the failure, the simulated time and the last good state.
+class RunFailed : public RunStopped {
+ public:
+  using RunStopped::RunStopped;
+};
+
+/// The run stopped because RunRequest::stop was set.
+class RunInterrupted : public RunStopped {
+ public:
+  using RunStopped::RunStopped;
 };
 
 struct RunOutcome {
@@ -43,8 +78,11 @@ struct RunOutcome {
   double wall_time_s = 0.0;
 };
 
-/// Runs and writes every output file. Throws what the run throws (the trajectory written so far
-/// stays, whole lines only), std::runtime_error for file or gnuplot failures.
+/// Runs and writes every output file. A run that stops early throws RunFailed or RunInterrupted
+/// after writing the partial summary atomically; std::invalid_argument (bad input found by the
+/// engine) passes through unchanged; std::runtime_error for file or gnuplot failures. Every
+/// sample is checked for NaN/Inf (the engine does not check its state): a non-finite one is a
+/// RunFailed and is not written.
 [[nodiscard]] RunOutcome runToDirectory(const core::LinearLagrangianSystem& system,
                                         const RunRequest& request);
 

@@ -25,10 +25,27 @@
 /// run from it + delta * direction are compared at T = 2 t* for each delta in master_deltas. Near
 /// a graze the impact velocity grows like sqrt(delta), so dist(T) / delta grows like delta^-1/2:
 /// no Lipschitz dependence (the modulus Corollary 1 gives the slave), the flavour of ref. [45]
-/// available with one contact (with several, corner impacts give outright jumps; not built
-/// here). The slaves from the same two states under the grazing run's chi keep dist <= delta.
+/// available with one contact (with several, corner impacts give outright jumps: part (c)).
+/// The slaves from the same two states under the grazing run's chi keep dist <= delta.
 /// If no contact admits such a state (e.g. the master starts in contact and the backward flow
 /// enters a stop), the message says "not shown".
+///
+/// (c) Corner part (reported, not part of the status; systems with >= 2 contacts). For the pair
+/// of contacts (i, j) with the largest normalised coupling |G_ij| / sqrt(G_ii G_jj) (G = W^T M^-1
+/// W, eq. 19), a corner state is built at t* (a quarter of the shortest natural period, or 1/16
+/// of it if a gap closes on the way back): g_i = g_j = 0 and gamma_i = -s sqrt(G_ii), gamma_j =
+/// -s sqrt(G_jj) (both approaching; q and u projected from the master's initial state in the M
+/// metric), integrated backwards in free flight to t = 0 (accepted if every gap stays open).
+/// The perturbation M^-1 W_J G_JJ^-1 (e_i - e_j) of q at t* (g_i + 1, g_j - 1), carried back and
+/// normalised to unit energy norm, gives two masters x_c +- delta d: one closes j first, the
+/// other i first, O(delta) apart in time. Their energy distance at T = 2 t* is compared for
+/// every delta in master_deltas. With coupled constraints the two orders give different
+/// post-impact states (for a unit point mass between two walls with elastic Newton impacts,
+/// R_i u vs R_j u), so the distance stays O(s) as delta -> 0: an outright jump. With
+/// M-orthogonal constraints (G_ij = 0) the two impacts commute and the distance is O(delta).
+/// The second gap at the first impact (~delta) must exceed SimulationOptions::gap_tolerance
+/// (1e-10), or the engine treats the two impacts as simultaneous: deltas below ~1e-9 are not
+/// meaningful. Double-mass example (G diagonal): dist(T) = 1.45 dist(0) for every delta.
 
 #include <cstdint>
 #include <optional>
@@ -56,6 +73,41 @@ struct SlavePairDistance {
                                                   const core::InitialState& b, double t_end,
                                                   const core::SimulationOptions& options);
 
+/// A master trajectory through a corner of contacts i and j (part (c)), at t = 0.
+struct CornerState {
+  int i = -1, j = -1;
+  double coupling = 0.0;      ///< G_ij / sqrt(G_ii G_jj)
+  double t_corner = 0.0;      ///< t*: g_i = g_j = 0 there
+  core::InitialState corner;  ///< the state at t* (unperturbed)
+  core::InitialState x;       ///< the state at t = 0 (free flight back from t*)
+  /// Unit energy-norm direction at t = 0: x + delta dir closes j first, x - delta dir i first.
+  core::InitialState dir;
+};
+
+/// Builds a CornerState from a state at the corner (g_i = g_j = 0 at t_corner, both contacts
+/// approaching) by free flight back to t = 0 (fixed-step RK4). Throws std::invalid_argument if
+/// i == j, an index is out of range, the gaps at the corner are not 0 (to 1e-9 relative to |q|
+/// + 1) or the constraint velocities not negative; returns nullopt if a gap closes on the way
+/// back (the corner is not reached in free flight from t = 0).
+[[nodiscard]] std::optional<CornerState> cornerThrough(const core::LinearLagrangianSystem& system,
+                                                       int i, int j,
+                                                       const core::InitialState& at_corner,
+                                                       double t_corner);
+
+/// The two orders through a corner: for each delta, the energy distance of the masters from
+/// x - delta dir and x + delta dir at T, and which contact impacted first in each run.
+struct CornerJump {
+  std::vector<double> deltas;
+  std::vector<double> dist0;                 ///< energy distance at t = 0 (2 delta)
+  std::vector<double> distT;                 ///< energy distance at T
+  std::vector<int> first_minus, first_plus;  ///< contact of the first impact (-1: none)
+  double T = 0.0;
+};
+
+[[nodiscard]] CornerJump cornerJump(const core::LinearLagrangianSystem& system,
+                                    const CornerState& corner, const std::vector<double>& deltas,
+                                    double T, const core::SimulationOptions& options);
+
 struct Corollary1Options {
   double t_end = 50.0;  ///< horizon of the master run that yields chi and of the slave pairs
   std::uint64_t seed = 1;
@@ -76,8 +128,14 @@ struct Corollary1Options {
   std::optional<core::EventLog> log;
   /// Base slave state x0 (default: the system's slave initial state, or zero).
   std::optional<core::InitialState> base;
-  /// Whether to compute the master contrast (b).
+  /// Whether to compute the master contrast (b) (and the corner part (c)).
   bool master_contrast = true;
+  /// (c) approach speed s at the corner (gamma_k = -s sqrt(G_kk)); 0 = automatic: |u0|_M of
+  /// the master's initial state, or 1 if it is 0.
+  double corner_speed = 0.0;
+  /// (c) the corner jump counts as shown when dist(T) at the smallest master delta exceeds this
+  /// fraction of s (an O(1) jump); below it the order of the impacts did not matter.
+  double corner_jump_fraction = 1e-3;
   /// Integration options of every run (rtol, atol tightened to 1e-12, 1e-14 by default here).
   core::SimulationOptions simulation = tightSimulation();
 
@@ -90,8 +148,9 @@ struct Corollary1Options {
 };
 
 /// The check `corollary1_continuity`. Pass iff (a) holds for every delta and direction; the
-/// master contrast (b) is in the figures (master_ratio_delta_*, master_contrast_shown) and the
-/// message.
+/// master contrast (b) is in the figures (master_ratio_delta_*, master_contrast_shown), the
+/// corner part (c) too (corner_coupling, corner_dist_T_delta_*, corner_order_matters), and
+/// both in the message.
 [[nodiscard]] CheckResult checkCorollary1(const core::LinearLagrangianSystem& system,
                                           const Corollary1Options& options = {});
 

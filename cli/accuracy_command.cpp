@@ -1,0 +1,178 @@
+// impactkit accuracy: the work-precision study of the integrators against the exact flow
+// (analysis/accuracy_study.hpp): accuracy.csv, accuracy.md, summary.json, accuracy.png/svg.
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <memory>
+
+#include "cli_support.hpp"
+#include "commands.hpp"
+#include "impactkit/analysis/accuracy_study.hpp"
+#include "impactkit/analysis/observer_result.hpp"
+
+namespace impactkit::cli {
+namespace {
+
+struct AccuracyCliOptions {
+  SystemSource source;
+  double t_end = 0.0;
+  int events = 25;
+  std::string rtols = "1e-4,1e-6,1e-8,1e-10,1e-12";
+  std::string steps = "1e-3,3e-4,1e-4";
+  std::string times;
+  double atol_factor = 1e-2;
+  double threshold = 1e-3;
+  double horizon_dt = 0.01;
+  int repeats = 1;
+  bool observe = false;
+  bool quiet = false;
+  bool no_figure = false;
+  std::string out = "accuracy";
+  std::string command_line;
+};
+
+/// "none" or a list of finite values > 0.
+std::vector<double> positiveList(const std::string& text, const std::string& option) {
+  if (text == "none") return {};
+  const auto v = parseVector(text, option);
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    if (!std::isfinite(v(i)) || !(v(i) > 0.0))
+      throw BadInput(fmt::format("{}: {} is not a finite number > 0", option, v(i)));
+  }
+  return {v.data(), v.data() + v.size()};
+}
+
+int runAccuracy(const AccuracyCliOptions& o) {
+  if (!std::isfinite(o.t_end) || !(o.t_end > 0.0))
+    throw BadInput("--t-end: must be a finite number > 0");
+  if (o.events < 1) throw BadInput(fmt::format("--events: {} (must be >= 1)", o.events));
+  if (o.repeats < 1) throw BadInput(fmt::format("--repeats: {} (must be >= 1)", o.repeats));
+  if (!std::isfinite(o.atol_factor) || !(o.atol_factor > 0.0))
+    throw BadInput("--atol-factor: must be a finite number > 0");
+  if (!std::isfinite(o.threshold) || !(o.threshold > 0.0))
+    throw BadInput("--threshold: must be a finite number > 0");
+  if (!std::isfinite(o.horizon_dt) || !(o.horizon_dt > 0.0))
+    throw BadInput("--horizon-dt: must be a finite number > 0");
+  const auto rtols = positiveList(o.rtols, "--rtols");
+  const auto steps = positiveList(o.steps, "--steps");
+  if (rtols.empty() && steps.empty()) throw BadInput("--rtols, --steps: no configuration left");
+  std::vector<double> times;
+  if (o.times.empty()) {
+    // Default: the report times of summary.json within the horizon, and t_end.
+    for (double t : analysis::reportTimes()) {
+      if (t < o.t_end) times.push_back(t);
+    }
+    times.push_back(o.t_end);
+  } else {
+    times = positiveList(o.times, "--times");
+    for (double t : times) {
+      if (t > o.t_end) throw BadInput(fmt::format("--times: {} is beyond --t-end {}", t, o.t_end));
+    }
+  }
+
+  const auto system = o.source.load();
+  const auto& d = system.description();
+  if (!d.master) throw BadInput("the system has no master initial state (master.q0, master.u0)");
+  if (o.observe && !d.slave)
+    throw BadInput("--observe: the system has no slave initial state (slave.q0, slave.u0)");
+
+  analysis::AccuracyRequest rq;
+  rq.master = *d.master;
+  if (o.observe) rq.slave = *d.slave;
+  rq.t_end = o.t_end;
+  rq.events = o.events;
+  rq.times = times;
+  rq.horizon_dt = o.horizon_dt;
+  rq.horizon_threshold = o.threshold;
+  rq.repeats = o.repeats;
+  rq.configurations =
+      analysis::accuracySweep(rtols, steps, core::SimulationOptions{}, o.atol_factor);
+  const std::size_t total = rq.configurations.size() + 1;
+  auto done = std::make_shared<std::size_t>(0);
+  if (!o.quiet) {
+    rq.on_row = [done, total](const analysis::AccuracyRow& r) {
+      ++*done;
+      if (r.status != "ok") {
+        std::cerr << fmt::format("impactkit: [{}/{}] {}: {}\n", *done, total, r.label, r.status);
+        return;
+      }
+      std::cerr << fmt::format(
+          "impactkit: [{}/{}] {}: wall {:.4g} s, event-time error {:.3g}, state error {:.3g}, "
+          "parts at {}\n",
+          *done, total, r.label, r.wall_time_s, r.event_time_error, r.state_error,
+          std::isnan(r.parts_at) ? std::string("never") : fmt::format("{:g} s", r.parts_at));
+    };
+  }
+  const auto start = std::chrono::steady_clock::now();
+  analysis::AccuracyResult result;
+  try {
+    result = analysis::runAccuracyStudy(system, rq);
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(e.what());
+  }
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::string label = o.source.file.empty() ? o.source.example : o.source.file;
+  analysis::writeAccuracyStudy(o.out, system, rq, result, label, o.command_line, wall,
+                               !o.no_figure);
+  std::cout << fmt::format(
+      "accuracy: {} configurations, horizon ({}) {}; wrote {}/accuracy.{{csv,md}}, summary.json\n",
+      result.rows.size(), result.horizon_label.empty() ? "none" : result.horizon_label,
+      std::isnan(result.horizon) ? fmt::format("beyond t_end = {} s", o.t_end)
+                                 : fmt::format("{:g} s", result.horizon),
+      o.out);
+  return kOk;
+}
+
+}  // namespace
+
+Runner addAccuracyCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "accuracy",
+      "Work-precision study: CVODE and the time stepper against the exact flow (event times, "
+      "states, V, wall time)");
+  auto o = std::make_shared<AccuracyCliOptions>();
+  o->source.addOptions(*cmd);
+  cmd->add_option("--t-end", o->t_end, "Simulated time horizon [s]")->required();
+  cmd->add_option("--events", o->events, "Compare the first N master events")
+      ->capture_default_str();
+  cmd->add_option("--rtols", o->rtols, "CVODE relative tolerances (list, or none)")
+      ->capture_default_str();
+  cmd->add_option("--atol-factor", o->atol_factor, "CVODE atol = rtol * this factor")
+      ->capture_default_str();
+  cmd->add_option("--steps", o->steps,
+                  "Time-stepper steps h [s], each for v-preserving and moreau-jean (list, or none)")
+      ->capture_default_str();
+  cmd->add_option("--times", o->times,
+                  "Times at which the states (and V) are compared (default: 1,2,5,... < t-end, and "
+                  "t-end)");
+  cmd->add_option("--threshold", o->threshold,
+                  "A run has parted from the reference where |x - x_ref|_inf > threshold x state "
+                  "scale")
+      ->capture_default_str();
+  cmd->add_option("--horizon-dt", o->horizon_dt, "Grid spacing of the horizon comparison [s]")
+      ->capture_default_str();
+  cmd->add_option("--repeats", o->repeats, "Repeat each master run, keep the smallest wall time")
+      ->capture_default_str();
+  cmd->add_flag("--observe", o->observe,
+                "Also run the observer (master + slave) and compare V(t) at the times");
+  cmd->add_option("--out", o->out, "Output directory")->capture_default_str();
+  cmd->add_flag("--quiet", o->quiet, "No progress lines on stderr");
+  cmd->add_flag("--no-figure", o->no_figure, "Do not run gnuplot");
+  return [o, cmd] {
+    o->command_line = "impactkit accuracy";
+    for (const auto* opt : cmd->get_options()) {
+      if (opt->count() == 0 || opt->get_name() == "--help") continue;
+      o->command_line += " " + opt->get_name();
+      for (const auto& r : opt->results()) {
+        if (opt->get_expected_max() != 0) o->command_line += " " + r;
+      }
+    }
+    return runAccuracy(*o);
+  };
+}
+
+}  // namespace impactkit::cli

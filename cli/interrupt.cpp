@@ -1,0 +1,52 @@
+#include "interrupt.hpp"
+
+#include <csignal>
+#include <iostream>
+
+namespace impactkit::cli {
+
+namespace {
+
+// Lock-free atomics and sig_atomic_t are what a signal handler may touch (C++20 [support.signal]).
+std::atomic<bool> g_stop{false};
+volatile std::sig_atomic_t g_signal = 0;
+
+extern "C" void onInterrupt(int signo) {
+  g_signal = signo;
+  g_stop.store(true);
+}
+
+}  // namespace
+
+const std::atomic<bool>& installInterruptHandlers() {
+  static_assert(std::atomic<bool>::is_always_lock_free, "a signal handler needs a lock-free flag");
+  std::signal(SIGINT, onInterrupt);
+  std::signal(SIGTERM, onInterrupt);
+  return g_stop;
+}
+
+int interruptSignal() {
+  return static_cast<int>(g_signal);
+}
+
+int interruptExitCode() {
+  return 128 + interruptSignal();
+}
+
+int runInterruptibly(const core::LinearLagrangianSystem& system, analysis::RunRequest request,
+                     const RunOptions& options) {
+  request.stop = &installInterruptHandlers();
+  try {
+    return reportRun(analysis::runToDirectory(system, request), options);
+  } catch (const analysis::RunInterrupted& e) {
+    const int signo = interruptSignal();
+    std::cerr << "impactkit: " << (signo == SIGTERM ? "SIGTERM" : "SIGINT") << ": " << e.what()
+              << '\n';
+    return interruptExitCode();
+  } catch (const analysis::RunFailed& e) {
+    std::cerr << "impactkit: numerical failure: " << e.what() << '\n';
+    return kNumericalFailure;
+  }
+}
+
+}  // namespace impactkit::cli

@@ -1,0 +1,30 @@
+#pragma once
+// SIGINT/SIGTERM for the long-running subcommands (simulate, observe, montecarlo): the handler
+// only records the signal; the run polls the flag, stops cleanly with what was done kept, and
+// the subcommand exits with 128 + the signal number (the shell's convention).
+
+#include <atomic>
+
+#include "impactkit/analysis/run_directory.hpp"
+#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "run_options.hpp"
+
+namespace impactkit::cli {
+
+/// Installs the SIGINT and SIGTERM handlers (idempotent) and returns the flag they set. The flag
+/// is the one piece of process-wide state of the toolkit: a signal handler can reach no other.
+[[nodiscard]] const std::atomic<bool>& installInterruptHandlers();
+
+/// The signal that set the flag (SIGINT, SIGTERM), 0 if none arrived.
+[[nodiscard]] int interruptSignal();
+
+/// 128 + interruptSignal(): the exit code of an interrupted run (130 for SIGINT, 143 for SIGTERM).
+[[nodiscard]] int interruptExitCode();
+
+/// simulate/observe: runs `request` with the interrupt flag installed and returns the exit code:
+/// reportRun's 0; 3 for a numerical failure (analysis::RunFailed), 128 + signo for an
+/// interrupted run, each with one line on stderr (the partial output stays in the directory).
+[[nodiscard]] int runInterruptibly(const core::LinearLagrangianSystem& system,
+                                   analysis::RunRequest request, const RunOptions& options);
+
+}  // namespace impactkit::cli
