@@ -243,6 +243,9 @@ class Study {
       const int kind = line["kind"] == "pair" ? 1 : 0;
       const int index = line["index"];
       const std::lock_guard<std::mutex> lock(write_mutex);
+      // Every (kind, index) is in trials.jsonl once: a record that is already there (read by
+      // --resume, or written earlier in this run) is not appended again.
+      if (done.contains({kind, index})) return;
       out << text;
       out.flush();  // a whole line, or nothing
       done[{kind, index}] = std::move(line);

@@ -6,7 +6,6 @@
 #include <limits>
 #include <numbers>
 #include <stdexcept>
-#include <string>
 #include <unsupported/Eigen/MatrixFunctions>
 
 namespace impactkit::core {
@@ -16,12 +15,6 @@ namespace {
 /// matters for strongly non-normal generators, where the stop test below decides.
 constexpr int kMaxTaylorTerms = 40;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
-/// Event location tolerance in units of eps |t|: the final bracket is at most
-/// kLocationUlps * eps * max(1, |t|) wide, i.e. round-off in time.
-constexpr double kLocationUlps = 4.0;
-/// Safeguarded Newton never needs more than about 2 * 53 iterations (bisection from one sample
-/// step down to round-off, interleaved with rejected Newton steps); more means a defect.
-constexpr int kMaxRefineIterations = 300;
 }  // namespace
 
 LinearMode LinearMode::make(Eigen::MatrixXd A, double max_step) {
@@ -151,97 +144,38 @@ bool ExactIntegrator::crossed(int i, double before, double after) const {
   return d < 0 ? down : (d > 0 ? up : (down || up));
 }
 
-double ExactIntegrator::rootAccelAt(int i, double tau) const {
-  // d/dtau of the rate polynomial sum_k rate_poly_(i, k) tau^k (Horner on k rate_poly_(i, k)).
-  if (terms_ < 2) return 0.0;
-  double v = static_cast<double>(terms_ - 1) * rate_poly_(i, terms_ - 1);
-  for (int k = terms_ - 2; k >= 1; --k) v = v * tau + static_cast<double>(k) * rate_poly_(i, k);
-  return v;
-}
-
-template <class Value, class Slope, class Crossed>
-double ExactIntegrator::refineBracket(Value value, Slope slope, Crossed crossed_at, double lo,
-                                      double hi, double t_tol) {
-  // Safeguarded Newton (rtsafe): the bracket [lo, hi] keeps lo on the start side and hi on the
-  // crossed side, so no iterate can leave it and the earliest sign change stays inside. A
-  // Newton step that falls outside (lo, hi), or that is not at most half the step before it,
-  // is replaced by bisection (at least the rate of bisection, quadratic near a simple root).
-  // Once a step is below t_tol / 2 the bracket is closed with two probes at +-0.45 t_tol around
-  // the Newton point. Ends when hi - lo <= t_tol and returns hi, the crossed end, as plain
-  // bisection did: both results lie within t_tol of the sign change of the same polynomial.
-  double x = hi;
-  double fx = value(x);
-  ++stats_.root_evaluations;
-  double step_old = hi - lo, step = step_old;
-  for (int it = 0; hi - lo > t_tol; ++it) {
-    if (it >= kMaxRefineIterations) {
-      throw IntegratorError("ExactIntegrator: event location did not converge (bracket of " +
-                            std::to_string(hi - lo) + " s after " + std::to_string(it) +
-                            " iterations)");
-    }
-    const double dfx = slope(x);
-    double next = x - fx / dfx;
-    if (!(next > lo && next < hi) || std::abs(2.0 * fx) > std::abs(step_old * dfx)) {
-      step_old = step;
-      step = 0.5 * (hi - lo);
-      next = lo + step;
-    } else {
-      step_old = step;
-      step = std::abs(next - x);
-      if (step <= 0.5 * t_tol) {
-        for (const double p : {next - 0.45 * t_tol, next + 0.45 * t_tol}) {
-          if (p <= lo || p >= hi) continue;
-          ++stats_.root_evaluations;
-          (crossed_at(value(p)) ? hi : lo) = p;
-        }
-        if (hi - lo <= t_tol) break;
-        next = 0.5 * (lo + hi);  // the Newton point was off: fall back to bisection
-      }
-    }
-    x = next;
-    fx = value(x);
-    ++stats_.root_evaluations;
-    (crossed_at(fx) ? hi : lo) = x;
-  }
-  return hi;
-}
-
 double ExactIntegrator::searchInterval(double tau_b, const Eigen::VectorXd& r_a,
                                        const Eigen::VectorXd& r_b, const Eigen::VectorXd& d_a,
                                        const Eigen::VectorXd& d_b) {
-  // Location tolerance in time: |tau_final - tau_root| <= 4 eps max(1, |t|), i.e. a few ulps of
-  // the absolute time (kLocationUlps); the same for the extremum of a dip.
-  const double t_tol = kLocationUlps * kEps * std::max(1.0, std::abs(t_a_) + tau_b);
+  const double t_tol = 4.0 * kEps * std::max(1.0, std::abs(t_a_) + tau_b);
   double best = -1.0;
   for (int i = 0; i < nroots_; ++i) {
-    const auto value = [this, i](double tau) { return rootAt(i, tau); };
-    const auto rate = [this, i](double tau) { return rootRateAt(i, tau); };
-    const auto accel = [this, i](double tau) { return rootAccelAt(i, tau); };
-    const double start = r_a(i);
-    const auto crossed_at = [this, i, start](double v) { return crossed(i, start, v); };
     double hi = -1.0;
     if (crossed(i, r_a(i), r_b(i))) {
       hi = tau_b;
     } else {
       // A dip: the rate changes sign towards the forbidden side between the samples. Find the
-      // extremum (safeguarded Newton on the rate) and test the value there.
+      // extremum (bisection on the rate) and test the value there.
       const int dir = dirs_[static_cast<std::size_t>(i)];
       const bool min_dip = dir <= 0 && r_a(i) > 0.0 && r_b(i) > 0.0 && d_a(i) < 0.0 && d_b(i) > 0.0;
       const bool max_dip = dir >= 0 && r_a(i) < 0.0 && r_b(i) < 0.0 && d_a(i) > 0.0 && d_b(i) < 0.0;
       if (!min_dip && !max_dip) continue;
-      const auto rate_turned = [min_dip](double v) { return min_dip ? !(v < 0.0) : !(v > 0.0); };
-      const double up = refineBracket(rate, accel, rate_turned, 0.0, tau_b, t_tol);
-      ++stats_.root_evaluations;
+      double lo = 0.0, up = tau_b;
+      while (up - lo > t_tol) {
+        const double mid = 0.5 * (lo + up);
+        const double rate = rootRateAt(i, mid);
+        ++stats_.root_evaluations;
+        ((min_dip ? rate < 0.0 : rate > 0.0) ? lo : up) = mid;
+      }
       if (crossed(i, r_a(i), rootAt(i, up))) hi = up;
     }
     if (hi < 0.0) continue;
-    // Only a root earlier than the best so far matters.
-    if (best >= 0.0 && hi > best) {
+    double lo = 0.0;
+    while (hi - lo > t_tol) {
+      const double mid = 0.5 * (lo + hi);
       ++stats_.root_evaluations;
-      if (!crossed_at(rootAt(i, best))) continue;
-      hi = best;
+      (crossed(i, r_a(i), rootAt(i, mid)) ? hi : lo) = mid;
     }
-    hi = refineBracket(value, rate, crossed_at, 0.0, hi, t_tol);
     if (best < 0.0 || hi < best) best = hi;
   }
   return best;

@@ -791,11 +791,12 @@ SimulationResult HybridEngine::run(double t_end, const RunHooks& hooks) {
       t_ = tret;
       if (handleRoots()) {
         startPhase();
-      } else if (anyRootExactlyZero()) {
+      } else if (exact_ == nullptr && t_ > phase_start_ && anyRootExactlyZero()) {
         // A root without an event (e.g. the guard gamma_i of a contact just released with
         // lambda_i -> 0, which stays at round-off zero): CVODE stops with CV_ILL_INPUT
         // ("root found at and very near t") when a root function is exactly zero at the root
-        // and just after it. A restart deactivates such a root until it leaves zero.
+        // and just after it. A restart deactivates such a root until it leaves zero (CVODE
+        // only: the exact integrator has no such rule; at most one restart per instant).
         startPhase();
       }
     } else {  // StopTime: the next logged event (slave-only runs)

@@ -59,6 +59,22 @@ BOOST_AUTO_TEST_CASE(non_monotone_coupled_law_fails_with_exit_1) {
   fs::remove_all(dir);
 }
 
+BOOST_AUTO_TEST_CASE(a_wedge_corner_master_runs_through_sliding_release) {
+  // Regression: a master sliding along one wall of the wedge (docs/examples/coupled-nonmonotone)
+  // released with lambda -> 0 and gamma = 0 exactly; CVODE then stopped with CV_ILL_INPUT ("root
+  // found at and very near t") and the check exited 3. Proposition 2's trajectories must run.
+  const fs::path dir =
+      fs::temp_directory_path() / ("impactkit_check_wedge_" + std::to_string(::getpid()));
+  const std::string sys =
+      std::string(IMPACTKIT_SOURCE_DIR) + "/docs/examples/coupled-nonmonotone.yaml";
+  const auto r = impactkit::test::runCli(
+      "check --system '" + sys + "' --only proposition2_bounds --out '" + dir.string() + "'");
+  BOOST_TEST(r.exit_code != 3, r.out << r.err);
+  const auto j = report(dir);
+  BOOST_TEST(byName(j, "proposition2_bounds")["status"] != "not_applicable");
+  fs::remove_all(dir);
+}
+
 BOOST_AUTO_TEST_CASE(bad_input_exit_2) {
   const auto r = impactkit::test::runCli(
       "check --example double-mass --only nonsense --out /tmp/impactkit_check_bad");

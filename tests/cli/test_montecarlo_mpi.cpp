@@ -189,10 +189,21 @@ BOOST_AUTO_TEST_CASE(an_interrupted_two_rank_run_keeps_whole_lines_and_resumes) 
   ::kill(pid, SIGINT);
   int status = 0;
   ::waitpid(pid, &status, 0);
+  // mpirun has exited; make sure no rank of the interrupted run is still writing before the
+  // resume reads the file (pgrep exits 1 once no process names the directory).
+  for (int k = 0; k < 300; ++k) {
+    const std::string probe = "pgrep -f '" + dir.string() + "' >/dev/null";
+    if (std::system(probe.c_str()) != 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
   const auto written = lines(dir / "trials.jsonl");
   BOOST_TEST(written.size() >= 3u);
   BOOST_TEST_MESSAGE("interrupted after " << written.size() << " of 120 lines");
   for (const auto& line : written) BOOST_TEST(json::accept(line), line);
+  std::set<int> written_indices;
+  for (const auto& line : written)
+    if (json::accept(line)) written_indices.insert(json::parse(line)["index"].get<int>());
+  BOOST_TEST(written_indices.size() == written.size());  // no trial twice
   const auto r = run(mpirun(2), study + "'" + dir.string() + "' --resume");
   BOOST_TEST_REQUIRE(r.exit_code == 0, r.err);
   BOOST_TEST(summary(dir)["results"].dump() == summary(reference)["results"].dump());

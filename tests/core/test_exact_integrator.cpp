@@ -148,6 +148,31 @@ BOOST_AUTO_TEST_CASE(double_mass_observer_V_agrees_with_cvode_up_to_t_10) {
   BOOST_TEST(worst < 1e-8 * V_exact.front());
 }
 
+BOOST_AUTO_TEST_CASE(beam_observer_passes_t_25_and_agrees_with_cvode) {
+  // Regression: a Newton variant of the root polishing returned the same root at the start of
+  // the interval forever after t = 25.05 s on this run (no progress). The observer over 30 s
+  // must finish with the same event count as CVODE at tight tolerance and the same final V.
+  const core::LinearLagrangianSystem sys(core::beamExample());
+  const auto& d = sys.description();
+  auto run = [&](const core::SimulationOptions& o) {
+    double V_end = 0.0;
+    core::RunHooks hooks;
+    hooks.on_sample = [&](const core::Sample& s) { V_end = sys.incrementalEnergy(s.e, s.v); };
+    const auto r = core::simulateObserver(sys, *d.master, *d.slave, 30.0, o, {}, hooks);
+    return std::pair{r.log.size(), V_end};
+  };
+  core::SimulationOptions cv;
+  cv.integrator.rtol = 1e-12;
+  cv.integrator.atol = 1e-14;
+  const auto [events_cvode, V_cvode] = run(cv);
+  const auto [events_exact, V_exact] = run(exactOptions());
+  BOOST_TEST_MESSAGE("beam observer 30 s: events exact " << events_exact << ", cvode "
+                                                         << events_cvode << "; V_end " << V_exact
+                                                         << " vs " << V_cvode);
+  BOOST_TEST(events_exact == events_cvode);
+  BOOST_TEST(std::abs(V_exact - V_cvode) <= 1e-6 * V_cvode);
+}
+
 BOOST_AUTO_TEST_CASE(a_dip_between_two_samples_is_found) {
   // z = (c, s, 1) with c = cos t, s = sin t; r = 1 - eps - cos t is positive at both samples
   // t = -0.3 and t = 0.3 (sampling step 0.6) and negative for |t| < acos(1 - eps).

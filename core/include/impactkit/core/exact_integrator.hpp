@@ -11,11 +11,7 @@
 /// resolves: a sign change between samples, or a dip (the derivative R A z changes sign between
 /// two samples and the extremum lies on the far side of zero). Inside a sample interval the
 /// flow is the Taylor series sum_k tau^k A^k z / k! (|tau| * rho(A) <= pi/4, so about 15 terms
-/// reach round-off), on which the root is polished by a safeguarded Newton iteration (the
-/// derivative is the polynomial R A K_k; a step leaving the bracket falls back to bisection)
-/// until the bracket is at most 4 eps max(1, |t|) wide: round-off in time. The Taylor
-/// expansion is built only for intervals with a sign change or a dip (or for output between
-/// samples); the other intervals cost one product with the cached e^{A h}.
+/// reach round-off), on which the root is bisected to round-off in time.
 /// Same calling pattern as CvodeIntegrator (reinit, advance, rootsFound, dky, stop time).
 
 #include <Eigen/Core>
@@ -63,8 +59,7 @@ class ExactIntegrator {
   void dky(double t, int k, Eigen::Ref<Eigen::VectorXd> out) const;
   [[nodiscard]] double internalTime() const { return t_n_; }
   [[nodiscard]] double lastStepSize() const { return t_n_ - t_prev_; }
-  /// steps = sample intervals, root_evaluations = evaluations of R z (samples and root
-  /// polishing; a Newton iteration counts one, its derivative evaluation is not counted),
+  /// steps = sample intervals, root_evaluations = evaluations of R z (samples and bisection),
   /// reinitialisations = phases; rhs and Jacobian evaluations stay 0.
   [[nodiscard]] IntegratorStatistics statistics() const { return stats_; }
   [[nodiscard]] int dimension() const { return n_; }
@@ -76,13 +71,6 @@ class ExactIntegrator {
   void flowAt(double tau, Eigen::VectorXd& z) const;
   [[nodiscard]] double rootAt(int i, double tau) const;
   [[nodiscard]] double rootRateAt(int i, double tau) const;
-  /// Second derivative of root i (the derivative of the rate polynomial), for dip extrema.
-  [[nodiscard]] double rootAccelAt(int i, double tau) const;
-  /// Safeguarded Newton on value(tau) with derivative slope(tau) inside [lo, hi], crossed_at(v)
-  /// false at lo and true at hi; returns the crossed end of a final bracket <= t_tol wide.
-  template <class Value, class Slope, class Crossed>
-  double refineBracket(Value value, Slope slope, Crossed crossed_at, double lo, double hi,
-                       double t_tol);
   [[nodiscard]] bool crossed(int i, double before, double after) const;
   /// Searches (0, tau_b] of the interval expanded at the current start for the earliest root.
   /// Returns its tau (the upper end of the final bracket) or a negative value if none.
