@@ -55,7 +55,8 @@ double LinearLagrangianSystem::normK(const Eigen::Ref<const Eigen::VectorXd>& q)
 double LinearLagrangianSystem::incrementalEnergy(
     const Eigen::Ref<const Eigen::VectorXd>& dq,
     const Eigen::Ref<const Eigen::VectorXd>& du) const {
-  return 0.5 * du.dot(d_.M * du) + 0.5 * dq.dot(d_.K * dq);
+  // lazyProduct: coefficient-wise products, no heap temporary (V is evaluated at every sample).
+  return 0.5 * du.dot(d_.M.lazyProduct(du)) + 0.5 * dq.dot(d_.K.lazyProduct(dq));
 }
 
 }  // namespace impactkit::core
