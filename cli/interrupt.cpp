@@ -12,6 +12,14 @@ std::atomic<bool> g_stop{false};
 volatile std::sig_atomic_t g_signal = 0;
 
 extern "C" void onInterrupt(int signo) {
+  if (g_stop.load()) {
+    // A second signal: the run did not reach a point where it checks the flag (it checks at
+    // every sample), so end it the default way rather than never (signal and raise are
+    // async-signal-safe).
+    std::signal(signo, SIG_DFL);
+    std::raise(signo);
+    return;
+  }
   g_signal = signo;
   g_stop.store(true);
 }
