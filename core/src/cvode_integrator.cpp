@@ -8,11 +8,22 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <exception>
 #include <sstream>
 #include <string>
 
 namespace impactkit::core {
+
+namespace {
+// CVodeGetReturnFlagName returns a string the caller must free (SUNDIALS allocates it).
+std::string returnFlagName(int flag) {
+  char* name = CVodeGetReturnFlagName(flag);
+  std::string text = name != nullptr ? name : "unknown flag";
+  std::free(name);
+  return text;
+}
+}  // namespace
 
 struct CvodeIntegrator::Impl {
   int n = 0;
@@ -59,7 +70,7 @@ struct CvodeIntegrator::Impl {
   void check(int flag, const char* call) const {
     if (flag < 0) {
       std::ostringstream os;
-      os << "CVODE " << call << " failed: " << CVodeGetReturnFlagName(flag);
+      os << "CVODE " << call << " failed: " << returnFlagName(flag);
       if (!last_message.empty()) os << " (" << last_message << ")";
       throw IntegratorError(os.str());
     }
@@ -185,7 +196,7 @@ CvodeIntegrator::Status CvodeIntegrator::advance(double t_out, double& t,
     // tret is not set when CVode fails: report the integrator's own time.
     realtype t_failed = tret;
     (void)CVodeGetCurrentTime(p.mem, &t_failed);
-    os << "CVODE failed at t = " << t_failed << ": " << CVodeGetReturnFlagName(flag);
+    os << "CVODE failed at t = " << t_failed << ": " << returnFlagName(flag);
     if (!p.callback_error.empty()) os << " (" << p.callback_error << ")";
     if (!p.last_message.empty()) os << " (" << p.last_message << ")";
     throw IntegratorError(os.str());
