@@ -6,3 +6,4 @@ foreach(src IN LISTS bench_sources)
   target_link_libraries(${name} PRIVATE impactkit::proofs_checks impactkit::analysis impactkit::core
     impactkit::laws benchmark::benchmark impactkit_warnings)
 endforeach()
+add_subdirectory(peers)  # Siconos side by side (benchmarks/peers/README.md): only if Siconos is found

@@ -1,5 +1,8 @@
-// Event-driven simulation speed: simulated seconds per wall second (the "items" counter) for the
-// double-mass master alone and master + slave, at the default tolerances (docs/simulation.md).
+// Event-driven simulation speed: simulated seconds per wall second for the double-mass master
+// alone and master + slave, at the default tolerances (docs/simulation.md), with CVODE
+// (second argument 0) and with the exact flow (1), in the same process so that the two can be
+// compared side by side (docs/benchmarks.md). The output grid is 1 s: the samples cost nothing
+// here, as nothing is written.
 
 #include <benchmark/benchmark.h>
 
@@ -11,11 +14,18 @@ namespace {
 
 using namespace impactkit;
 
+core::SimulationOptions benchmarkOptions(const benchmark::State& state) {
+  core::SimulationOptions opt;
+  opt.dt_output = 1.0;
+  opt.integrator.kind =
+      state.range(1) == 0 ? core::IntegratorKind::Cvode : core::IntegratorKind::Exact;
+  return opt;
+}
+
 void BM_DoubleMassMaster(benchmark::State& state) {
   const core::LinearLagrangianSystem sys(core::doubleMassExample());
   const double T = static_cast<double>(state.range(0));
-  core::SimulationOptions opt;
-  opt.dt_output = 1.0;
+  const core::SimulationOptions opt = benchmarkOptions(state);
   std::size_t events = 0;
   for (auto _ : state) {
     const auto r = core::simulateMaster(sys, *sys.description().master, T, opt);
@@ -26,19 +36,24 @@ void BM_DoubleMassMaster(benchmark::State& state) {
       benchmark::Counter(T * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["events"] = static_cast<double>(events);
 }
-BENCHMARK(BM_DoubleMassMaster)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DoubleMassMaster)
+    ->ArgsProduct({{100, 1000}, {0, 1}})
+    ->ArgNames({"T", "exact"})
+    ->Unit(benchmark::kMillisecond);
 
 // Master + slave (observer) over T = state.range(0) simulated seconds of `description`.
 void runObserverBenchmark(benchmark::State& state, const core::SystemDescription& description) {
   const core::LinearLagrangianSystem sys(description);
   const auto& d = sys.description();
   const double T = static_cast<double>(state.range(0));
-  core::SimulationOptions opt;
-  opt.dt_output = 1.0;
+  const core::SimulationOptions opt = benchmarkOptions(state);
+  std::size_t events = 0;
   for (auto _ : state) {
     const auto r = core::simulateObserver(sys, *d.master, *d.slave, T, opt);
+    events = r.log.size();
     benchmark::DoNotOptimize(r.final_state.e.data());
   }
+  state.counters["events"] = static_cast<double>(events);
   state.counters["simulated_s_per_wall_s"] =
       benchmark::Counter(T * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
@@ -46,12 +61,18 @@ void runObserverBenchmark(benchmark::State& state, const core::SystemDescription
 void BM_DoubleMassObserver(benchmark::State& state) {
   runObserverBenchmark(state, core::doubleMassExample());
 }
-BENCHMARK(BM_DoubleMassObserver)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DoubleMassObserver)
+    ->ArgsProduct({{100, 1000}, {0, 1}})
+    ->ArgNames({"T", "exact"})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_BeamObserver(benchmark::State& state) {
   runObserverBenchmark(state, core::beamExample());
 }
-BENCHMARK(BM_BeamObserver)->Arg(100)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BeamObserver)
+    ->ArgsProduct({{100}, {0, 1}})
+    ->ArgNames({"T", "exact"})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

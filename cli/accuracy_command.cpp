@@ -12,6 +12,7 @@
 #include "commands.hpp"
 #include "impactkit/analysis/accuracy_study.hpp"
 #include "impactkit/analysis/observer_result.hpp"
+#include "run_options.hpp"
 
 namespace impactkit::cli {
 namespace {
@@ -90,6 +91,13 @@ int runAccuracy(const AccuracyCliOptions& o) {
   rq.repeats = o.repeats;
   rq.configurations =
       analysis::accuracySweep(rtols, steps, core::SimulationOptions{}, o.atol_factor);
+  // The study turns a configuration's failure into a row status; options no integrator can
+  // honour (an rtol below the unit round-off, ...) are bad input instead, found before any run.
+  for (const auto& c : rq.configurations) {
+    checkSimulationOptions(c.options, {{"integrator.rtol", "--rtols"},
+                                       {"integrator.atol", "--atol-factor"},
+                                       {"integrator.time_stepping.step", "--steps"}});
+  }
   const std::size_t total = rq.configurations.size() + 1;
   auto done = std::make_shared<std::size_t>(0);
   if (!o.quiet) {

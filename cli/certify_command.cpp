@@ -57,7 +57,7 @@ int runCertify(const CertifyOptions& o) {
     if (J.empty()) throw BadInput("--closed: empty set");
     if (J.requiredContacts() > m) {
       throw BadInput("--closed: contact " + std::to_string(J.requiredContacts() - 1) +
-                     " does not exist (contacts are 0.." + std::to_string(m - 1) + ")");
+                     " does not exist (" + contactRange(m) + ")");
     }
     sets = {J};
   }

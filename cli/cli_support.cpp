@@ -107,6 +107,11 @@ Eigen::VectorXd parseVector(const std::string& text, const std::string& option) 
   return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
 }
 
+std::string contactRange(int m) {
+  if (m <= 0) return "the system has no contacts";
+  return "contacts are 0.." + std::to_string(m - 1);
+}
+
 std::vector<int> parseIndexList(const std::string& text, const std::string& option) {
   std::vector<int> out;
   if (text.empty()) return out;

@@ -45,6 +45,10 @@ struct SystemSource {
 /// Parses "i,j,..." into non-negative indices; throws BadInput naming the option.
 [[nodiscard]] std::vector<int> parseIndexList(const std::string& text, const std::string& option);
 
+/// "contacts are 0..m-1", or "the system has no contacts" for m = 0 (for messages naming a
+/// contact that does not exist).
+[[nodiscard]] std::string contactRange(int m);
+
 /// Rewrites "--opt -0.5,0.2" into "--opt=-0.5,0.2" so that a vector value may start with '-'.
 [[nodiscard]] std::vector<std::string> joinNegativeValues(int argc, char** argv);
 

@@ -39,7 +39,7 @@ int runImpact(const ImpactOptions& o) {
     closed = laws::ContactSet(parseIndexList(o.closed, "--closed"));
     if (closed.requiredContacts() > m) {
       throw BadInput("--closed: contact " + std::to_string(closed.requiredContacts() - 1) +
-                     " does not exist (contacts are 0.." + std::to_string(m - 1) + ")");
+                     " does not exist (" + contactRange(m) + ")");
     }
   }
   const auto outcome = laws::applyImpactLaw(law, system.delassus(), gamma_minus, closed);

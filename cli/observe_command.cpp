@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "impactkit/core/validation.hpp"
 #include "interrupt.hpp"
 #include "run_options.hpp"
 
@@ -48,6 +49,22 @@ int runObserve(ObserveOptions& o) {
   if (slave.u0.size() != f) {
     throw BadInput("--slave-u0: " + std::to_string(slave.u0.size()) + " entries for " +
                    std::to_string(f) + " degrees of freedom");
+  }
+  // The slave as given: finite energies and, against the master, a finite V0 (eq. 47), by
+  // core::validate's rules for a system file's slave (the flags bypass the file's validation).
+  {
+    core::SystemDescription given = d;
+    given.slave = slave;
+    if (rq.mode == analysis::RunMode::ObserveLog) given.master.reset();  // no V to compute
+    try {
+      core::validate(given);
+    } catch (const core::ValidationError& e) {
+      std::string what = e.what();
+      const std::string field = e.field();
+      if (field == "slave.q0" && !o.slave_q0.empty()) what = "--slave-q0" + what.substr(8);
+      if (field == "slave.u0" && !o.slave_u0.empty()) what = "--slave-u0" + what.substr(8);
+      throw BadInput(what);
+    }
   }
   rq.slave = slave;
   core::EventLog log;

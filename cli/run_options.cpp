@@ -3,7 +3,6 @@
 #include <chrono>
 #include <cmath>
 #include <iostream>
-#include <limits>
 #include <memory>
 
 namespace impactkit::cli {
@@ -23,7 +22,11 @@ void RunOptions::addOptions(CLI::App& cmd) {
       ->capture_default_str();
   cmd.add_option("--scheme", scheme,
                  "Time-stepping scheme: v-preserving (V non-increasing at every step) | "
-                 "moreau-jean (theta = 1/2)")
+                 "moreau-jean (theta method, --theta)")
+      ->capture_default_str();
+  cmd.add_option("--theta", sim.integrator.time_stepping.theta,
+                 "Moreau-Jean's theta in [0.5, 1] (0.5 trapezoidal, 1 implicit Euler smooth part; "
+                 "--scheme moreau-jean)")
       ->capture_default_str();
   cmd.add_option("--rtol", sim.integrator.rtol, "CVODE relative tolerance")->capture_default_str();
   cmd.add_option("--atol", sim.integrator.atol, "CVODE absolute tolerance")->capture_default_str();
@@ -63,23 +66,28 @@ void RunOptions::check() {
   } catch (const std::invalid_argument& e) {
     throw BadInput(std::string("--scheme: ") + e.what());
   }
-  // Below the unit round-off no integrator can deliver the accuracy (CVODE: CV_TOO_MUCH_ACC).
-  if (sim.integrator.rtol > 0.0 && sim.integrator.rtol < std::numeric_limits<double>::epsilon())
-    throw BadInput("--rtol: below the unit round-off 2.2e-16 (no integrator can meet it)");
+  checkSimulationOptions(sim, {{"integrator.rtol", "--rtol"},
+                               {"integrator.atol", "--atol"},
+                               {"integrator.max_step", "--max-step"},
+                               {"integrator.time_stepping.step", "--step"},
+                               {"integrator.time_stepping.theta", "--theta"},
+                               {"dt_output", "--dt-output"},
+                               {"zeno_velocity_tolerance", "--zeno-tolerance"},
+                               {"max_events_per_second", "--max-events-per-second"}});
+}
+
+void checkSimulationOptions(const core::SimulationOptions& options,
+                            const std::vector<std::pair<std::string, std::string>>& flags) {
   try {
-    core::validateSimulationOptions(sim);
+    core::validateSimulationOptions(options);
   } catch (const std::invalid_argument& e) {
     std::string what = e.what();
-    // Map the library's option names onto the CLI's.
-    for (const auto& [lib, opt] : std::vector<std::pair<std::string, std::string>>{
-             {"rtol", "--rtol"},
-             {"atol", "--atol"},
-             {"max_step", "--max-step"},
-             {"time_stepping.step", "--step"},
-             {"dt_output", "--dt-output"},
-             {"zeno_velocity_tolerance", "--zeno-tolerance"},
-             {"max_events_per_second", "--max-events-per-second"}}) {
-      if (what.rfind(lib + ":", 0) == 0) what = opt + what.substr(lib.size());
+    // The library names the option by its path in SimulationOptions; the CLI user knows a flag.
+    for (const auto& [lib, opt] : flags) {
+      if (what.rfind(lib + ":", 0) == 0) {
+        what = opt + what.substr(lib.size());
+        break;
+      }
     }
     throw BadInput(what);
   }

@@ -4,6 +4,8 @@
 
 #include <CLI/CLI.hpp>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "cli_support.hpp"
 #include "impactkit/analysis/run_directory.hpp"
@@ -29,6 +31,12 @@ struct RunOptions {
   /// every 2 s of wall time (nothing with --quiet).
   [[nodiscard]] core::ProgressSink progress() const;
 };
+
+/// core::validateSimulationOptions, its std::invalid_argument turned into BadInput with the
+/// library's option name (e.g. "integrator.rtol") replaced by the command's flag from `flags`
+/// (pairs library name, flag).
+void checkSimulationOptions(const core::SimulationOptions& options,
+                            const std::vector<std::pair<std::string, std::string>>& flags);
 
 /// Turns a run's outcome into the final stderr line (unless quiet) and exit code 0.
 int reportRun(const analysis::RunOutcome& outcome, const RunOptions& o);

@@ -93,6 +93,13 @@ class EnergyTrack {
       : t_end_(t_end), dt_(dt), sync_tol_(sync_tolerance) {}
 
   void add(double t, double V) {
+    // A trial whose V overflows (e.g. a box of 1e200 around the slave) is a failed trial with
+    // the time in its message, never a synchronised one (Inf <= tol * Inf).
+    if (!std::isfinite(V)) {
+      throw core::SimulationError(
+          fmt::format("V (eq. 47) is not finite at t = {:.17g}{}", t,
+                      count_ == 0 ? " (the initial states are too far apart)" : ""));
+    }
     if (count_ == 0) V0_ = V;
     if (count_ > 0 && V - prev_ > max_increase_) {
       max_increase_ = V - prev_;
@@ -161,6 +168,68 @@ class EnergyTrack {
   Fit late_, all_;
 };
 
+/// What the aggregate needs of the finished lines of trials.jsonl, kept instead of the lines
+/// themselves (each carries a V envelope of kEnvelopePoints values): per (kind, index) a few
+/// numbers, and the envelope histograms summed as lines arrive. Integer counts and the sorted
+/// per-trial values make `results` independent of the order of arrival; memory is ~50 bytes per
+/// trial (the sync times and rates the exact quantiles need) plus the fixed histograms.
+class FinishedTrials {
+ public:
+  struct Digest {
+    bool ok = false;
+    double sync_time = NAN, rate = NAN;  // NaN: null in the line
+    double max_increase = 0.0;           // max_V_increase_relative
+    double V0 = 0.0, V_end = 0.0;        // pairs
+    long inadmissible = 0;
+    std::string message;  // failed trials only
+  };
+
+  FinishedTrials()
+      : hist_(kEnvelopePoints,
+              std::vector<int>(static_cast<std::size_t>((kHistHi - kHistLo) / kHistBin) + 1, 0)),
+        hist_count_(kEnvelopePoints, 0) {}
+
+  [[nodiscard]] bool contains(const std::pair<int, int>& key) const { return done_.contains(key); }
+  /// Keeps the digest of one line (kind 0 trial, 1 pair); false if (kind, index) is there.
+  bool add(const std::pair<int, int>& key, const json& j) {
+    if (done_.contains(key)) return false;
+    Digest d;
+    d.ok = j.value("status", "") == "ok";
+    if (!d.ok) {
+      d.message = j.value("message", "");
+    } else {
+      d.max_increase = j["max_V_increase_relative"].get<double>();
+      if (!j["sync_time"].is_null()) d.sync_time = j["sync_time"].get<double>();
+      if (key.first == 1) {
+        d.V0 = j["V0"];
+        d.V_end = j["V_end"];
+      } else {
+        if (!j["rate"].is_null()) d.rate = j["rate"].get<double>();
+        d.inadmissible = j.value("inadmissible_impacts", 0L);
+        const auto& env = j["V_envelope"];
+        for (std::size_t k = 0; k < env.size() && k < static_cast<std::size_t>(kEnvelopePoints);
+             ++k) {
+          const double r = env[k];
+          const double l = std::clamp(r > 0 ? std::log10(r) : kHistLo, kHistLo, kHistHi);
+          ++hist_[k][static_cast<std::size_t>((l - kHistLo) / kHistBin)];
+          ++hist_count_[k];
+        }
+      }
+    }
+    done_.emplace(key, std::move(d));
+    return true;
+  }
+  /// Ordered by (kind, index).
+  [[nodiscard]] const std::map<std::pair<int, int>, Digest>& digests() const { return done_; }
+  [[nodiscard]] const std::vector<std::vector<int>>& histograms() const { return hist_; }
+  [[nodiscard]] const std::vector<int>& histogramCounts() const { return hist_count_; }
+
+ private:
+  std::map<std::pair<int, int>, Digest> done_;
+  std::vector<std::vector<int>> hist_;  // per envelope point: counts of log10(V/V0) bins
+  std::vector<int> hist_count_;
+};
+
 class Study {
  public:
   Study(const core::SystemDescription& base, const MonteCarloOptions& o) : base_(base), o_(o) {
@@ -187,8 +256,8 @@ class Study {
     const int rank = dist ? dist->rank() : 0, ranks = dist ? dist->ranks() : 1;
     const bool root = rank == 0;
     const fs::path trials_path = o_.out / "trials.jsonl";
-    // (kind, index) -> line; kind 0 trial, 1 pair. Only the root keeps the lines.
-    std::map<std::pair<int, int>, json> done;
+    // What is finished, (kind, index) -> digest; kind 0 trial, 1 pair. Only the root keeps it.
+    FinishedTrials done;
     // The root reads what is done; a failure there must reach every rank (the others would wait
     // in the broadcast forever otherwise), so it travels as a message and is thrown everywhere.
     json start_message = json::object();
@@ -206,7 +275,8 @@ class Study {
         out.open(trials_path, std::ios::app);
         if (!out) throw std::runtime_error(trials_path.string() + ": cannot open for appending");
         json keys = json::array();
-        for (const auto& entry : done) keys.push_back({entry.first.first, entry.first.second});
+        for (const auto& entry : done.digests())
+          keys.push_back({entry.first.first, entry.first.second});
         start_message["done"] = std::move(keys);
       } catch (const std::invalid_argument& e) {
         start_message = {{"invalid", e.what()}};
@@ -248,7 +318,7 @@ class Study {
       if (done.contains({kind, index})) return;
       out << text;
       out.flush();  // a whole line, or nothing
-      done[{kind, index}] = std::move(line);
+      done.add({kind, index}, line);
     };
     // Not the root: finished lines wait here until the calling thread sends them.
     std::deque<std::string> outbox;
@@ -550,8 +620,7 @@ class Study {
     });
   }
 
-  void readTrials(const std::filesystem::path& path,
-                  std::map<std::pair<int, int>, json>& done) const {
+  void readTrials(const std::filesystem::path& path, FinishedTrials& done) const {
     std::ifstream in(path);
     if (!in) return;  // nothing yet
     std::string line;
@@ -590,7 +659,7 @@ class Study {
             fmt::format("--resume: {}:{}: {} {} is outside this study (--trials/--pairs differ?)",
                         path.string(), number, kind ? "pair" : "trial", index));
       }
-      done[{kind, index}] = std::move(j);
+      done.add({kind, index}, j);
     }
     if (unterminated) {  // a whole last line without its newline: complete it before appending
       in.close();
@@ -626,7 +695,7 @@ class Study {
     if (tty) std::cerr << "\n";
   }
 
-  MonteCarloOutcome aggregate(const std::map<std::pair<int, int>, json>& done) const;
+  MonteCarloOutcome aggregate(const FinishedTrials& done) const;
 
   core::SystemDescription base_;
   MonteCarloOptions o_;
@@ -657,16 +726,14 @@ json quantilesJson(const std::vector<double>& v) {
   return q;
 }
 
-MonteCarloOutcome Study::aggregate(const std::map<std::pair<int, int>, json>& done) const {
-  // Everything in `results` follows from the sorted trials alone (the map is ordered by
-  // (kind, index)), never from timing or completion order.
+MonteCarloOutcome Study::aggregate(const FinishedTrials& done) const {
+  // Everything in `results` follows from the sorted trials alone (the digests are ordered by
+  // (kind, index); the histograms are sums of counts), never from timing or completion order.
   int n = 0, ok = 0, synced = 0, failed = 0;
   std::vector<double> sync_times, rates;
   double worst_increase = 0.0;
-  std::vector<std::vector<int>> hist(
-      kEnvelopePoints,
-      std::vector<int>(static_cast<std::size_t>((kHistHi - kHistLo) / kHistBin) + 1, 0));
-  std::vector<int> hist_count(kEnvelopePoints, 0);
+  const auto& hist = done.histograms();
+  const auto& hist_count = done.histogramCounts();
   json pairs = {{"count", 0},
                 {"ok", 0},
                 {"worst_max_V_increase_relative", 0.0},
@@ -674,43 +741,32 @@ MonteCarloOutcome Study::aggregate(const std::map<std::pair<int, int>, json>& do
                 {"synchronized", 0}};
   long inadmissible = 0;
   json errors = json::array();
-  for (const auto& [key, j] : done) {
-    const bool is_ok = j.value("status", "") == "ok";
+  for (const auto& [key, d] : done.digests()) {
     if (key.first == 1) {
       pairs["count"] = pairs["count"].get<int>() + 1;
-      if (!is_ok) continue;
+      if (!d.ok) continue;
       pairs["ok"] = pairs["ok"].get<int>() + 1;
       pairs["worst_max_V_increase_relative"] =
-          std::max(pairs["worst_max_V_increase_relative"].get<double>(),
-                   j["max_V_increase_relative"].get<double>());
-      const double V0 = j["V0"];
-      pairs["max_V_end_over_V0"] = std::max(pairs["max_V_end_over_V0"].get<double>(),
-                                            V0 > 0 ? j["V_end"].get<double>() / V0 : 0.0);
-      if (!j["sync_time"].is_null()) pairs["synchronized"] = pairs["synchronized"].get<int>() + 1;
+          std::max(pairs["worst_max_V_increase_relative"].get<double>(), d.max_increase);
+      pairs["max_V_end_over_V0"] =
+          std::max(pairs["max_V_end_over_V0"].get<double>(), d.V0 > 0 ? d.V_end / d.V0 : 0.0);
+      if (!std::isnan(d.sync_time)) pairs["synchronized"] = pairs["synchronized"].get<int>() + 1;
       continue;
     }
     ++n;
-    if (!is_ok) {
+    if (!d.ok) {
       ++failed;
-      if (errors.size() < 5)
-        errors.push_back({{"index", j["index"]}, {"message", j.value("message", "")}});
+      if (errors.size() < 5) errors.push_back({{"index", key.second}, {"message", d.message}});
       continue;
     }
     ++ok;
-    inadmissible += j.value("inadmissible_impacts", 0L);
-    worst_increase = std::max(worst_increase, j["max_V_increase_relative"].get<double>());
-    if (!j["sync_time"].is_null()) {
+    inadmissible += d.inadmissible;
+    worst_increase = std::max(worst_increase, d.max_increase);
+    if (!std::isnan(d.sync_time)) {
       ++synced;
-      sync_times.push_back(j["sync_time"]);
+      sync_times.push_back(d.sync_time);
     }
-    if (!j["rate"].is_null()) rates.push_back(j["rate"]);
-    const auto& env = j["V_envelope"];
-    for (std::size_t k = 0; k < env.size() && k < static_cast<std::size_t>(kEnvelopePoints); ++k) {
-      const double r = env[k];
-      const double l = std::clamp(r > 0 ? std::log10(r) : kHistLo, kHistLo, kHistHi);
-      ++hist[k][static_cast<std::size_t>((l - kHistLo) / kHistBin)];
-      ++hist_count[k];
-    }
+    if (!std::isnan(d.rate)) rates.push_back(d.rate);
   }
   const auto [ci_lo, ci_hi] = wilsonInterval(synced, n);
   json results;

@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <ostream>
 #include <stdexcept>
@@ -107,11 +108,22 @@ void ObserverRecorder::flushBuffer() {
 }
 
 void ObserverRecorder::operator()(const core::Sample& s) {
-  ++sum_.samples;
   double V = 0.0;
   if (sum_.has_error) {
     V = observerEnergy(sys_, s.e, s.v);
     modalEnergies(basis_, s.e, s.v, Vi_);
+    // A finite error state whose V (eq. 47) overflows: every later comparison with V0 and the
+    // summary would be meaningless (and NaN in the JSON). A numerical failure of the run at
+    // this time, thrown before the sample touches the summary so that it keeps the last good V.
+    if (!std::isfinite(V) || !Vi_.allFinite()) {
+      throw core::SimulationError(fmt::format(
+          "V overflows (V = {}) at t = {:.17g}: |e|_inf = {:.3g}, |v|_inf = {:.3g} (the error "
+          "state is too large for double precision)",
+          V, s.t, s.e.lpNorm<Eigen::Infinity>(), s.v.lpNorm<Eigen::Infinity>()));
+    }
+  }
+  ++sum_.samples;
+  if (sum_.has_error) {
     const double err = std::abs(Vi_.sum() - V) / std::max(V, std::numeric_limits<double>::min());
     if (V > 0.0) sum_.max_modal_sum_error = std::max(sum_.max_modal_sum_error, err);
     if (first_) {
@@ -154,12 +166,14 @@ void ObserverRecorder::operator()(const core::Sample& s) {
   }
   if (csv_ == nullptr) return;
   std::string& line = buffer_;
-  line += fmt::format("{:.17g},{}", s.t,
-                      s.kind == core::SampleKind::Grid          ? "grid"
-                      : s.kind == core::SampleKind::BeforeEvent ? "pre"
-                                                                : "post");
+  // Formatted straight into the line buffer: no temporary string per number.
+  auto out = std::back_inserter(line);
+  fmt::format_to(out, "{:.17g},{}", s.t,
+                 s.kind == core::SampleKind::Grid          ? "grid"
+                 : s.kind == core::SampleKind::BeforeEvent ? "pre"
+                                                           : "post");
   auto put = [&](const Eigen::VectorXd& x) {
-    for (Eigen::Index i = 0; i < x.size(); ++i) line += fmt::format(",{:.17g}", x(i));
+    for (Eigen::Index i = 0; i < x.size(); ++i) fmt::format_to(out, ",{:.17g}", x(i));
   };
   if (has_master_) {
     put(s.q_m);
@@ -172,7 +186,7 @@ void ObserverRecorder::operator()(const core::Sample& s) {
   if (has_master_) put(sys_.gap(s.q_m, s.t));
   if (has_slave_) put(sys_.gap(s.q_s, s.t));
   if (sum_.has_error) {
-    line += fmt::format(",{:.17g}", V);
+    fmt::format_to(out, ",{:.17g}", V);
     put(Vi_);
   }
   line += '\n';

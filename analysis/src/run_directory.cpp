@@ -53,7 +53,8 @@ std::string stoppedSummaryJson(const core::LinearLagrangianSystem& system,
                                const core::Sample& last_good, long samples,
                                const ObserverSummary& summary,
                                const core::SimulationOptions& options, const RunReport& report,
-                               double t_end, const std::string& status, const std::string& error) {
+                               double t_end, const std::string& status, const std::string& error,
+                               long events_streamed) {
   core::SimulationResult partial;
   partial.t_end = samples > 0 ? last_good.t : 0.0;
   partial.log = core::EventLog(system.contacts());
@@ -80,6 +81,7 @@ std::string stoppedSummaryJson(const core::LinearLagrangianSystem& system,
   j["t_end"] = t_end;
   j["t_reached"] = samples > 0 ? nlohmann::json(last_good.t) : nlohmann::json();
   j["samples"] = samples;
+  j["events_streamed"] = events_streamed;  // the lines of events.csv
   return j.dump(2) + "\n";
 }
 
@@ -102,6 +104,20 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   std::ofstream csv(csv_path, std::ios::binary | std::ios::trunc);
   if (!csv) throw std::runtime_error(csv_path.string() + ": cannot open for writing");
 
+  // events.csv is streamed in whole lines as the engine resolves each event instant, so that a
+  // run that stops early keeps the events it had (and no stale file of an earlier run stays).
+  // Like trajectory.csv it goes out in blocks of complete lines (one write per 64 KiB, not one
+  // per event), and whatever is pending is written when the run stops.
+  const auto events_path = rq.out_dir / "events.csv";
+  std::ofstream events_csv(events_path, std::ios::binary | std::ios::trunc);
+  if (!events_csv) throw std::runtime_error(events_path.string() + ": cannot open for writing");
+  std::string events_pending = core::EventLog::csvHeader();
+  long events_streamed = 0;
+  auto flushEvents = [&] {
+    events_csv << events_pending << std::flush;
+    events_pending.clear();
+  };
+
   ObserverRecorder recorder(system, has_master, has_slave, &csv);
   // The last sample that passed the NaN/Inf check (same sizes every time: no allocation after
   // the first copy).
@@ -118,6 +134,11 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
     ++good_samples;
   };
   hooks.on_progress = rq.progress;
+  hooks.on_event = [&](const core::Event& e) {
+    events_pending += core::EventLog::csvLine(e);
+    ++events_streamed;
+    if (events_pending.size() > (1u << 16)) flushEvents();
+  };
   RunOutcome out;
   const auto start = std::chrono::steady_clock::now();
   core::SimulationOptions options = rq.options;
@@ -133,8 +154,8 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   if (effective.integrator.max_step == 0.0)
     effective.integrator.max_step = core::automaticMaxStep(system);
 
-  // A run that stops early: keep the whole lines written so far, write the partial summary
-  // atomically (a stale events.csv of an earlier run would contradict it: removed), rethrow.
+  // A run that stops early: keep the whole lines written so far (trajectory.csv, events.csv up
+  // to the last resolved event instant), write the partial summary atomically, rethrow.
   auto stopped = [&](const std::string& status, const std::string& error) {
     out.wall_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -143,10 +164,11 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
     try {
       const ObserverSummary summary = recorder.finish();
       csv.close();
-      std::filesystem::remove(rq.out_dir / "events.csv");
+      flushEvents();
+      events_csv.close();
       writeFileAtomically(rq.out_dir / "summary.json",
                           stoppedSummaryJson(system, last_good, good_samples, summary, effective,
-                                             report, rq.t_end, status, error));
+                                             report, rq.t_end, status, error, events_streamed));
     } catch (const std::exception& e) {
       note = fmt::format("; summary.json not written: {}", e.what());
     }
@@ -192,7 +214,10 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   report.wall_time_s = out.wall_time_s;
   // writeRunReport's two files, with "status": "complete" so that every summary.json says
   // whether its run reached t_end.
-  writeFileAtomically(rq.out_dir / "events.csv", out.result.log.toCsv());
+  // The whole log (for a slave replaying a log, also its entries after t_end), over the
+  // streamed copy.
+  events_csv.close();
+  writeFileAtomically(events_path, out.result.log.toCsv());
   auto summary_json =
       nlohmann::json::parse(summaryJson(system, out.result, out.summary, effective, report));
   summary_json["status"] = "complete";

@@ -41,8 +41,10 @@ EventLog::EventLog(int contacts)
 void EventLog::append(const Event& e) {
   if (!std::isfinite(e.t)) throw EventLogError("event log: non-finite time");
   if (e.contact < 0 || e.contact >= contacts_) {
-    throw EventLogError("event log: contact " + std::to_string(e.contact) +
-                        " does not exist (contacts are 0.." + std::to_string(contacts_ - 1) + ")");
+    throw EventLogError("event log: contact " + std::to_string(e.contact) + " does not exist (" +
+                        (contacts_ == 0 ? std::string("the system has no contacts")
+                                        : "contacts are 0.." + std::to_string(contacts_ - 1)) +
+                        ")");
   }
   if (!events_.empty() && e.t < events_.back().t) {
     std::ostringstream os;
@@ -98,13 +100,20 @@ std::vector<long> EventLog::countPerContact(EventKind kind) const {
   return n;
 }
 
+std::string EventLog::csvHeader() {
+  return "t,contact,kind,gamma_minus,gamma_plus\n";
+}
+
+std::string EventLog::csvLine(const Event& e) {
+  std::ostringstream os;
+  os << std::setprecision(17) << e.t << ',' << e.contact << ',' << toString(e.kind) << ','
+     << e.gamma_minus << ',' << e.gamma_plus << '\n';
+  return os.str();
+}
+
 void EventLog::writeCsv(std::ostream& os) const {
-  os << "t,contact,kind,gamma_minus,gamma_plus\n";
-  os << std::setprecision(17);
-  for (const auto& e : events_) {
-    os << e.t << ',' << e.contact << ',' << toString(e.kind) << ',' << e.gamma_minus << ','
-       << e.gamma_plus << '\n';
-  }
+  os << csvHeader();
+  for (const auto& e : events_) os << csvLine(e);
 }
 
 std::string EventLog::toCsv() const {

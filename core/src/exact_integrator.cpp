@@ -186,17 +186,20 @@ ExactIntegrator::Status ExactIntegrator::advance(double t_out, double& t,
   if (mode_ == nullptr) throw std::logic_error("ExactIntegrator::advance before setPhase");
   std::fill(roots_found_.begin(), roots_found_.end(), 0);
   const double h = mode_->sample_step;
-  if (has_stop_ && t_stop_ <= t_n_) {
-    has_stop_ = false;
-    t = t_n_;
-    y = z_n_.head(n_);
-    return Status::StopTime;
-  }
   for (;;) {
-    if (t_out <= t_n_) {  // already integrated past t_out (no root there): interpolate
-      t = t_out;
+    // As CVODE: an output before the stop time is returned first (interpolated), the stop time
+    // only once t_out reaches it (then at t_stop exactly).
+    const bool stop_reached = has_stop_ && t_stop_ <= t_n_;
+    if (t_out <= t_n_ && !(stop_reached && t_stop_ <= t_out)) {
+      t = t_out;  // already integrated past t_out (no root there): interpolate
       dky(t_out, 0, y);
       return Status::ReachedOutput;
+    }
+    if (stop_reached) {
+      has_stop_ = false;
+      t = t_n_;
+      y = z_n_.head(n_);
+      return Status::StopTime;
     }
     // The sample interval [t_n, b]: a full step with the cached transition (independent of the
     // output grid), or a partial one ending exactly at the stop time.
@@ -256,14 +259,27 @@ ExactIntegrator::Status ExactIntegrator::advance(double t_out, double& t,
     z_n_ = z_b_;
     r_a_ = r_b_;
     d_a_ = d_b_;
-    ++stats_.steps;
-    if (to_stop) {
-      has_stop_ = false;
-      t = t_n_;
-      y = z_n_.head(n_);
-      return Status::StopTime;
-    }
+    ++stats_.steps;  // b = t_stop: the loop top returns t_out first if it comes before
   }
+}
+
+double ExactIntegrator::levelCrossing(int i, double level) const {
+  if (mode_ == nullptr) throw std::logic_error("ExactIntegrator::levelCrossing before setPhase");
+  if (i < 0 || i >= nroots_)
+    throw std::invalid_argument("ExactIntegrator::levelCrossing: no such root");
+  if (!expanded_ || t_a_ != t_prev_) {
+    t_a_ = t_prev_;
+    expand(z_prev_);
+  }
+  double lo = 0.0, hi = t_n_ - t_prev_;
+  if (!(hi > 0.0) || !(rootAt(i, lo) - level > 0.0) || rootAt(i, hi) - level > 0.0)
+    return std::numeric_limits<double>::quiet_NaN();
+  const double t_tol = 2.0 * kEps * std::max(1.0, std::abs(t_n_));
+  while (hi - lo > t_tol) {
+    const double mid = 0.5 * (lo + hi);
+    (rootAt(i, mid) - level > 0.0 ? lo : hi) = mid;
+  }
+  return t_prev_ + hi;
 }
 
 void ExactIntegrator::dky(double t, int k, Eigen::Ref<Eigen::VectorXd> out) const {

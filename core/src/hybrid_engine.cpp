@@ -377,6 +377,15 @@ void HybridEngine::countEvent() {
   }
 }
 
+void HybridEngine::publishEvents() {
+  const std::size_t upto = has_master_ ? result_.log.size() : log_cursor_;
+  if (hooks_.on_event) {
+    const auto& ev = result_.log.events();
+    for (std::size_t k = published_; k < upto; ++k) hooks_.on_event(ev[k]);
+  }
+  published_ = upto;
+}
+
 void HybridEngine::emit(SampleKind kind) {
   if (!hooks_.on_sample) return;
   sample_.t = t_;
@@ -396,7 +405,20 @@ void HybridEngine::emit(SampleKind kind) {
 void HybridEngine::refineGapCrossing(const std::vector<int>& contacts) {
   // CVODE located the zero of g_i + root_offset; the impact belongs where g_i = 0, which is
   // root_offset / |gamma_i| earlier (1e-7 s for a slow impact of 1e-5 m/s at the default
-  // offset). Bisection on CVODE's interpolant over [max(t_n - h_u, phase start), t].
+  // offset). Bisection on CVODE's interpolant over [max(t_n - h_u, phase start), t]; the exact
+  // integrator bisects each gap's closed form itself (the root row is g_i + root_offset).
+  if (exact_ != nullptr) {
+    double first = std::numeric_limits<double>::infinity();
+    for (int i : contacts) {
+      const double tc = exact_->levelCrossing(2 * i, opt_.root_offset);
+      if (tc < first) first = tc;  // NaN (no crossing: round-off) never wins
+    }
+    if (std::isfinite(first) && first < t_) {
+      t_ = first;
+      integ_->dky(t_, 0, y_);
+    }
+    return;
+  }
   Eigen::VectorXd yy(y_.size());
   auto g = [&](double tt) {
     integ_->dky(tt, 0, yy);
@@ -488,6 +510,7 @@ bool HybridEngine::handleRoots() {
     const std::size_t before = result_.log.size();
     resolveMaster(gap_roots, lambda_roots);
     if (has_slave_) applyLogEntries(before, result_.log.size(), slave_released);
+    publishEvents();
   } else {
     resolveSlaveClutches(slave_released);
   }
@@ -529,15 +552,35 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
       if (-gamma(i) < opt_.zeno_velocity_tolerance * v_scale_) cut.push_back(i);
     }
     v_scale_ = std::max(v_scale_, fastest);
+    const laws::ImpactOutcome full =
+        laws::applyImpactLaw(sys_.impactLaw(), sys_.delassus(), gamma, Jset, opt_.lcp);
+    {
+      // A rebound too small to follow also ends the sequence: with the constraint acceleration
+      // a_i < 0 after the impact, contact i flies back to g_i = 0 within 2 gamma_i+ / |a_i|, and
+      // its apex gamma_i+^2 / (2 |a_i|) lies inside the closed band g_i <= gap_tolerance. The
+      // root search cannot resolve such a flight (with a small restitution its apex is of the
+      // order of the root offset, and CVODE's interpolant may put the gap below zero while
+      // gamma_i > 0, after which the contact's root never fires again): the sequence on i is
+      // cut here as at the Zeno threshold.
+      Eigen::VectorXd r2;
+      sys_.gapOffset().secondDerivative(t_, r2);
+      const Eigen::VectorXd a =
+          sys_.W().transpose() * freeAcceleration(q, u + sys_.massInverseW() * full.Lambda) + r2;
+      for (int i : I) {
+        const double gp = full.gamma_plus(i);
+        if (a(i) < 0.0 && gp * gp <= 2.0 * opt_.gap_tolerance * -a(i) &&
+            std::find(cut.begin(), cut.end(), i) == cut.end())
+          cut.push_back(i);
+      }
+      std::sort(cut.begin(), cut.end());
+    }
     laws::ImpactLaw law = sys_.impactLaw();
     for (int i : cut) law.restitution(i) = 0.0;
     const laws::ImpactOutcome out =
-        laws::applyImpactLaw(law, sys_.delassus(), gamma, Jset, opt_.lcp);
+        cut.empty() ? full : laws::applyImpactLaw(law, sys_.delassus(), gamma, Jset, opt_.lcp);
     const Eigen::VectorXd du = sys_.massInverseW() * out.Lambda;
     double discarded = 0.0;
     if (!cut.empty()) {
-      const laws::ImpactOutcome full =
-          laws::applyImpactLaw(sys_.impactLaw(), sys_.delassus(), gamma, Jset, opt_.lcp);
       // Constraint-space kinetic energy 1/2 gamma^T G^-1 gamma: the energy of the motion
       // relative to the (possibly moving, r(t)) constraints, which the rest of the sequence
       // would have dissipated.
@@ -739,6 +782,7 @@ SimulationResult HybridEngine::run(double t_end, const RunHooks& hooks) {
     if (k > 0) applyLogEntries(0, k, {});
     log_cursor_ = k;
   }
+  publishEvents();
   startPhase();
   const double dt = opt_.dt_output;
   long k_grid = 0;
@@ -806,6 +850,7 @@ SimulationResult HybridEngine::run(double t_end, const RunHooks& hooks) {
       emit(SampleKind::BeforeEvent);
       applyLogEntries(log_cursor_, k, {});
       log_cursor_ = k;
+      publishEvents();
       countEvent();
       emit(SampleKind::AfterEvent);
       startPhase();

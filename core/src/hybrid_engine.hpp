@@ -106,6 +106,10 @@ class HybridEngine {
   double s_v_scale_ = 0.0;
   double s_root_offset_ = 0.0;
   std::size_t log_cursor_ = 0;
+  // Log entries already passed to hooks_.on_event, and the call that passes the new ones (the
+  // master's log as it grows; for a slave-only run, the given log up to log_cursor_).
+  std::size_t published_ = 0;
+  void publishEvents();
 
   // work vectors of the right-hand side (no allocation in the hot path)
   Eigen::VectorXd root_work_, F_, a_m_, lambda_m_, q_s_, u_s_, a_s_, lambda_s_, r0_, r1_, fv_, ev_,

@@ -1,6 +1,9 @@
 #include "impactkit/core/integrator_options.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace impactkit::core {
@@ -17,9 +20,12 @@ IntegrationMethod integrationMethodFromString(const std::string& name) {
 
 std::string toString(IntegratorKind kind) {
   switch (kind) {
-    case IntegratorKind::Cvode: return "cvode";
-    case IntegratorKind::Exact: return "exact";
-    case IntegratorKind::TimeStep: return "timestep";
+    case IntegratorKind::Cvode:
+      return "cvode";
+    case IntegratorKind::Exact:
+      return "exact";
+    case IntegratorKind::TimeStep:
+      return "timestep";
   }
   return "unknown";
 }
@@ -48,21 +54,58 @@ void requirePositive(double value, const char* name) {
     throw std::invalid_argument(std::string(name) + ": must be finite and > 0");
   }
 }
+
+/// SUNDIALS' UNIT_ROUNDOFF for double (DBL_EPSILON). CVODE's error test needs
+/// uround * |y|_WRMS <= 1 with weights 1 / (rtol |y_i| + atol): with rtol below it the test
+/// cannot pass on any state of size >> atol and CVODE stops with CV_TOO_MUCH_ACC. No other
+/// integrator resolves a relative change below it either.
+constexpr double kUnitRoundOff = std::numeric_limits<double>::epsilon();
 }  // namespace
 
 void validateSimulationOptions(const SimulationOptions& o) {
-  requirePositive(o.integrator.rtol, "rtol");
-  requirePositive(o.integrator.atol, "atol");
-  if (!std::isfinite(o.integrator.max_step) || o.integrator.max_step < 0.0) {
-    throw std::invalid_argument("max_step: must be finite and >= 0 (0 = automatic)");
+  requirePositive(o.integrator.rtol, "integrator.rtol");
+  if (o.integrator.rtol < kUnitRoundOff) {
+    throw std::invalid_argument(
+        fmt::format("integrator.rtol: below the unit round-off {:.2g} (got {}; no integrator can "
+                    "meet it)",
+                    kUnitRoundOff, o.integrator.rtol));
   }
-  requirePositive(o.integrator.time_stepping.step, "time_stepping.step");
-  if (!std::isfinite(o.integrator.time_stepping.theta) || o.integrator.time_stepping.theta < 0.0 ||
-      o.integrator.time_stepping.theta > 1.0) {
-    throw std::invalid_argument("time_stepping.theta: must be in [0, 1]");
+  // atol is in the state's units, so it has no scale-free floor: with rtol >= the unit
+  // round-off a tiny atol only makes the test relative. atol = 0 is refused although CVODE
+  // accepts it: velocities and error states pass through zero, where a pure relative test
+  // demands exact arithmetic.
+  requirePositive(o.integrator.atol, "integrator.atol");
+  if (!std::isfinite(o.integrator.max_step) || o.integrator.max_step < 0.0) {
+    throw std::invalid_argument("integrator.max_step: must be finite and >= 0 (0 = automatic)");
+  }
+  requirePositive(o.integrator.time_stepping.step, "integrator.time_stepping.step");
+  // Moreau-Jean's theta enters the smooth step through S = M + theta h C + theta^2 h^2 K
+  // (time_stepping.cpp): the theta method on the first-order system. The step is well defined
+  // for every theta in [0, 1], but it multiplies a mode of eigenvalue lambda by
+  // R(h lambda) = (1 + (1 - theta) h lambda) / (1 - theta h lambda), and |R| <= 1 on the whole
+  // left half-plane (A-stability) only for theta >= 1/2. Below 1/2,
+  // |R(i w h)|^2 = (1 + (1 - theta)^2 w^2 h^2) / (1 + theta^2 w^2 h^2) > 1: an undamped mode
+  // grows at every step and a lightly damped one unless h is small against its damping, so the
+  // smooth step is not dissipative and V would grow without any impact. theta = 1/2 is the
+  // trapezoidal (energy-conserving) smooth part, theta = 1 implicit Euler.
+  const double theta = o.integrator.time_stepping.theta;
+  if (!std::isfinite(theta)) {
+    throw std::invalid_argument("integrator.time_stepping.theta: must be finite, in [0.5, 1]");
+  }
+  if (theta < 0.5) {
+    throw std::invalid_argument(fmt::format(
+        "integrator.time_stepping.theta: {} is below 1/2 (must be in [0.5, 1]: below 1/2 the "
+        "theta method is not A-stable, undamped modes grow at every step)",
+        theta));
+  }
+  if (theta > 1.0) {
+    throw std::invalid_argument(fmt::format(
+        "integrator.time_stepping.theta: {} is above 1 (must be in [0.5, 1]: the theta point "
+        "would lie beyond the step end)",
+        theta));
   }
   if (o.integrator.max_internal_steps < 1) {
-    throw std::invalid_argument("max_internal_steps: must be >= 1");
+    throw std::invalid_argument("integrator.max_internal_steps: must be >= 1");
   }
   requirePositive(o.dt_output, "dt_output");
   for (double t : o.extra_output_times) {

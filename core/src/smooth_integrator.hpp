@@ -64,6 +64,10 @@ class ExactSmoothIntegrator final : public SmoothIntegrator {
     e_.setPhase(mode, std::move(root_rows));
     z0_.resize(mode.A.rows());
   }
+  /// See ExactIntegrator::levelCrossing.
+  [[nodiscard]] double levelCrossing(int i, double level) const {
+    return e_.levelCrossing(i, level);
+  }
   void reinit(double t0, const Eigen::Ref<const Eigen::VectorXd>& y0) override {
     z0_.head(y0.size()) = y0;
     tail_(t0, z0_.tail(z0_.size() - y0.size()));

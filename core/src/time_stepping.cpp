@@ -170,6 +170,16 @@ class TimeStepper {
   SimulationResult result_;
   RunHooks hooks_;
   Sample sample_;
+  // Log entries passed to hooks_.on_event so far (the master's log as it grows; slave-only: the
+  // given log up to log_cursor_).
+  std::size_t published_ = 0;
+  void publishEvents() {
+    const std::size_t upto = has_master_ ? result_.log.size() : log_cursor_;
+    if (hooks_.on_event) {
+      for (std::size_t k = published_; k < upto; ++k) hooks_.on_event(result_.log.events()[k]);
+    }
+    published_ = upto;
+  }
 };
 
 TimeStepper::TimeStepper(const LinearLagrangianSystem& system, const SimulationOptions& options,
@@ -553,8 +563,11 @@ void TimeStepper::stepMoreauJean(double t0, double h, const MoreauJeanStep& mj) 
 
 void TimeStepper::checkFinite(double t) const {
   if (!q_.allFinite() || !u_.allFinite() || !e_.allFinite() || !v_.allFinite()) {
-    throw SimulationError("time stepping: non-finite state (NaN or Inf) at " + timeText(t) +
-                          " (step " + std::to_string(ts_.step) + ")");
+    std::ostringstream os;
+    os.precision(17);
+    os << "time stepping: non-finite state (NaN or Inf) at " << timeText(t) << " (step " << ts_.step
+       << ")";
+    throw SimulationError(os.str());
   }
 }
 
@@ -649,6 +662,7 @@ SimulationResult TimeStepper::run(double t_end, const RunHooks& hooks) {
       stepMoreauJean(t0, hk, partial ? *mj_last_ : *mj_);
     }
     const double t1 = last ? t_end : static_cast<double>(k + 1) * h;
+    publishEvents();
     checkFinite(t1);
     serve(t1, last ? t_end : t1 + 0.5 * h, last);
   }

@@ -56,6 +56,37 @@ void requireState(const std::string& field, const InitialState& s, int f) {
   requireFinite(field + ".u0", s.u0);
 }
 
+/// The energies of a state, or of the difference of two (V of eq. 47), must be finite: an
+/// initial state whose 1/2 q^T K q or 1/2 u^T M u overflows cannot be simulated in double
+/// precision (every force K q, every V and every energy balance is Inf or NaN from t = 0 on).
+/// `field` is the state's name (master, slave); the message names q0 for the potential part, u0
+/// for the kinetic part, and `what` says which quantity overflowed.
+void requireFiniteEnergy(const std::string& field, const SystemDescription& s,
+                         const Eigen::VectorXd& q, const Eigen::VectorXd& u,
+                         const std::string& what, const char* qs, const char* us) {
+  const double potential = 0.5 * q.dot(s.K * q);
+  const double kinetic = 0.5 * u.dot(s.M * u);
+  if (!std::isfinite(potential)) {
+    throw ValidationError(
+        field + ".q0",
+        fmt::format("{} overflows: 1/2 {}^T K {} = {} with |{}|_inf = {:.3g} (too large for double "
+                    "precision)",
+                    what, qs, qs, potential, qs, q.lpNorm<Eigen::Infinity>()));
+  }
+  if (!std::isfinite(kinetic)) {
+    throw ValidationError(
+        field + ".u0",
+        fmt::format("{} overflows: 1/2 {}^T M {} = {} with |{}|_inf = {:.3g} (too large for double "
+                    "precision)",
+                    what, us, us, kinetic, us, u.lpNorm<Eigen::Infinity>()));
+  }
+  if (!std::isfinite(potential + kinetic)) {
+    throw ValidationError(field + ".q0", fmt::format("{} overflows: {} + {} (too large for "
+                                                     "double precision)",
+                                                     what, potential, kinetic));
+  }
+}
+
 }  // namespace
 
 void validate(const SystemDescription& s, const ValidationOptions& options) {
@@ -132,7 +163,18 @@ void validate(const SystemDescription& s, const ValidationOptions& options) {
       }
     }
   }
-  if (s.slave) requireState("slave", *s.slave, static_cast<int>(f));
+  if (s.master)
+    requireFiniteEnergy("master", s, s.master->q0, s.master->u0, "the energy", "q", "u");
+  if (s.slave) {
+    requireState("slave", *s.slave, static_cast<int>(f));
+    requireFiniteEnergy("slave", s, s.slave->q0, s.slave->u0, "the energy", "q", "u");
+  }
+  if (s.master && s.slave) {
+    // V(0) of eq. 47 on e = q_s - q_m, v = u_s - u_m (the observer's Lyapunov function) can
+    // overflow although both energies are finite (it is at most twice their sum).
+    requireFiniteEnergy("slave", s, s.slave->q0 - s.master->q0, s.slave->u0 - s.master->u0, "V0",
+                        "e", "v");
+  }
 }
 
 }  // namespace impactkit::core

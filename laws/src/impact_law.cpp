@@ -218,10 +218,10 @@ class SmallClosedSetLcp {
     // An exactly complementary pair (the usual case for inactive contacts) needs no division.
     if (residual > 0.0) residual /= std::max(qscale, amax_ * zmax);
     if (!(residual <= options.residual_tolerance)) {
-      throw LcpError("LCP solve failed: complementarity residual " + std::to_string(residual) +
-                     " exceeds tolerance " + std::to_string(options.residual_tolerance) +
-                     " (size " + std::to_string(K) + ", method " +
-                     toString(LcpMethod::PrincipalPivoting) + ")");
+      throw LcpError(
+          "LCP solve failed: complementarity residual " + detail::numberText(residual, 3) +
+          " exceeds tolerance " + detail::numberText(options.residual_tolerance) + " (size " +
+          std::to_string(K) + ", method " + toString(LcpMethod::PrincipalPivoting) + ")");
     }
     return residual;
   }
@@ -401,8 +401,8 @@ void validateImpactLaw(const ImpactLaw& law, int contacts) {
   for (int i = 0; i < contacts; ++i) {
     const double e = law.restitution(i);
     if (!std::isfinite(e) || e < 0.0 || e > 1.0) {
-      throw std::invalid_argument("restitution[" + std::to_string(i) + "] = " + std::to_string(e) +
-                                  " is outside [0, 1]");
+      throw std::invalid_argument("restitution[" + std::to_string(i) +
+                                  "] = " + detail::numberText(e) + " is outside [0, 1]");
     }
   }
 }

@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <string>
 #include <type_traits>
 #include <vector>
 
@@ -220,9 +222,9 @@ double solveWithScratch(int m_runtime, const double* A, Eigen::Index lda, const 
   for (int i = 0; i < m; ++i) residual = std::max(residual, std::abs(std::min(z[i], w[i])));
   residual /= scale;
   if (!(residual <= options.residual_tolerance)) {
-    throw LcpError("LCP solve failed: complementarity residual " + std::to_string(residual) +
-                   " exceeds tolerance " + std::to_string(options.residual_tolerance) + " (size " +
-                   std::to_string(m) + ", method " + toString(method) + ")");
+    throw LcpError("LCP solve failed: complementarity residual " + detail::numberText(residual, 3) +
+                   " exceeds tolerance " + detail::numberText(options.residual_tolerance) +
+                   " (size " + std::to_string(m) + ", method " + toString(method) + ")");
   }
   return residual;
 }

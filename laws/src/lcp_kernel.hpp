@@ -5,10 +5,25 @@
 /// copies of G_JJ to avoid every Eigen temporary in the hot path of small impacts.
 
 #include <Eigen/Core>
+#include <array>
+#include <charconv>
+#include <string>
 
 #include "impactkit/laws/lcp.hpp"
 
 namespace impactkit::laws::detail {
+
+/// x in the shortest form that reads back to the same double (std::to_chars, like %g without
+/// lost digits: 1e-12, 2.5e-09, 0.001), or to `digits` significant digits if digits > 0, for
+/// error messages. std::to_string would print %f: "0.000000" for 1e-12. laws links no
+/// formatting library.
+inline std::string numberText(double x, int digits = 0) {
+  std::array<char, 64> buf{};
+  const auto r = digits > 0 ? std::to_chars(buf.data(), buf.data() + buf.size(), x,
+                                            std::chars_format::general, digits)
+                            : std::to_chars(buf.data(), buf.data() + buf.size(), x);
+  return {buf.data(), r.ptr};
+}
 
 /// LCPs up to this size are solved on stack scratch (no heap allocation).
 inline constexpr int kSmallLcpCapacity = 8;

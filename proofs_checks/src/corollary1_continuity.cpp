@@ -314,8 +314,10 @@ SlavePairDistance slavePairDistance(const core::LinearLagrangianSystem& s,
   core::RunHooks hb;
   hb.on_sample = [&](const core::Sample& x) {
     if (x.kind != core::SampleKind::Grid || k >= qa.size()) return;
+    r.e_end = qa[k] - x.q_s;
+    r.v_end = ua[k] - x.u_s;
     r.t.push_back(x.t);
-    r.dist.push_back(energyDistance(s, qa[k] - x.q_s, ua[k] - x.u_s));
+    r.dist.push_back(energyDistance(s, r.e_end, r.v_end));
     ++k;
   };
   (void)core::simulateSlave(s, log, b, t_end, options, {}, hb);

@@ -2,27 +2,21 @@
 
 #include <fmt/format.h>
 
-#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 
 #include "impactkit/analysis/atomic_file.hpp"
+#include "impactkit/analysis/gnuplot.hpp"
 
 namespace impactkit::proofs_checks {
 namespace {
 
-// Single-quoted for /bin/sh.
-std::string shellQuote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') {
-      out += "'\\''";
-    } else {
-      out += c;
-    }
-  }
-  return out + "'";
+std::string fileText(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 }  // namespace
@@ -90,25 +84,27 @@ void writeSweepFiles(const std::filesystem::path& dir, const RestitutionSweep& s
   script += "set terminal pngcairo size 800,700\nset output 'sweep.png.tmp'\n" + plot;
   script += "set terminal svg size 800,700\nset output 'sweep.svg.tmp'\n" + plot;
   script += "unset output\n";
-  analysis::writeFileAtomically(dir / "sweep.gp", script);
-  const std::string cmd =
-      "cd " + shellQuote(fs::absolute(dir).string()) + " && gnuplot sweep.gp > gnuplot.log 2>&1";
-  const int rc = std::system(cmd.c_str());
-  std::string log;
-  {
-    std::ifstream in(dir / "gnuplot.log");
-    std::ostringstream s;
-    s << in.rdbuf();
-    log = s.str();
+  // runGnuplot writes sweep.gp and sends gnuplot's messages to sweep.log; the picture keeps its
+  // historical log name gnuplot.log, and an empty log is noise.
+  // The header promises gnuplot's own message in the exception, not only the log's name.
+  try {
+    analysis::runGnuplot(dir, "sweep", script);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("sweep: ") + e.what() + ": " +
+                             fileText(dir / "sweep.log"));
   }
-  if (rc != 0 || !fs::exists(dir / "sweep.png.tmp") || !fs::exists(dir / "sweep.svg.tmp")) {
-    throw std::runtime_error("sweep: gnuplot failed (exit " + std::to_string(rc) + ") rendering " +
-                             (dir / "sweep.gp").string() + ": " + log);
+  if (!fs::exists(dir / "sweep.png.tmp") || !fs::exists(dir / "sweep.svg.tmp")) {
+    throw std::runtime_error("sweep: gnuplot wrote no sweep.png.tmp/sweep.svg.tmp rendering " +
+                             (dir / "sweep.gp").string() + ": " + fileText(dir / "sweep.log"));
   }
   fs::rename(dir / "sweep.png.tmp", dir / "sweep.png");
   fs::rename(dir / "sweep.svg.tmp", dir / "sweep.svg");
   std::error_code ec;
-  if (log.empty()) fs::remove(dir / "gnuplot.log", ec);
+  if (fs::file_size(dir / "sweep.log", ec) == 0 && !ec) {
+    fs::remove(dir / "sweep.log", ec);
+  } else if (!ec) {
+    fs::rename(dir / "sweep.log", dir / "gnuplot.log");
+  }
 }
 
 }  // namespace impactkit::proofs_checks

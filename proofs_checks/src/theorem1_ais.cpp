@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include "impactkit/core/slave_simulation.hpp"
+#include "impactkit/proofs_checks/corollary1_continuity.hpp"
 
 namespace impactkit::proofs_checks {
 namespace {
@@ -24,11 +24,11 @@ struct RandomGap {
 };
 
 struct PairRun {
-  std::vector<double> t, V;
+  std::vector<double> V;
   Eigen::VectorXd e_end, v_end;
 };
 
-// Two slaves under one log; V between them on the output grid, and the final error.
+// Two random slaves under one log; V between them on the output grid, and the final error.
 PairRun runPair(const core::LinearLagrangianSystem& s, const core::EventLog& log,
                 std::mt19937_64& rng, const Theorem1Options& o) {
   const int f = s.dofs();
@@ -40,27 +40,12 @@ PairRun runPair(const core::LinearLagrangianSystem& s, const core::EventLog& log
     b.q0(i) = unit(rng);
     b.u0(i) = unit(rng);
   }
-  std::vector<Eigen::VectorXd> qa, ua;
-  core::RunHooks ha;
-  ha.on_sample = [&](const core::Sample& x) {
-    if (x.kind != core::SampleKind::Grid) return;
-    qa.push_back(x.q_s);
-    ua.push_back(x.u_s);
-  };
-  (void)core::simulateSlave(s, log, a, o.t_end, o.simulation, {}, ha);
+  const SlavePairDistance d = slavePairDistance(s, log, a, b, o.t_end, o.simulation);
   PairRun r;
-  std::size_t k = 0;
-  core::RunHooks hb;
-  hb.on_sample = [&](const core::Sample& x) {
-    if (x.kind != core::SampleKind::Grid || k >= qa.size()) return;
-    const Eigen::VectorXd e = qa[k] - x.q_s, v = ua[k] - x.u_s;
-    r.t.push_back(x.t);
-    r.V.push_back(s.incrementalEnergy(e, v));
-    r.e_end = e;
-    r.v_end = v;
-    ++k;
-  };
-  (void)core::simulateSlave(s, log, b, o.t_end, o.simulation, {}, hb);
+  r.V.reserve(d.dist.size());
+  for (double x : d.dist) r.V.push_back(0.5 * x * x);  // dist = sqrt(2 V)
+  r.e_end = d.e_end;
+  r.v_end = d.v_end;
   return r;
 }
 

@@ -75,7 +75,7 @@ BOOST_AUTO_TEST_CASE(cvode_event_time_errors_decrease_with_rtol_on_a_periodic_os
   // At rtol 1e-12 CVODE reproduces the exact event times to ~1e-9.
   BOOST_TEST(err.back() < 1e-9);
   const auto& b = r.rows.back();
-  BOOST_TEST(b.status.rfind("error: rtol", 0) == 0, b.status);
+  BOOST_TEST(b.status.rfind("error: integrator.rtol", 0) == 0, b.status);
   BOOST_TEST(std::isnan(b.event_time_error));
 }
 

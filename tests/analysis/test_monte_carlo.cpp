@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <thread>
 
@@ -217,4 +218,60 @@ BOOST_AUTO_TEST_CASE(bad_options_are_rejected_with_the_option_named) {
   const auto p = analysis::parseParameterRange("master.u0.1=-1:1", 2);
   BOOST_TEST(p.key == "master.u0.1");
   BOOST_TEST(p.lo == -1.0);
+}
+
+BOOST_AUTO_TEST_CASE(exact_integrator_study_keeps_v_non_increasing_and_agrees_with_cvode) {
+  // Theorem 1 on the paper's double mass, slaves from a box around the example's slave, every
+  // slave replaying the master's log (slave-only runs stop at each logged instant). A stop-time
+  // bug of the exact integrator once returned the state at the next logged event for the grid
+  // samples before it: V jumped to 5 V0 while CVODE's V decreased. Here both integrators must
+  // keep V non-increasing, and agree on V at t = 10 and 20 (well inside the master's horizon of
+  // predictability, ~48 s at the default rtol).
+  std::map<std::string, json> lines_by_integrator;
+  for (const auto kind : {core::IntegratorKind::Exact, core::IntegratorKind::Cvode}) {
+    const auto dir = scratch(core::toString(kind));
+    auto o = baseOptions(dir);
+    o.trials = 4;
+    o.t_end = 30.0;
+    o.box.assign(4, {-1.0, 1.0});
+    o.simulation.integrator.kind = kind;
+    const auto outcome = analysis::runMonteCarlo(core::doubleMassExample(), o);
+    BOOST_TEST(outcome.trials_done == 4);
+    const auto r = readResults(dir);
+    BOOST_TEST(r["trials_ok"] == 4);
+    BOOST_TEST(r["worst_max_V_increase"].get<double>() <= 1e-9, core::toString(kind));
+    std::ifstream in(dir / "trials.jsonl");
+    std::string line;
+    json by_index = json::object();
+    while (std::getline(in, line)) {
+      const json j = json::parse(line);
+      by_index[std::to_string(j["index"].get<int>())] = j["V_at"];
+    }
+    lines_by_integrator[core::toString(kind)] = by_index;
+    fs::remove_all(dir);
+  }
+  for (int i = 0; i < 4; ++i) {
+    for (const char* t : {"10", "20"}) {
+      const double a = lines_by_integrator["exact"][std::to_string(i)][t];
+      const double b = lines_by_integrator["cvode"][std::to_string(i)][t];
+      BOOST_TEST(std::abs(a - b) <= 1e-6 * std::abs(b), "trial " << i << " V(" << t << ")");
+    }
+  }
+}
+
+BOOST_AUTO_TEST_CASE(an_overflowing_v0_fails_the_trial_instead_of_synchronising) {
+  // V0 = Inf once counted as synchronised (Inf <= tol * Inf).
+  const auto dir = scratch("overflow");
+  auto o = baseOptions(dir);
+  o.trials = 3;
+  o.t_end = 1.0;
+  o.box = {{-1e200, 1e200}, {-1.0, 1.0}, {-1.0, 1.0}, {-1.0, 1.0}};
+  o.simulation.integrator.kind = core::IntegratorKind::Exact;
+  const auto outcome = analysis::runMonteCarlo(core::doubleMassExample(), o);
+  const auto r = readResults(dir);
+  BOOST_TEST(outcome.trials_failed == 3);
+  BOOST_TEST(r["fraction_synchronized"].get<double>() == 0.0);
+  BOOST_TEST(r["first_errors"][0]["message"].get<std::string>().find("not finite at t = 0") !=
+             std::string::npos);
+  fs::remove_all(dir);
 }

@@ -105,7 +105,12 @@ void interruptObserve(int signo, const std::string& name) {
   BOOST_TEST(summary["t_reached"].get<double>() == lastTime(csv));
   BOOST_TEST(summary["t_reached"].get<double>() < 100000.0);
   BOOST_TEST(summary["samples"].get<std::size_t>() == lines - 1);
-  BOOST_TEST(!fs::exists(out / "events.csv"), "no events.csv for a stopped run");
+  // events.csv: the events up to the stop, in whole lines, as many as the summary says.
+  const std::string events = readText(out / "events.csv");
+  std::size_t event_lines = 0;
+  BOOST_TEST(wholeCsv(events, event_lines, problem), problem);
+  BOOST_TEST(event_lines >= 2u, "the double mass has impacts within the first seconds");
+  BOOST_TEST(summary["events_streamed"].get<std::size_t>() + 1 == event_lines);
   fs::remove_all(dir);
 }
 

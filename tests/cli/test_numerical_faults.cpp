@@ -45,7 +45,17 @@ double checkIncomplete(const CliResult& r, const fs::path& out, const std::strin
   const double t_reached = summary["t_reached"].get<double>();
   BOOST_TEST(t_reached == lastTime(csv), "t_reached is the trajectory's last line");
   BOOST_TEST(t_reached < summary["t_end"].get<double>());
-  BOOST_TEST(!fs::exists(out / "events.csv"), "no events.csv for an incomplete run");
+  // events.csv: streamed in whole lines, every event instant resolved up to the failure (all at
+  // or before the last good sample: the pre-event sample comes before the event is logged).
+  const std::string events = readText(out / "events.csv");
+  std::size_t event_lines = 0;
+  BOOST_TEST(wholeCsv(events, event_lines, problem), problem);
+  BOOST_TEST(summary["events_streamed"].get<std::size_t>() + 1 == event_lines);
+  std::istringstream in(events);
+  std::string line;
+  std::getline(in, line);
+  BOOST_TEST(line == "t,contact,kind,gamma_minus,gamma_plus");
+  while (std::getline(in, line)) BOOST_TEST(std::stod(line) <= t_reached, line);
   return t_reached;
 }
 
@@ -86,7 +96,8 @@ std::vector<double> eventInstants(const fs::path& events_csv) {
 
 BOOST_AUTO_TEST_CASE(event_cap_on_the_double_mass) {
   const auto dir = scratchDirectory("faults_cap");
-  // A stale events.csv of an earlier run in the same directory must not survive.
+  // A stale events.csv of an earlier run in the same directory must not survive (it is replaced
+  // by this run's streamed one: see checkIncomplete's header check).
   fs::create_directories(dir / "capped");
   std::ofstream(dir / "capped" / "events.csv") << "t,contact,kind\n";
   const auto r = runCli(
@@ -111,6 +122,13 @@ BOOST_AUTO_TEST_CASE(event_cap_on_the_double_mass) {
     if (in_window > 5) first_over = t[k];
   }
   BOOST_TEST(first_over == t_fail);
+  // The capped run's events.csv is the uncapped run's up to the failure instant, line for line
+  // (the same trajectory: the cap only stops it).
+  const std::string capped = readText(dir / "capped" / "events.csv");
+  const std::string uncapped = readText(dir / "full" / "events.csv");
+  BOOST_TEST(capped.size() > std::string("t,contact,kind,gamma_minus,gamma_plus\n").size());
+  BOOST_TEST(uncapped.compare(0, capped.size(), capped) == 0, "a prefix of the full log");
+  BOOST_TEST(eventInstants(dir / "capped" / "events.csv").back() == t_fail);
   fs::remove_all(dir);
 }
 

@@ -4,7 +4,9 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <numbers>
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include "impactkit/core/exact_integrator.hpp"
 #include "impactkit/core/examples.hpp"
@@ -199,4 +201,155 @@ BOOST_AUTO_TEST_CASE(a_dip_between_two_samples_is_found) {
   // Only decreasing crossings were asked for: the way back up is not a root.
   BOOST_TEST((integ.advance(1.0, t, y) == core::ExactIntegrator::Status::ReachedOutput));
   BOOST_TEST(std::abs(y(0) - std::cos(1.0)) < 1e-14);
+}
+
+namespace {
+
+// An independent reference for the double-mass master's impact sequence: the free flight in
+// closed form in long double (64-bit mantissa, 2^11 times finer than double), through Eigen's
+// matrix exponential of A s evaluated afresh at every time asked (no Taylor series, no cached
+// transition chain), impacts located by plain bisection on g_i, and the impact law in the form it
+// takes for this system (W = I, M diagonal: G is diagonal, each impact touches one contact, and
+// the Poisson law is gamma+ = -e gamma-). Valid while no contact persists (before the first
+// accumulation); asserts that nothing else happened.
+using Ld = long double;
+using MatL = Eigen::Matrix<Ld, Eigen::Dynamic, Eigen::Dynamic>;
+using VecL = Eigen::Matrix<Ld, Eigen::Dynamic, 1>;
+
+std::vector<double> longDoubleImpactTimes(const core::SystemDescription& d, int count) {
+  const int f = static_cast<int>(d.M.rows());
+  BOOST_REQUIRE(d.W.isApprox(Eigen::MatrixXd::Identity(f, f)));
+  BOOST_REQUIRE(d.M.isDiagonal());
+  BOOST_REQUIRE_EQUAL(d.forcing.terms().size(), 1u);
+  BOOST_REQUIRE(d.gap_offset.isZero());
+  const auto& h = d.forcing.terms().front();
+  // x = (q, u): x' = A x + Re(B e^{i(omega t + phase)}), B = (0, M^-1 a).
+  MatL A = MatL::Zero(2 * f, 2 * f);
+  const MatL Minv = d.M.cast<Ld>().inverse();  // diagonal: exact up to one rounding per entry
+  A.topRightCorner(f, f).setIdentity();
+  A.bottomLeftCorner(f, f) = -Minv * d.K.cast<Ld>();
+  A.bottomRightCorner(f, f) = -Minv * d.C.cast<Ld>();
+  using Cl = std::complex<Ld>;
+  Eigen::Matrix<Cl, Eigen::Dynamic, 1> B = Eigen::Matrix<Cl, Eigen::Dynamic, 1>::Zero(2 * f);
+  B.tail(f) = (Minv * h.amplitude.cast<Ld>()).cast<Cl>();
+  const Ld omega = h.omega, phase = h.phase;
+  // Particular solution x_p(t) = Re(X e^{i(omega t + phase)}), (i omega I - A) X = B.
+  const Eigen::Matrix<Cl, Eigen::Dynamic, Eigen::Dynamic> S =
+      Cl(0, omega) * Eigen::Matrix<Cl, Eigen::Dynamic, Eigen::Dynamic>::Identity(2 * f, 2 * f) -
+      A.cast<Cl>();
+  const Eigen::Matrix<Cl, Eigen::Dynamic, 1> X = S.partialPivLu().solve(B);
+  auto particular = [&](Ld t) -> VecL { return (X * std::exp(Cl(0, omega * t + phase))).real(); };
+  // x(t0 + s) = e^{A s} (x0 - x_p(t0)) + x_p(t0 + s)
+  auto flow = [&](Ld t0, const VecL& x0, Ld s) -> VecL {
+    const MatL E = (A * s).exp();
+    return E * (x0 - particular(t0)) + particular(t0 + s);
+  };
+  VecL x(2 * f);
+  x << d.master->q0.cast<Ld>(), d.master->u0.cast<Ld>();
+  const VecL g_r = d.g_r.cast<Ld>();
+  Ld t = 0;
+  const Ld step = 1e-3L;  // sampling of the gaps: far below the flight times (>= 0.02 s here)
+  std::vector<double> times;
+  while (static_cast<int>(times.size()) < count) {
+    const VecL xb = flow(t, x, step);
+    int hit = -1;
+    for (int i = 0; i < f; ++i) {
+      if (xb(i) + g_r(i) <= 0) hit = hit < 0 ? i : hit;
+    }
+    if (hit < 0) {
+      t += step;
+      x = xb;
+      continue;
+    }
+    // Bisection of the first gap to reach zero within (t, t + step].
+    Ld lo = 0, up = step;
+    for (int it = 0; it < 80; ++it) {
+      const Ld mid = (lo + up) / 2;
+      const VecL xm = flow(t, x, mid);
+      bool any = false;
+      for (int i = 0; i < f; ++i) any = any || xm(i) + g_r(i) <= 0;
+      (any ? up : lo) = mid;
+    }
+    x = flow(t, x, up);
+    t += up;
+    int contact = -1;
+    for (int i = 0; i < f; ++i) {
+      if (x(i) + g_r(i) <= 0) {
+        BOOST_REQUIRE_MESSAGE(contact < 0,
+                              "two contacts at once at t = " << static_cast<double>(t));
+        contact = i;
+      }
+    }
+    BOOST_REQUIRE(contact >= 0);
+    BOOST_REQUIRE_MESSAGE(x(f + contact) < 0, "a grazing impact at t = " << static_cast<double>(t));
+    x(contact) = -g_r(contact);  // projected onto g_i = 0, as the engine does
+    x(f + contact) *= -static_cast<Ld>(d.impact_law.restitution(contact));
+    times.push_back(static_cast<double>(t));
+  }
+  return times;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(double_mass_first_25_impacts_match_a_long_double_reference) {
+  // The target: the exact integrator reproduces the master's first 25 impact times
+  // (up to the first accumulation near t = 18 s) to 1e-10. The reference above shares no code
+  // with the integrator (long double, Eigen's expm, bisection on the gaps themselves).
+  const auto d = core::doubleMassExample();
+  const core::LinearLagrangianSystem sys(d);
+  const auto run = core::simulateMaster(sys, *d.master, 18.05, exactOptions());
+  std::vector<double> exact;
+  for (const auto& e : run.log.events()) {
+    BOOST_REQUIRE_MESSAGE(e.kind == core::EventKind::Impact || exact.size() >= 25,
+                          "a non-impact event among the first 25 at t = " << e.t);
+    if (e.kind == core::EventKind::Impact && exact.size() < 25) exact.push_back(e.t);
+  }
+  BOOST_REQUIRE_EQUAL(exact.size(), 25u);
+  const std::vector<double> reference = longDoubleImpactTimes(d, 25);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < 25; ++k) worst = std::max(worst, std::abs(exact[k] - reference[k]));
+  BOOST_TEST_MESSAGE("first 25 impacts, exact vs long-double reference: " << worst << " s");
+  BOOST_TEST(worst < 1e-10);
+}
+
+BOOST_AUTO_TEST_CASE(slave_replaying_a_log_agrees_with_cvode_between_events) {
+  // A slave-only run (driven by a master's log, as in every Monte-Carlo trial) from a state far
+  // from the master's: with no event before t = 3.117, the slave's flow up to there is smooth, and
+  // the exact flow and CVODE must agree on every grid sample. (A slave that followed a wrong
+  // branch of the closed form jumped by 0.4 in q_s1 at t = 2.88 in a Monte-Carlo study.)
+  const auto d = core::doubleMassExample();
+  const core::LinearLagrangianSystem sys(d);
+  const auto master = core::simulateMaster(sys, *d.master, 20.0, exactOptions());
+  const core::InitialState slave{Eigen::Vector2d(1.0373083999320927, 1.540162312816274),
+                                 Eigen::Vector2d(2.306492612513728, 0.5951052708894147)};
+  auto gridStates = [&](const core::SimulationOptions& o) {
+    std::vector<Eigen::VectorXd> x;
+    core::RunHooks hooks;
+    hooks.on_sample = [&](const core::Sample& s) {
+      if (s.kind != core::SampleKind::Grid) return;
+      Eigen::VectorXd z(4);
+      z << s.q_s, s.u_s;
+      x.push_back(z);
+    };
+    (void)core::simulateSlave(sys, master.log, slave, 20.0, o, {}, hooks);
+    return x;
+  };
+  core::SimulationOptions tight;
+  tight.integrator.rtol = 1e-12;
+  tight.integrator.atol = 1e-14;
+  const auto exact = gridStates(exactOptions());
+  const auto cvode = gridStates(tight);
+  BOOST_REQUIRE_EQUAL(exact.size(), cvode.size());
+  double worst = 0.0;
+  std::size_t at = 0;
+  for (std::size_t k = 0; k < exact.size(); ++k) {
+    const double d_k = (exact[k] - cvode[k]).cwiseAbs().maxCoeff();
+    if (d_k > worst) {
+      worst = d_k;
+      at = k;
+    }
+  }
+  BOOST_TEST_MESSAGE("slave replay, exact vs CVODE 1e-12 over 20 s: " << worst << " at grid index "
+                                                                      << at);
+  BOOST_TEST(worst < 1e-6);
 }

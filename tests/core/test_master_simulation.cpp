@@ -386,3 +386,36 @@ BOOST_AUTO_TEST_CASE(double_mass_runs_to_1000_s_and_the_event_cap_names_the_time
     BOOST_TEST(std::string(e.what()).find("before t = ") != std::string::npos);
   }
 }
+
+BOOST_AUTO_TEST_CASE(a_rebound_below_the_gap_tolerance_ends_the_sequence) {
+  // The tutorial's 3-DOF chain (docs/tutorial.md) with restitution (0.95, 0.05): at t = 5.842 an
+  // impact on contact 1 with gamma- = -3.5e-5 (above the Zeno threshold) leaves gamma+ = 1.75e-6
+  // against a constraint acceleration of -1.23: a flight of 2.9 us with an apex of 1.2e-12 m,
+  // the size of the root offset. CVODE's interpolant then put g_1 below zero with gamma_1 > 0,
+  // the contact's root never fired again and the run stopped at t = 7.15 ("penetration ...
+  // began before the last step"). Such a rebound (apex <= gap_tolerance) now ends the sequence.
+  // Independent check: CVODE and the exact flow run through the same events to the same state.
+  core::SystemDescription d;
+  d.name = "three-dof-chain";
+  d.M = Eigen::Matrix3d::Identity();
+  d.C = 0.1 * Eigen::Matrix3d::Identity();
+  d.K.resize(3, 3);
+  d.K << 2, -1, 0, -1, 2, -1, 0, -1, 1;
+  d.W.resize(3, 2);
+  d.W << 0, 0, 1, -1, 0, 1;
+  d.g_r = Eigen::Vector2d(0.5, 0.3);
+  d.forcing = core::HarmonicSignal(3, {core::Harmonic{Eigen::Vector3d(1.5, 0.0, 0.0), 1.2, 0.0}});
+  d.gap_offset = core::HarmonicSignal(2);
+  d.impact_law = {laws::ImpactLawKind::Poisson, Eigen::Vector2d(0.95, 0.05)};
+  d.master = core::InitialState{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  const core::LinearLagrangianSystem sys(d);
+  core::SimulationOptions exact;
+  exact.integrator.kind = core::IntegratorKind::Exact;
+  const auto a = core::simulateMaster(sys, *d.master, 30.0, core::SimulationOptions{});
+  const auto b = core::simulateMaster(sys, *d.master, 30.0, exact);
+  BOOST_TEST(a.log.size() == b.log.size());
+  BOOST_TEST(a.accumulations.size() == b.accumulations.size());
+  BOOST_TEST(!a.accumulations.empty());
+  BOOST_TEST(a.final_state.q_m.isApprox(b.final_state.q_m, 1e-6));
+  BOOST_TEST(a.final_state.u_m.isApprox(b.final_state.u_m, 1e-6));
+}

@@ -8,6 +8,8 @@
 #include "impactkit/core/master_simulation.hpp"
 #include "impactkit/core/slave_simulation.hpp"
 
+#include "fixtures.hpp"
+
 using namespace impactkit;
 
 namespace {
@@ -31,24 +33,8 @@ struct VTrace {
   }
 };
 
-/// A 3-DOF chain with two coupled contacts: G = W^T M^-1 W is not diagonal.
-core::SystemDescription coupledThreeDof() {
-  core::SystemDescription s;
-  s.name = "three-dof";
-  s.M = Eigen::Vector3d(1.0, 1.5, 1.0).asDiagonal();
-  s.K.resize(3, 3);
-  s.K << 2, -1, 0, -1, 2, -1, 0, -1, 1;
-  s.C = 0.03 * s.K + 0.02 * Eigen::MatrixXd::Identity(3, 3);
-  s.W.resize(3, 2);
-  s.W << 1.0, 0.0, 0.6, 1.0, 0.0, 0.4;
-  s.g_r = Eigen::Vector2d(0.3, 0.3);
-  s.forcing = core::HarmonicSignal(3, {core::Harmonic{Eigen::Vector3d(0.0, 0.0, 1.2), 1.1, 0.0}});
-  s.gap_offset = core::HarmonicSignal(2);
-  s.impact_law = {laws::ImpactLawKind::Poisson, Eigen::Vector2d(0.7, 0.7)};
-  s.master = core::InitialState{Eigen::Vector3d(0.1, 0.0, -0.2), Eigen::Vector3d(-0.5, 0.0, 0.3)};
-  s.slave = core::InitialState{Eigen::Vector3d(0.4, -0.3, 0.5), Eigen::Vector3d(0.2, 0.6, -0.4)};
-  return s;
-}
+// The 3-DOF chain with two coupled contacts: G = W^T M^-1 W is not diagonal.
+using test::coupledThreeDof;
 
 }  // namespace
 

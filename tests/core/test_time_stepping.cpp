@@ -10,6 +10,8 @@
 #include "impactkit/core/slave_simulation.hpp"
 #include "impactkit/core/time_stepping.hpp"
 
+#include "fixtures.hpp"
+
 // The time steppers of IntegratorKind::TimeStep against independent references: the discrete
 // V identity of docs/theory.md (V non-increasing at every step), the exact closed-form flow
 // (IntegratorKind::Exact) before the first impact (order 2) and the exact event-driven
@@ -75,24 +77,8 @@ core::SystemDescription forcedOneDof() {
   return s;
 }
 
-/// A 3-DOF chain with two coupled contacts (G_01 != 0), equal Poisson coefficients: monotone.
-core::SystemDescription coupledThreeDof() {
-  core::SystemDescription s;
-  s.name = "three-dof";
-  s.M = Eigen::Vector3d(1.0, 1.5, 1.0).asDiagonal();
-  s.K.resize(3, 3);
-  s.K << 2, -1, 0, -1, 2, -1, 0, -1, 1;
-  s.C = 0.03 * s.K + 0.02 * Eigen::MatrixXd::Identity(3, 3);
-  s.W.resize(3, 2);
-  s.W << 1.0, 0.0, 0.6, 1.0, 0.0, 0.4;
-  s.g_r = Eigen::Vector2d(0.3, 0.3);
-  s.forcing = core::HarmonicSignal(3, {core::Harmonic{Eigen::Vector3d(0.0, 0.0, 1.2), 1.1, 0.0}});
-  s.gap_offset = core::HarmonicSignal(2);
-  s.impact_law = {laws::ImpactLawKind::Poisson, Eigen::Vector2d(0.7, 0.7)};
-  s.master = core::InitialState{Eigen::Vector3d(0.1, 0.0, -0.2), Eigen::Vector3d(-0.5, 0.0, 0.3)};
-  s.slave = core::InitialState{Eigen::Vector3d(0.4, -0.3, 0.5), Eigen::Vector3d(0.2, 0.6, -0.4)};
-  return s;
-}
+// The 3-DOF chain with two coupled contacts (G_01 != 0), equal Poisson coefficients: monotone.
+using test::coupledThreeDof;
 
 std::vector<double> impactTimes(const core::EventLog& log) {
   std::vector<double> t;
@@ -323,4 +309,45 @@ BOOST_AUTO_TEST_CASE(grid_samples_at_the_nearest_step) {
   for (std::size_t j = 0; j + 1 < t.size(); ++j)
     BOOST_TEST(std::abs(t[j] - 0.01 * static_cast<double>(j)) <= 0.5 * 3e-3 + 1e-15);
   BOOST_TEST(t.back() == 1.0);
+}
+
+BOOST_AUTO_TEST_CASE(moreau_jean_theta_one_is_order_one_and_theta_half_order_two) {
+  // Damped free 1-DOF oscillator q'' + c q' + k q = 0 whose stop (g = q + 10) is never reached,
+  // against its closed form: q = exp(-s t) (q0 cos(wd t) + (u0 + s q0) / wd sin(wd t)),
+  // u = exp(-s t) (u0 cos(wd t) - (s u0 + k q0) / wd sin(wd t)), s = c / 2, wd^2 = k - s^2.
+  // The smooth part of Moreau-Jean is the theta method: implicit Euler (order 1) at theta = 1,
+  // the trapezoidal rule (order 2) at theta = 1/2.
+  const double k = 4.0, c = 0.3, q0 = 1.0, u0 = -0.5, T = 2.0;
+  core::SystemDescription d = forcedOneDof();
+  d.name = "free-damped-one-dof";
+  d.K = Eigen::MatrixXd::Constant(1, 1, k);
+  d.C = Eigen::MatrixXd::Constant(1, 1, c);
+  d.g_r = Eigen::VectorXd::Constant(1, 10.0);
+  d.forcing = core::HarmonicSignal(1);
+  d.master = core::InitialState{Eigen::VectorXd::Constant(1, q0), Eigen::VectorXd::Constant(1, u0)};
+  const core::LinearLagrangianSystem sys(d);
+  const double s = 0.5 * c, wd = std::sqrt(k - s * s);
+  const double qT =
+      std::exp(-s * T) * (q0 * std::cos(wd * T) + (u0 + s * q0) / wd * std::sin(wd * T));
+  const double uT =
+      std::exp(-s * T) * (u0 * std::cos(wd * T) - (s * u0 + k * q0) / wd * std::sin(wd * T));
+  for (const auto& [theta, order] : {std::pair{1.0, 1.0}, std::pair{0.5, 2.0}}) {
+    auto opt = timeStepOptions(0.02, core::TimeSteppingScheme::MoreauJean);
+    opt.integrator.time_stepping.theta = theta;
+    std::vector<double> hs, err;
+    for (const double h : {0.02, 0.01, 0.005, 0.0025}) {
+      opt.integrator.time_stepping.step = h;
+      const auto r = core::simulateMaster(sys, *d.master, T, opt);
+      BOOST_TEST_REQUIRE(r.log.size() == 0u);  // no impact, no event
+      BOOST_TEST_REQUIRE(r.final_state.t == T);
+      hs.push_back(h);
+      err.push_back(
+          std::max(std::abs(r.final_state.q_m(0) - qT), std::abs(r.final_state.u_m(0) - uT)));
+    }
+    const auto p = orders(err);
+    BOOST_TEST_MESSAGE("moreau-jean theta = " << theta << ": errors " << err[0] << " .. " << err[3]
+                                              << ", orders " << p[0] << ", " << p[1] << ", " << p[2]
+                                              << ", fitted " << fittedOrder(hs, err));
+    for (double pk : p) BOOST_TEST(std::abs(pk - order) < 0.1);
+  }
 }

@@ -3,9 +3,11 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <string>
 
 #include "impactkit/core/examples.hpp"
+#include "impactkit/core/integrator_options.hpp"
 #include "impactkit/core/linear_lagrangian_system.hpp"
 
 using namespace impactkit::core;
@@ -108,4 +110,87 @@ BOOST_AUTO_TEST_CASE(symmetry_tolerance_absorbs_round_off_only) {
   BOOST_TEST(s.K()(0, 1) == s.K()(1, 0));
   d.K(0, 1) += 1e-6;
   BOOST_CHECK_THROW(LinearLagrangianSystem{d}, ValidationError);
+}
+
+BOOST_AUTO_TEST_CASE(initial_states_whose_energy_or_V0_overflows_are_rejected) {
+  // 1/2 q^T K q with q = (1e200, 0) is ~1e400: beyond DBL_MAX ~1.8e308.
+  expectInvalid([](auto& d) { d.slave->q0 = Eigen::Vector2d(1e200, 0.0); }, "slave.q0",
+                "the energy overflows");
+  expectInvalid([](auto& d) { d.master->u0 = Eigen::Vector2d(0.0, -1e200); }, "master.u0",
+                "the energy overflows");
+  // Each energy finite, V0 not: u_m = (c, 0), u_s = (-c, 0) with 1/2 M_00 c^2 = 0.4 DBL_MAX,
+  // so 1/2 M_00 (2 c)^2 = 1.6 DBL_MAX (hand-derived; M_01 = 0 in the example).
+  expectInvalid(
+      [](auto& d) {
+        BOOST_TEST_REQUIRE(d.M(0, 1) == 0.0);
+        const double c = std::sqrt(0.8 * std::numeric_limits<double>::max() / d.M(0, 0));
+        d.master->u0 = Eigen::Vector2d(c, 0.0);
+        d.slave->u0 = Eigen::Vector2d(-c, 0.0);
+      },
+      "slave.u0", "V0 overflows");
+  // Far from the master but V0 ~ 1e280 is finite: accepted (the observer runs it, docs/errors.md).
+  SystemDescription d = doubleMassExample();
+  d.slave->q0 = Eigen::Vector2d(1e140, 0.0);
+  BOOST_CHECK_NO_THROW((void)LinearLagrangianSystem(d));
+}
+
+namespace {
+// Expects validateSimulationOptions to throw std::invalid_argument starting with "option:" and
+// containing `fragment`.
+void expectBadOption(const SimulationOptions& o, const std::string& option,
+                     const std::string& fragment) {
+  try {
+    validateSimulationOptions(o);
+    BOOST_ERROR("expected std::invalid_argument for " + option);
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    BOOST_TEST(what.rfind(option + ":", 0) == 0, "message names the option: " << what);
+    BOOST_TEST(what.find(fragment) != std::string::npos, "message: " << what);
+  }
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(simulation_options_name_the_option) {
+  BOOST_CHECK_NO_THROW(validateSimulationOptions(SimulationOptions{}));
+  // rtol: at least the unit round-off (SUNDIALS' UNIT_ROUNDOFF = DBL_EPSILON), a bound the
+  // library cannot relax: CVODE's error test fails on every step below it.
+  const double eps = std::numeric_limits<double>::epsilon();
+  SimulationOptions o;
+  o.integrator.rtol = eps;
+  BOOST_CHECK_NO_THROW(validateSimulationOptions(o));
+  for (const double rtol : {0.5 * eps, 1e-20, 1e-300}) {
+    o.integrator.rtol = rtol;
+    expectBadOption(o, "integrator.rtol", "below the unit round-off");
+  }
+  o.integrator.rtol = 0.0;
+  expectBadOption(o, "integrator.rtol", "must be finite and > 0");
+  o.integrator.rtol = std::nan("");
+  expectBadOption(o, "integrator.rtol", "must be finite and > 0");
+  o = SimulationOptions{};
+  o.integrator.atol = 0.0;
+  expectBadOption(o, "integrator.atol", "must be finite and > 0");
+  o.integrator.atol = 1e-300;  // no floor: atol is in the state's units
+  BOOST_CHECK_NO_THROW(validateSimulationOptions(o));
+  // Moreau-Jean's theta in [1/2, 1]: both ends accepted, A-stability lost below 1/2.
+  o = SimulationOptions{};
+  for (const double theta : {0.5, 0.75, 1.0}) {
+    o.integrator.time_stepping.theta = theta;
+    BOOST_CHECK_NO_THROW(validateSimulationOptions(o));
+  }
+  for (const double theta : {0.0, 0.2, 0.5 - eps}) {
+    o.integrator.time_stepping.theta = theta;
+    expectBadOption(o, "integrator.time_stepping.theta", "not A-stable");
+  }
+  for (const double theta : {1.0 + 2 * eps, 1.5}) {
+    o.integrator.time_stepping.theta = theta;
+    expectBadOption(o, "integrator.time_stepping.theta", "above 1");
+  }
+  o.integrator.time_stepping.theta = std::nan("");
+  expectBadOption(o, "integrator.time_stepping.theta", "must be finite");
+  o = SimulationOptions{};
+  o.integrator.time_stepping.step = -1e-3;
+  expectBadOption(o, "integrator.time_stepping.step", "must be finite and > 0");
+  o = SimulationOptions{};
+  o.integrator.max_step = -1.0;
+  expectBadOption(o, "integrator.max_step", ">= 0");
 }

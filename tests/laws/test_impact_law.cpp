@@ -430,12 +430,12 @@ BOOST_AUTO_TEST_CASE(validate_impact_law_errors) {
       [&] {
         laws::validateImpactLaw({kPoisson, Eigen::Vector2d(0.5, -0.1)}, 2);
       },
-      "restitution[1] = -0.100000 is outside [0, 1]");
+      "restitution[1] = -0.1 is outside [0, 1]");
   expectInvalid(
       [&] {
         laws::validateImpactLaw({kNewton, Eigen::Vector2d(1.5, 0.5)}, 2);
       },
-      "restitution[0] = 1.500000 is outside [0, 1]");
+      "restitution[0] = 1.5 is outside [0, 1]");
   expectInvalid(
       [&] {
         laws::validateImpactLaw({kNewton, Eigen::Vector2d(0.5, nan)}, 2);

@@ -294,3 +294,34 @@ BOOST_AUTO_TEST_CASE(method_names) {
   BOOST_TEST(laws::toString(laws::LcpMethod::Enumeration) == "enumeration");
   BOOST_TEST(laws::toString(laws::LcpMethod::PrincipalPivoting) == "principal-pivoting");
 }
+
+BOOST_AUTO_TEST_CASE(residual_failure_prints_the_tolerance_as_given) {
+  // A random SPD problem solves to a round-off residual > 0 (checked first); a residual
+  // tolerance below it must fail, and the message must print the tolerance as it was set
+  // (std::to_string printed 1e-20 as "0.000000").
+  std::mt19937 rng(11);
+  const int m = 6;
+  const Eigen::MatrixXd A = randomSpd(m, rng);
+  const Eigen::VectorXd q = randomVector(m, rng);
+  const auto solved = laws::solveLcp(A, q, withMethod(laws::LcpMethod::PrincipalPivoting));
+  BOOST_TEST_REQUIRE(solved.residual > 1e-20, "residual " << solved.residual);
+  for (const auto& [tolerance, text] :
+       {std::pair{1e-20, "1e-20"}, std::pair{2.5e-21, "2.5e-21"}, std::pair{0.0, "0 "}}) {
+    if (!(solved.residual > tolerance)) continue;
+    laws::LcpOptions opt = withMethod(laws::LcpMethod::PrincipalPivoting);
+    opt.residual_tolerance = tolerance;
+    expectLcpError([&] { (void)laws::solveLcp(A, q, opt); },
+                   std::string("exceeds tolerance ") + text);
+  }
+  laws::LcpOptions opt = withMethod(laws::LcpMethod::Enumeration);
+  opt.residual_tolerance = 1e-20;
+  try {
+    (void)laws::solveLcp(A, q, opt);
+    BOOST_ERROR("expected LcpError for a residual tolerance of 1e-20");
+  } catch (const laws::LcpError& e) {
+    const std::string what = e.what();
+    BOOST_TEST(what.find("0.000000") == std::string::npos, what);
+    BOOST_TEST(what.find("tolerance 1e-20 (size 6, method enumeration)") != std::string::npos,
+               what);
+  }
+}

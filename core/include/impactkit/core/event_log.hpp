@@ -66,6 +66,10 @@ class EventLog {
 
   /// CSV "t,contact,kind,gamma_minus,gamma_plus" with a header line, full precision.
   void writeCsv(std::ostream& os) const;
+  /// The header line of writeCsv and one event's line of it (each with its newline), for
+  /// writers that stream the log as it grows.
+  [[nodiscard]] static std::string csvHeader();
+  [[nodiscard]] static std::string csvLine(const Event& event);
   [[nodiscard]] std::string toCsv() const;
   /// Reads a CSV with header "t,contact,kind" and optionally gamma_minus,gamma_plus. Validates
   /// (sorted times, known contacts and kinds, consistent close/open pairs); throws

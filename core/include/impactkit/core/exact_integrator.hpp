@@ -57,6 +57,12 @@ class ExactIntegrator {
   [[nodiscard]] const std::vector<int>& rootsFound() const { return roots_found_; }
   /// k-th derivative (k = 0, 1) of y at t, exact; t should lie in the last interval.
   void dky(double t, int k, Eigen::Ref<Eigen::VectorXd> out) const;
+  /// The first time in the last interval [t_prev, t_n] at which root function i comes down to
+  /// `level` (r_i - level > 0 at t_prev and <= 0 at the returned time), bisected to round-off on
+  /// the closed form; NaN if r_i - level does not change sign from > 0 to <= 0 over the interval.
+  /// The engine moves an impact from the root of g_i + root_offset to g_i = 0 with it: one scalar
+  /// polynomial per bisection step instead of the whole state (dky).
+  [[nodiscard]] double levelCrossing(int i, double level) const;
   [[nodiscard]] double internalTime() const { return t_n_; }
   [[nodiscard]] double lastStepSize() const { return t_n_ - t_prev_; }
   /// steps = sample intervals, root_evaluations = evaluations of R z (samples and bisection),

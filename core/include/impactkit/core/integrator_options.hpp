@@ -53,7 +53,8 @@ struct TimeSteppingOptions {
   TimeSteppingScheme scheme = TimeSteppingScheme::VPreserving;
   /// Fixed step h (simulated seconds).
   double step = 1e-4;
-  /// Moreau-Jean's theta (0.5 = trapezoidal smooth part); the V-preserving scheme ignores it.
+  /// Moreau-Jean's theta in [1/2, 1] (0.5 = trapezoidal smooth part, 1 = implicit Euler; below
+  /// 1/2 the theta method is not A-stable); the V-preserving scheme ignores it.
   double theta = 0.5;
 };
 
@@ -61,10 +62,11 @@ struct TimeSteppingOptions {
 struct IntegratorOptions {
   IntegratorKind kind = IntegratorKind::Cvode;
   IntegrationMethod method = IntegrationMethod::Adams;
-  /// CVODE relative tolerance on every state component.
+  /// CVODE relative tolerance on every state component; at least the unit round-off 2.2e-16
+  /// (below it CVODE fails with CV_TOO_MUCH_ACC).
   double rtol = 1e-10;
   /// CVODE absolute tolerance on every state component (positions, velocities and, for the
-  /// observer, the error state; in the system's units).
+  /// observer, the error state; in the system's units); > 0.
   double atol = 1e-12;
   /// Largest step. 0 = automatic: 1/8 of the shortest period among the undamped natural
   /// frequencies sqrt(eig(K, M)) and the forcing and gap-offset frequencies. A bounded step

@@ -45,9 +45,15 @@ using SampleSink = std::function<void(const Sample&)>;
 /// Called at every grid sample with (t, events so far); the caller throttles its output.
 using ProgressSink = std::function<void(double t, std::size_t events)>;
 
+/// Called once for every entry of the run's event log, in log order, as soon as the engine has
+/// resolved its event instant (streamed outputs: an interrupted or failed run keeps the events
+/// it had). A slave-only run reports the entries of the given log as it applies them.
+using EventSink = std::function<void(const Event&)>;
+
 struct RunHooks {
   SampleSink on_sample;
   ProgressSink on_progress;
+  EventSink on_event;
 };
 
 /// Slave bookkeeping (empty for a master-only run).

@@ -47,6 +47,8 @@
 /// (1e-10), or the engine treats the two impacts as simultaneous: deltas below ~1e-9 are not
 /// meaningful. Double-mass example (G diagonal): dist(T) = 1.45 dist(0) for every delta.
 
+#include <Eigen/Core>
+
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -63,10 +65,15 @@ namespace impactkit::proofs_checks {
 /// every grid sample (t, dist).
 struct SlavePairDistance {
   std::vector<double> t, dist;
+  /// The error (q_a - q_b, u_a - u_b) at the last grid sample (empty without samples): Theorem 1's
+  /// limit (e -> c, v -> 0) when A1 is broken.
+  Eigen::VectorXd e_end, v_end;
   /// sup_t dist(t) / dist(0).
   [[nodiscard]] double maxRatio() const;
 };
 
+/// \brief Simulates the slaves from `a` and `b` under one switching signal `log` (the same chi for
+/// both, as in Theorem 1 and Corollary 1) and compares them at every grid sample.
 [[nodiscard]] SlavePairDistance slavePairDistance(const core::LinearLagrangianSystem& system,
                                                   const core::EventLog& log,
                                                   const core::InitialState& a,
