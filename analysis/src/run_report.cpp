@@ -102,7 +102,8 @@ std::string summaryJson(const core::LinearLagrangianSystem& system,
   j["max_position_projection"] = result.max_position_projection;
   j["max_velocity_projection"] = result.max_velocity_projection;
   j["events"] = result.log.size();
-  j["options"] = {{"method", core::toString(options.integrator.method)},
+  j["options"] = {{"integrator", core::toString(options.integrator.kind)},
+                  {"method", core::toString(options.integrator.method)},
                   {"rtol", options.integrator.rtol},
                   {"atol", options.integrator.atol},
                   {"max_step", options.integrator.max_step},
@@ -110,6 +111,11 @@ std::string summaryJson(const core::LinearLagrangianSystem& system,
                   {"gap_tolerance", options.gap_tolerance},
                   {"zeno_velocity_tolerance", options.zeno_velocity_tolerance},
                   {"max_events_per_second", options.max_events_per_second}};
+  if (options.integrator.kind == core::IntegratorKind::TimeStep) {
+    const auto& ts = options.integrator.time_stepping;
+    j["options"]["time_stepping"] = {
+        {"scheme", core::toString(ts.scheme)}, {"step", ts.step}, {"theta", ts.theta}};
+  }
   j["wall_time_s"] = report.wall_time_s;
   j["simulated_seconds_per_wall_second"] =
       report.wall_time_s > 0.0 ? finiteOrNull(result.t_end / report.wall_time_s) : nlohmann::json();

@@ -135,3 +135,27 @@ BOOST_AUTO_TEST_CASE(newton_slave_runs_and_progress_is_silent_when_quiet) {
   BOOST_TEST(j["slave"]["law"].get<std::string>() == "newton");
   BOOST_TEST(j["V_i_end"].size() == 3u);
 }
+
+BOOST_AUTO_TEST_CASE(summary_records_the_integrator_and_the_time_stepping_options) {
+  // The options of summary.json say which integrator ran, and for the time stepper the scheme,
+  // step and theta passed on the command line (so that a result can be rerun from its summary).
+  const auto dir = scratch("options");
+  auto r = runCli(
+      "observe --example double-mass --t-end 1 --integrator timestep --scheme moreau-jean "
+      "--step 2e-3 --theta 0.75 --quiet --no-figure --out '" +
+      dir.string() + "'");
+  BOOST_TEST_REQUIRE(r.exit_code == 0, r.err);
+  const auto o = readJson(dir / "summary.json")["options"];
+  BOOST_TEST(o["integrator"] == "timestep");
+  BOOST_TEST(o["time_stepping"]["scheme"] == "moreau-jean");
+  BOOST_TEST(o["time_stepping"]["step"].get<double>() == 2e-3);
+  BOOST_TEST(o["time_stepping"]["theta"].get<double>() == 0.75);
+  r = runCli(
+      "observe --example double-mass --t-end 1 --integrator exact --quiet --no-figure --out '" +
+      dir.string() + "'");
+  BOOST_TEST_REQUIRE(r.exit_code == 0, r.err);
+  const auto e = readJson(dir / "summary.json")["options"];
+  BOOST_TEST(e["integrator"] == "exact");
+  BOOST_TEST(!e.contains("time_stepping"));
+  fs::remove_all(dir);
+}
