@@ -61,8 +61,11 @@ int runObserve(ObserveOptions& o) {
     } catch (const core::ValidationError& e) {
       std::string what = e.what();
       const std::string field = e.field();
-      if (field == "slave.q0" && !o.slave_q0.empty()) what = "--slave-q0" + what.substr(8);
-      if (field == "slave.u0" && !o.slave_u0.empty()) what = "--slave-u0" + what.substr(8);
+      // ValidationError's message is "<field>: ...": name the flag instead.
+      if (field == "slave.q0" && !o.slave_q0.empty())
+        what = "--slave-q0" + what.substr(field.size());
+      if (field == "slave.u0" && !o.slave_u0.empty())
+        what = "--slave-u0" + what.substr(field.size());
       throw BadInput(what);
     }
   }

@@ -576,8 +576,10 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
     }
     laws::ImpactLaw law = sys_.impactLaw();
     for (int i : cut) law.restitution(i) = 0.0;
-    const laws::ImpactOutcome out =
-        cut.empty() ? full : laws::applyImpactLaw(law, sys_.delassus(), gamma, Jset, opt_.lcp);
+    laws::ImpactOutcome cut_outcome;  // solved only if some contact is cut
+    if (!cut.empty())
+      cut_outcome = laws::applyImpactLaw(law, sys_.delassus(), gamma, Jset, opt_.lcp);
+    const laws::ImpactOutcome& out = cut.empty() ? full : cut_outcome;
     const Eigen::VectorXd du = sys_.massInverseW() * out.Lambda;
     double discarded = 0.0;
     if (!cut.empty()) {
