@@ -99,10 +99,6 @@ int runCertify(const CertifyOptions& o) {
     sopt.resolution = o.sweep_resolution;
     sopt.exact = copt.exact;
     sweep = pc::sweepRestitution(problem, sopt);
-    pc::writeSweepFiles(
-        dir, *sweep,
-        fmt::format("{}: {} law, {} domain, coupling {:.3g}", system.name(),
-                    laws::toString(law.kind), pc::toString(domain), problem.normalisedCoupling()));
   }
   pc::CertificationReport report;
   report.system_name = system.name();
@@ -111,6 +107,13 @@ int runCertify(const CertifyOptions& o) {
   report.margin = margin ? &*margin : nullptr;
   report.sweep = sweep ? &*sweep : nullptr;
   pc::writeCertificationReport(dir, report);
+  if (sweep) {
+    // The picture after the report: a gnuplot failure (one line) leaves every data file written.
+    pc::writeSweepFiles(
+        dir, *sweep,
+        fmt::format("{}: {} law, {} domain, coupling {:.3g}", system.name(),
+                    laws::toString(law.kind), pc::toString(domain), problem.normalisedCoupling()));
+  }
   std::cout << fmt::format("{} L_S={:.12g} L_Z={:.12g} agree={}", pc::verdictString(cert),
                            cert.exact.L_S, cert.exact.L_Z, cert.agree ? "yes" : "NO")
             << std::endl;

@@ -537,11 +537,15 @@ void writeAccuracyStudy(const std::filesystem::path& dir,
   std::string script;
   for (const char* term : {"pngcairo size 1000,450", "svg size 1000,450"}) {
     const std::string ext = std::string(term).rfind("png", 0) == 0 ? "png" : "svg";
-    script += fmt::format("set terminal {}\nset output 'accuracy.{}'\n", term, ext);
     script +=
-        "set multiplot layout 1,2 title 'Work precision against the exact flow'\nset logscale "
-        "xy\nset format x '10^{%L}'\nset format y '10^{%L}'\nset xlabel 'wall time of the master "
-        "run [s]'\nset key bottom left\nset grid\n";
+        fmt::format("set terminal {}\nset output 'accuracy.{}'\nset encoding utf8\n", term, ext);
+    // The system's name is user text: a single-quoted literal, noenhanced.
+    script += "set multiplot layout 1,2 title " +
+              gnuplotString(system.name() + ": work precision against the exact flow") +
+              " noenhanced\n";
+    script +=
+        "set logscale xy\nset format x '10^{%L}'\nset format y '10^{%L}'\nset xlabel 'wall time "
+        "of the master run [s]'\nset key bottom left\nset grid\n";
     if (result.reference.wall_time_s > 0.0 && !order.empty()) {
       // Widen the x range to the reference's wall time, which is drawn as a vertical line.
       double lo = result.reference.wall_time_s, hi = lo;
@@ -561,7 +565,7 @@ void writeAccuracyStudy(const std::filesystem::path& dir,
     for (const auto& [col, title] : std::vector<std::pair<int, std::string>>{
              {2, fmt::format("first {} event times: max error [s]", rq.events)},
              {3, "state at the comparison times: max error"}}) {
-      script += fmt::format("set title '{}'\n", title);
+      script += fmt::format("set title {} noenhanced\n", gnuplotString(title));
       if (order.empty()) {
         script +=
             "set label 1 'no configuration ran' at graph 0.3, 0.5\nplot 1 notitle\nunset label 1\n";
@@ -569,11 +573,9 @@ void writeAccuracyStudy(const std::filesystem::path& dir,
       }
       script += "plot ";
       for (std::size_t i = 0; i < order.size(); ++i) {
-        std::string name = order[i];
-        std::replace(name.begin(), name.end(), '\'', ' ');
-        script +=
-            fmt::format("{}'accuracy.dat' index {} using 1:{} with linespoints pt 7 title '{}'",
-                        i ? ", " : "", i, col, name);
+        script += fmt::format(
+            "{}'accuracy.dat' index {} using 1:{} with linespoints pt 7 title {} noenhanced",
+            i ? ", " : "", i, col, gnuplotString(order[i]));
       }
       script += "\n";
     }

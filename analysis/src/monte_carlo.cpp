@@ -829,34 +829,35 @@ MonteCarloOutcome Study::aggregate(const FinishedTrials& done) const {
   writeFileAtomically(o_.out / "sync_times.dat", hist_data);
   writeFileAtomically(o_.out / "envelope.dat", env_data);
   const double bin = std::max(o_.t_end / 50.0, 1e-9);
-  std::string script;
+  // Titles carry the system's name (user text): single-quoted literals, noenhanced.
+  const std::string sync_title = gnuplotString(
+      fmt::format("{}: synchronisation times ({} of {} trials)", base_.name, synced, n));
+  const std::string env_title = gnuplotString(
+      fmt::format("{}: V(t) / V(0) over {} trials, median and 5-95 % band", base_.name, n));
+  std::string script = "set encoding utf8\n";
   for (const char* term : {"pngcairo size 900,500", "svg size 900,500"}) {
     const std::string ext = std::string(term).rfind("png", 0) == 0 ? "png" : "svg";
     script += fmt::format("set terminal {}\n", term);
-    script += fmt::format(
-        "set output 'sync_times.{}'\nset title 'Synchronisation times ({} of {} trials)'\n", ext,
-        synced, n);
+    script += fmt::format("set output 'sync_times.{}'\nset title {} noenhanced\n", ext, sync_title);
     script +=
         "set xlabel 't_{sync} [s]'\nset ylabel 'trials'\nset style fill solid 0.6\nunset "
         "logscale\n";
-    script += fmt::format("bin = {}\nset xrange [0:{}]\n", bin, o_.t_end);
+    // Every bar one bin wide (smooth freq alone draws a box as wide as the gap to its neighbour).
+    script +=
+        fmt::format("bin = {}\nset boxwidth bin absolute\nset xrange [0:{}]\n", bin, o_.t_end);
     script += sync_times.empty() ? "set label 1 'no trial synchronised' at graph 0.4, 0.5\nplot 0 "
                                    "notitle\nunset label 1\n"
                                  : "plot 'sync_times.dat' using (bin*floor($1/bin)+bin/2):(1.0) "
                                    "smooth freq with boxes notitle\n";
-    script += fmt::format(
-        "set output 'envelope.{}'\nset title 'V(t) / V_0 over the trials: median and 5-95 %% "
-        "band'\n",
-        ext);
+    script += fmt::format("set output 'envelope.{}'\nset title {} noenhanced\n", ext, env_title);
     script +=
-        "set xlabel 't [s]'\nset ylabel 'V / V_0'\nset logscale y\nset format y '10^{%L}'\nset "
+        "set xlabel 't [s]'\nset ylabel 'V / V(0)'\nset logscale y\nset format y '10^{%L}'\nset "
         "autoscale\n";
     script += env_data.empty()
                   ? "plot 1 notitle\n"
                   : "plot 'envelope.dat' using 1:2:4 with filledcurves lc rgb '#b0c4de' title "
                     "'5-95 %', '' using 1:3 with lines lw 2 lc rgb '#00008b' title 'median'\n";
   }
-  runGnuplot(o_.out, "figures", script);
 
   // report.md
   std::string md = "# Monte-Carlo study of attractive incremental stability\n\n";
@@ -905,6 +906,8 @@ MonteCarloOutcome Study::aggregate(const FinishedTrials& done) const {
   md += "\n![sync times](sync_times.svg)\n\n![V envelope](envelope.svg)\n";
   if (!complete) md += "\n**Incomplete**: the run was interrupted; `--resume` completes it.\n";
   writeFileAtomically(o_.out / "report.md", md);
+  // The pictures last: a gnuplot failure (one line, GnuplotError) leaves every data file complete.
+  runGnuplot(o_.out, "figures", script);
 
   MonteCarloOutcome outcome;
   outcome.trials_done = n;

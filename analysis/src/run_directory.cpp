@@ -224,7 +224,9 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   writeFileAtomically(rq.out_dir / "summary.json", summary_json.dump(2) + "\n");
   if (rq.figure) {
     const FigureLayout layout = chooseLayout(system.dofs(), has_master, has_slave);
-    renderFigure(rq.out_dir, recorder, layout, rq.system_label + ": " + report.command);
+    // The system's own name (any text: figureScript quotes it for gnuplot), else the label.
+    const std::string who = system.name().empty() ? rq.system_label : system.name();
+    renderFigure(rq.out_dir, system, recorder, layout, who + ": " + report.command);
   }
   return out;
 }

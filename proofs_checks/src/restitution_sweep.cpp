@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
@@ -10,16 +9,6 @@
 #include "impactkit/analysis/gnuplot.hpp"
 
 namespace impactkit::proofs_checks {
-namespace {
-
-std::string fileText(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-}  // namespace
 
 RestitutionSweep sweepRestitution(const CertificationProblem& problem,
                                   const SweepOptions& options) {
@@ -66,36 +55,46 @@ void writeSweepFiles(const std::filesystem::path& dir, const RestitutionSweep& s
                      const std::string& title) {
   namespace fs = std::filesystem;
   analysis::writeFileAtomically(dir / "sweep.csv", sweepCsv(sweep));
-  const double top = std::max(1.01, sweep.L_S.maxCoeff());
-  // White where L_S <= 1 (monotone), shades of red above; gnuplot writes to temporary names
-  // that are renamed afterwards so that a reader never sees a half-written picture.
+  const bool all_monotone = sweep.monotone_points == sweep.resolution * sweep.resolution;
+  // White where the point is monotone (column 4: L_S <= 1 + tolerance, drawn at L_S = 1, the
+  // bottom of the colour bar), shades of red above. gnuplot writes to temporary names that are
+  // renamed afterwards so that a reader never sees a half-written picture.
   std::string script;
+  script += "set encoding utf8\n";
   script += "set datafile separator ','\n";
   script += "set xlabel 'eps_1'\nset ylabel 'eps_2'\nset size square\n";
   script += "set xrange [-0.005:1.005]\nset yrange [-0.005:1.005]\n";
-  script +=
-      fmt::format("set cbrange [1:{:.10g}]\nset cblabel 'L_S (white: monotone, L_S <= 1)'\n", top);
-  script += "set palette defined (0 '#fff5eb', 0.001 '#fdd49e', 0.5 '#fc8d59', 1 '#b30000')\n";
-  script += fmt::format("set title \"{}\" noenhanced\n", title);
+  if (all_monotone) {
+    // No point above 1: a colour bar would only show rounding; say it in words instead.
+    script += "set cbrange [0:1]\nunset colorbox\n";
+    script += "set palette defined (0 'white', 1 'white')\n";
+    script += fmt::format(
+        "set label 1 'monotone at all {} grid points (L_S <= 1 + {:g})' at graph 0.5, graph 0.5 "
+        "center front noenhanced\n",
+        sweep.resolution * sweep.resolution, sweep.monotonicity_tolerance);
+  } else {
+    const double top = std::max(1.0 + 1e-6, sweep.L_S.maxCoeff());
+    script += fmt::format(
+        "set cbrange [1:{:.10g}]\nset cblabel 'L_S (white: monotone, L_S <= 1)' noenhanced\n", top);
+    script += "set palette defined (0 'white', 0.001 '#fdd49e', 0.5 '#fc8d59', 1 '#b30000')\n";
+  }
+  // The title is user text (the system's name): a single-quoted literal, printed as it is.
+  script += "set title " + analysis::gnuplotString(title) + " noenhanced\n";
   script += "set key off\n";
   const std::string plot =
-      "plot 'sweep.csv' skip 1 using 1:2:(($3 < 1) ? 1 : $3) with image, x with lines lc 'black' "
-      "dt 2\n";
+      "plot 'sweep.csv' skip 1 using 1:2:(($4 == 1) ? 1 : $3) with image, x with lines lc "
+      "'black' dt 2\n";
   script += "set terminal pngcairo size 800,700\nset output 'sweep.png.tmp'\n" + plot;
   script += "set terminal svg size 800,700\nset output 'sweep.svg.tmp'\n" + plot;
   script += "unset output\n";
-  // runGnuplot writes sweep.gp and sends gnuplot's messages to sweep.log; the picture keeps its
-  // historical log name gnuplot.log, and an empty log is noise.
-  // The header promises gnuplot's own message in the exception, not only the log's name.
-  try {
-    analysis::runGnuplot(dir, "sweep", script);
-  } catch (const std::runtime_error& e) {
-    throw std::runtime_error(std::string("sweep: ") + e.what() + ": " +
-                             fileText(dir / "sweep.log"));
-  }
+  // runGnuplot writes sweep.gp and sends gnuplot's messages to sweep.log; its GnuplotError is
+  // one line with gnuplot's first error line. The picture keeps its historical log name
+  // gnuplot.log, and an empty log is noise.
+  analysis::runGnuplot(dir, "sweep", script);
   if (!fs::exists(dir / "sweep.png.tmp") || !fs::exists(dir / "sweep.svg.tmp")) {
-    throw std::runtime_error("sweep: gnuplot wrote no sweep.png.tmp/sweep.svg.tmp rendering " +
-                             (dir / "sweep.gp").string() + ": " + fileText(dir / "sweep.log"));
+    throw analysis::GnuplotError("sweep: gnuplot wrote no sweep.png.tmp/sweep.svg.tmp rendering " +
+                                 (dir / "sweep.gp").string() + "; see " +
+                                 (dir / "sweep.log").string());
   }
   fs::rename(dir / "sweep.png.tmp", dir / "sweep.png");
   fs::rename(dir / "sweep.svg.tmp", dir / "sweep.svg");

@@ -83,8 +83,7 @@ BOOST_AUTO_TEST_CASE(recorder_finds_increases_report_times_and_the_sync_time) {
   }
   BOOST_TEST(lines == 8);
   // The figure script names the V column of this file.
-  const auto script =
-      analysis::figureScript(rec, analysis::FigureLayout::DoubleMass, "t", "trajectory.csv");
+  const auto script = analysis::figureScript(dm, rec, analysis::FigureLayout::DoubleMass, "t");
   BOOST_TEST(script.find("using 1:" + std::to_string(rec.column("V"))) != std::string::npos);
   BOOST_TEST(script.find("set logscale y") != std::string::npos);
 }

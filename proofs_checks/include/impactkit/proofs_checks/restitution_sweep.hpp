@@ -39,8 +39,10 @@ struct RestitutionSweep {
 [[nodiscard]] std::string sweepCsv(const RestitutionSweep& sweep);
 
 /// Writes DIR/sweep.csv and DIR/sweep.gp atomically, runs gnuplot on the script, and moves its
-/// sweep.png and sweep.svg into place. Throws std::runtime_error with gnuplot's message if it
-/// fails or produces no file.
+/// sweep.png and sweep.svg into place (white: monotone; an all-monotone sweep says so in words
+/// instead of a colour bar). `title` is any text (quoted for gnuplot, printed as it is). Throws
+/// analysis::GnuplotError (one line, with gnuplot's first error line) if it fails or produces no
+/// file.
 void writeSweepFiles(const std::filesystem::path& dir, const RestitutionSweep& sweep,
                      const std::string& title);
 
