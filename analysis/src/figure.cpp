@@ -167,9 +167,9 @@ std::string figureScript(const core::LinearLagrangianSystem& system, const Obser
   std::string body;
   body += "set encoding utf8\n";
   body += "set datafile separator ','\n";
-  body += "set key outside right top\n";
+  body += "set key at screen 0.81, graph 1 left top Left reverse\n";
   body += "set grid\n";
-  body += "set lmargin at screen 0.09\nset rmargin at screen 0.78\n";
+  body += "set lmargin at screen 0.08\nset rmargin at screen 0.8\n";
   // The title is user text (the system's name): a single-quoted literal, printed as it is.
   body += "set multiplot title " + gnuplotString(title) + " noenhanced\n";
   body += panelMargins(kTop);

@@ -72,15 +72,11 @@ std::vector<std::string> markers(const fs::path& dir) {
 }
 
 // A YAML double-quoted name that is code to a shell and to gnuplot's double-quoted strings,
-// with a newline, an apostrophe, enhanced-text characters and unicode.
+// with a newline, an apostrophe, enhanced-text characters and unicode (Latin, Greek, math: the
+// fonts every machine has; gnuplot draws a glyph it has no font for as a box or not at all).
 const std::string kHostileName =
     R"("evil\"; system(\"touch MARK_A\"); print \" `touch MARK_B` $(touch MARK_C) it's _x^2 {b})"
-    R"( @&~ \u00e9 \u6f22\nsecond line")";
-// The same text as the CLI reads it (what the figure's title shows, newline as a space).
-const std::string kHostileText =
-    "evil\"; system(\"touch MARK_A\"); print \" `touch MARK_B` $(touch MARK_C) it's _x^2 {b} @&~ "
-    "\xc3\xa9 \xe6\xbc\xa2";
-
+    R"( @&~ \u00e9 \u03b5 \u221a\nsecond line")";
 /// docs/examples/<example>.yaml with its name replaced, written to a directory and file whose
 /// names are code too.
 fs::path hostileSystem(const fs::path& dir, const std::string& example) {
