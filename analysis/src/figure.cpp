@@ -198,9 +198,14 @@ std::string figureScript(const core::LinearLagrangianSystem& system, const Obser
 
 void renderFigure(const std::filesystem::path& dir, const core::LinearLagrangianSystem& system,
                   const ObserverRecorder& recorder, FigureLayout layout, const std::string& title) {
+  // A picture of an earlier run in this directory must not survive next to this run's data if
+  // gnuplot fails now.
+  std::error_code ec;
+  for (const char* stale : {"figure.png", "figure.svg", "figure.log"})
+    std::filesystem::remove(dir / stale, ec);
   // gnuplot's own messages (e.g. about V = 0 on the log axis at t = 0) go to figure.log.
   runGnuplot(dir, "figure", figureScript(system, recorder, layout, title));
-  std::error_code ec;  // an empty log is noise
+  // an empty log is noise
   if (std::filesystem::file_size(dir / "figure.log", ec) == 0 && !ec) {
     std::filesystem::remove(dir / "figure.log", ec);
   }

@@ -340,6 +340,8 @@ BOOST_AUTO_TEST_CASE(gnuplot_failure_is_one_line_and_the_data_stays) {
   for (const auto& [label, p] :
        {std::pair<std::string, std::string>{"stub", path}, {"missing", empty.string()}}) {
     const auto out = dir / ("observe_" + label);
+    fs::create_directories(out);  // a picture of an earlier run must not stay
+    writeText(out / "figure.png", "stale");
     r = runWithPath(p,
                     "observe --example double-mass --t-end 20 --quiet --out " + shq(out.string()));
     BOOST_TEST(r.exit_code != 0, label);
@@ -350,6 +352,7 @@ BOOST_AUTO_TEST_CASE(gnuplot_failure_is_one_line_and_the_data_stays) {
       BOOST_TEST(r.err.find("stub failure") != std::string::npos, r.err);  // gnuplot's own line
       BOOST_TEST(r.err.find("exit status 1") != std::string::npos, r.err);
     }
+    BOOST_TEST(!fs::exists(out / "figure.png"));
     BOOST_TEST(readText(out / "trajectory.csv") == readText(ref / "trajectory.csv"));
     BOOST_TEST(readText(out / "events.csv") == readText(ref / "events.csv"));
     const auto j = nlohmann::json::parse(readText(out / "summary.json"));
