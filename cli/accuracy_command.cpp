@@ -31,6 +31,7 @@ struct AccuracyCliOptions {
   bool observe = false;
   bool quiet = false;
   bool no_figure = false;
+  bool force = false;
   std::string out = "accuracy";
   std::string command_line;
 };
@@ -97,6 +98,9 @@ int runAccuracy(const AccuracyCliOptions& o) {
     checkSimulationOptions(c.options, {{"integrator.rtol", "--rtols"},
                                        {"integrator.atol", "--atol-factor"},
                                        {"integrator.time_stepping.step", "--steps"}});
+    core::SimulationOptions grid = c.options;
+    grid.dt_output = o.horizon_dt;  // the horizon comparison's samples
+    checkRunLimits(system, o.t_end, grid, true, o.observe, o.force, "--horizon-dt", "--steps");
   }
   const std::size_t total = rq.configurations.size() + 1;
   auto done = std::make_shared<std::size_t>(0);
@@ -168,6 +172,9 @@ Runner addAccuracyCommand(CLI::App& app) {
   cmd->add_flag("--observe", o->observe,
                 "Also run the observer (master + slave) and compare V(t) at the times");
   cmd->add_option("--out", o->out, "Output directory")->capture_default_str();
+  cmd->add_flag("--force", o->force,
+                "Run although a configuration's estimated output or work exceeds the limits of "
+                "docs/simulation.md");
   cmd->add_flag("--quiet", o->quiet, "No progress lines on stderr");
   cmd->add_flag("--no-figure", o->no_figure, "Do not run gnuplot");
   return [o, cmd] {

@@ -21,6 +21,14 @@ namespace {
 
 namespace pc = proofs_checks;
 
+/// The largest --sweep-resolution: its square of exact certificates (docs/certification.md).
+constexpr int kMaxSweepResolution = 1001;
+/// The verdict is L_S <= 1 + tol; beyond 1e-6 the tolerance exceeds the pieces' round-off by
+/// nine orders of magnitude and flips verdicts (docs/certification.md).
+constexpr double kMaxMonotonicityTolerance = 1e-6;
+/// Pieces whose inscribed radius (unit box) is at most tol are lower-dimensional.
+constexpr double kMaxFullDimensionTolerance = 1e-3;
+
 struct CertifyOptions {
   SystemSource source;
   std::string law;
@@ -65,11 +73,24 @@ int runCertify(const CertifyOptions& o) {
   if (o.sweep && m != 2) {
     throw BadInput("--sweep: needs exactly 2 contacts, the system has " + std::to_string(m));
   }
-  if (o.sweep_resolution < 2) throw BadInput("--sweep-resolution: must be >= 2");
+  if (o.sweep_resolution < 2 || o.sweep_resolution > kMaxSweepResolution) {
+    throw BadInput(fmt::format("--sweep-resolution: {} (must be in [2, {}])", o.sweep_resolution,
+                               kMaxSweepResolution));
+  }
   if (o.margin_starts < 1) throw BadInput("--margin-starts: must be >= 1");
-  if (!(o.monotonicity_tolerance >= 0.0)) throw BadInput("--monotonicity-tolerance: must be >= 0");
-  if (!(o.full_dimension_tolerance > 0.0))
-    throw BadInput("--full-dimension-tolerance: must be > 0");
+  if (!(o.monotonicity_tolerance >= 0.0 && o.monotonicity_tolerance <= kMaxMonotonicityTolerance)) {
+    throw BadInput(fmt::format(
+        "--monotonicity-tolerance: {} (must be in [0, {:g}]: the piece norms carry round-off "
+        "~1e-15, a larger tolerance calls laws with L_S above 1 monotone)",
+        o.monotonicity_tolerance, kMaxMonotonicityTolerance));
+  }
+  if (!(o.full_dimension_tolerance > 0.0 &&
+        o.full_dimension_tolerance <= kMaxFullDimensionTolerance)) {
+    throw BadInput(fmt::format(
+        "--full-dimension-tolerance: {} (must be in (0, {:g}]: a larger inscribed radius drops "
+        "full-dimensional pieces from the certificate)",
+        o.full_dimension_tolerance, kMaxFullDimensionTolerance));
+  }
   const std::filesystem::path dir(o.out);
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -83,6 +104,7 @@ int runCertify(const CertifyOptions& o) {
   copt.exact.region.full_dimension_tolerance = o.full_dimension_tolerance;
   copt.sampled.samples = o.samples;
   copt.sampled.seed = o.seed;
+  setPhase("certifying");
   const pc::Certification cert = pc::certify(problem, copt);
 
   std::optional<pc::RobustnessMargin> margin;
@@ -98,6 +120,7 @@ int runCertify(const CertifyOptions& o) {
     pc::SweepOptions sopt;
     sopt.resolution = o.sweep_resolution;
     sopt.exact = copt.exact;
+    setPhase(fmt::format("sweeping the restitution square ({0} x {0} points)", o.sweep_resolution));
     sweep = pc::sweepRestitution(problem, sopt);
     pc::writeSweepFiles(
         dir, *sweep,
@@ -142,13 +165,14 @@ Runner addCertifyCommand(CLI::App& app) {
   cmd->add_option("--margin-starts", o->margin_starts, "Ipopt starts per piece for --margin")
       ->capture_default_str();
   cmd->add_flag("--sweep", o->sweep, "Sweep the (eps1, eps2) square (two contacts only)");
-  cmd->add_option("--sweep-resolution", o->sweep_resolution, "Grid points per axis of --sweep")
+  cmd->add_option("--sweep-resolution", o->sweep_resolution, "Grid points per axis of --sweep, in [2, 1001]")
       ->capture_default_str();
   cmd->add_option("--monotonicity-tolerance", o->monotonicity_tolerance,
-                  "Monotone iff L_S <= 1 + tol")
+                  "Monotone iff L_S <= 1 + tol, tol in [0, 1e-6]")
       ->capture_default_str();
   cmd->add_option("--full-dimension-tolerance", o->full_dimension_tolerance,
-                  "A piece is full-dimensional iff its inscribed radius (unit box) exceeds tol")
+                  "A piece is full-dimensional iff its inscribed radius (unit box) exceeds tol, in "
+                  "(0, 1e-3]")
       ->capture_default_str();
   cmd->add_option("--out", o->out, "Output directory (report.md, report.json, sweep.*)")
       ->required();

@@ -9,6 +9,32 @@
 
 namespace impactkit::cli {
 
+namespace {
+std::string& phaseStorage() {
+  static std::string p = "parsing the command line";
+  return p;
+}
+}  // namespace
+
+void setPhase(std::string phase) {
+  phaseStorage() = std::move(phase);
+}
+
+const std::string& phase() {
+  return phaseStorage();
+}
+
+std::string oneLine(std::string_view message) {
+  std::string out(message);
+  for (char& c : out) {
+    if (c == '\n' || c == '\r') c = ' ';
+  }
+  if (out.size() <= kMaxMessageChars) return out;
+  const std::size_t omitted = out.size() - kMessageHead - kMessageTail;
+  return out.substr(0, kMessageHead) + " ... (" + std::to_string(omitted) +
+         " characters omitted) ... " + out.substr(out.size() - kMessageTail);
+}
+
 void SystemSource::addOptions(CLI::App& app) {
   auto* sys = app.add_option("--system", file, "System file (YAML or JSON, docs/system-file.md)");
   auto* ex = app.add_option("--example", example, "Built-in example: double-mass | beam");
@@ -23,6 +49,7 @@ void SystemSource::addOptions(CLI::App& app) {
 }
 
 core::SystemDescription SystemSource::loadDescription() const {
+  setPhase("loading the system");
   if (file.empty() && example.empty())
     throw BadInput("one of --system FILE or --example NAME is required");
   if ((beam_node != 0 || !beam_stop.empty()) && example != "beam") {
@@ -54,7 +81,9 @@ core::SystemDescription SystemSource::loadDescription() const {
 }
 
 core::LinearLagrangianSystem SystemSource::load() const {
+  setPhase("loading the system");
   auto d = loadDescription();
+  setPhase("validating and factorising the system");
   try {
     return core::LinearLagrangianSystem(std::move(d));
   } catch (const core::ValidationError& e) {

@@ -7,6 +7,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "impactkit/core/linear_lagrangian_system.hpp"
@@ -14,7 +15,28 @@
 namespace impactkit::cli {
 
 /// Exit codes of every subcommand (DESIGN.md).
-enum ExitCode : int { kOk = 0, kCheckFailed = 1, kBadInput = 2, kNumericalFailure = 3 };
+enum ExitCode : int {
+  kOk = 0,
+  kCheckFailed = 1,
+  kBadInput = 2,
+  kNumericalFailure = 3,
+  kOutOfMemory = 5  ///< std::bad_alloc anywhere: "impactkit: out of memory (<phase>)"
+};
+
+/// The longest error line printed (characters): longer messages keep their first
+/// kMessageHead and last kMessageTail characters around "... (N characters omitted) ...".
+inline constexpr std::size_t kMaxMessageChars = 600;
+inline constexpr std::size_t kMessageHead = 400;
+inline constexpr std::size_t kMessageTail = 150;
+
+/// A message as one line of at most about kMaxMessageChars characters: line breaks become
+/// spaces, the middle of a longer one is replaced by "... (N characters omitted) ...".
+[[nodiscard]] std::string oneLine(std::string_view message);
+
+/// What the command is doing ("loading the system", "running", ...): named by the out-of-memory
+/// line. Set by the subcommands at each long phase (main thread only).
+void setPhase(std::string phase);
+[[nodiscard]] const std::string& phase();
 
 /// Bad input found by a subcommand after parsing: reported as one line, exit code 2.
 class BadInput : public std::runtime_error {

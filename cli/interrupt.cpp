@@ -44,15 +44,16 @@ int interruptExitCode() {
 int runInterruptibly(const core::LinearLagrangianSystem& system, analysis::RunRequest request,
                      const RunOptions& options) {
   request.stop = &installInterruptHandlers();
+  setPhase("running and writing " + request.out_dir.string());
   try {
     return reportRun(analysis::runToDirectory(system, request), options);
   } catch (const analysis::RunInterrupted& e) {
     const int signo = interruptSignal();
-    std::cerr << "impactkit: " << (signo == SIGTERM ? "SIGTERM" : "SIGINT") << ": " << e.what()
-              << '\n';
+    std::cerr << "impactkit: " << (signo == SIGTERM ? "SIGTERM" : "SIGINT") << ": "
+              << oneLine(e.what()) << '\n';
     return interruptExitCode();
   } catch (const analysis::RunFailed& e) {
-    std::cerr << "impactkit: numerical failure: " << e.what() << '\n';
+    std::cerr << "impactkit: numerical failure: " << oneLine(e.what()) << '\n';
     return kNumericalFailure;
   }
 }

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 #include <map>
+#include <new>
 
 #include "cli_support.hpp"
 #include "commands.hpp"
@@ -47,22 +48,26 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "impactkit: error: " << e.what() << '\n';
+    std::cerr << "impactkit: error: " << oneLine(e.what()) << '\n';
     return kBadInput;
   }
   try {
     for (const auto* sub : app.get_subcommands()) return runners.at(sub->get_name())();
   } catch (const BadInput& e) {
-    std::cerr << "impactkit: error: " << e.what() << '\n';
+    std::cerr << "impactkit: error: " << oneLine(e.what()) << '\n';
     return kBadInput;
   } catch (const impactkit::laws::LcpError& e) {
-    std::cerr << "impactkit: numerical failure: " << e.what() << '\n';
+    std::cerr << "impactkit: numerical failure: " << oneLine(e.what()) << '\n';
     return kNumericalFailure;
   } catch (const std::invalid_argument& e) {
-    std::cerr << "impactkit: error: " << e.what() << '\n';
+    std::cerr << "impactkit: error: " << oneLine(e.what()) << '\n';
     return kBadInput;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "impactkit: out of memory: " << app.get_subcommands().front()->get_name() << ", "
+              << phase() << '\n';
+    return kOutOfMemory;
   } catch (const std::exception& e) {
-    std::cerr << "impactkit: failure: " << e.what() << '\n';
+    std::cerr << "impactkit: failure: " << oneLine(e.what()) << '\n';
     return kNumericalFailure;
   }
   return kOk;

@@ -11,6 +11,7 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
+#include "impactkit/core/validation.hpp"
 #include "interrupt.hpp"
 #include "montecarlo_mpi.hpp"
 #include "run_options.hpp"
@@ -51,6 +52,14 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   const MpiSession mpi;
   o.run.check();
   const auto system = o.run.source.loadDescription();
+  try {
+    // Every trial is one observer run over t_end (the master's runs are shared).
+    checkRunLimits(core::LinearLagrangianSystem(system), o.run.t_end, o.run.sim, true, true,
+                   o.run.force);
+  } catch (const core::ValidationError& e) {
+    throw BadInput(o.run.source.file.empty() ? std::string(e.what())
+                                             : o.run.source.file + ": " + e.what());
+  }
   analysis::MonteCarloOptions mc;
   mc.trials = o.trials;
   mc.t_end = o.run.t_end;
@@ -103,6 +112,7 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   // SIGINT/SIGTERM: the study stops taking new trials and keeps every finished one.
   mc.stop = &installInterruptHandlers();
   analysis::MonteCarloOutcome outcome;
+  setPhase("running the study");
   try {
     outcome = analysis::runMonteCarlo(system, mc);
   } catch (const std::invalid_argument& e) {
@@ -126,10 +136,10 @@ Runner addMonteCarloCommand(CLI::App& app) {
       "montecarlo", "Monte-Carlo study of attractive incremental stability (Theorem 1)");
   auto o = std::make_shared<MonteCarloCliOptions>();
   o->run.addOptions(*cmd);
-  cmd->add_option("--trials", o->trials, "Number of slave trials")->capture_default_str();
+  cmd->add_option("--trials", o->trials, "Number of slave trials (>= 1)")->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed: trial i's random stream depends only on (seed, i)")
       ->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Worker threads (0: every core)")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Worker threads: 0 = one per hardware thread, or 1..4 x the hardware threads")->capture_default_str();
   cmd->add_option("--slave-box", o->box,
                   "Slave initial state = center + uniform offsets lo:hi,... (2f intervals, q then "
                   "u; default -1:1 each)");

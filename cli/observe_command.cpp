@@ -85,6 +85,7 @@ int runObserve(ObserveOptions& o) {
           "replay a log");
     rq.master = d.master;
   }
+  o.run.checkLimits(system, rq.mode != analysis::RunMode::ObserveLog, true);
   rq.t_end = o.run.t_end;
   rq.options = o.run.sim;
   rq.out_dir = o.run.out_dir;

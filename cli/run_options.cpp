@@ -5,6 +5,8 @@
 #include <iostream>
 #include <memory>
 
+#include "impactkit/analysis/run_estimate.hpp"
+
 namespace impactkit::cli {
 
 void RunOptions::addOptions(CLI::App& cmd) {
@@ -44,6 +46,9 @@ void RunOptions::addOptions(CLI::App& cmd) {
   cmd.add_option("--max-events-per-second", sim.max_events_per_second,
                  "Stop with an error if more events fall into one simulated second")
       ->capture_default_str();
+  cmd.add_flag("--force", force,
+               "Run although the estimated output (above 1 GiB) or work (above 1e8 integrator "
+               "steps) exceeds the limits of docs/simulation.md");
   cmd.add_flag("--quiet", quiet, "No progress or summary lines on stderr");
   cmd.add_flag("--no-figure", no_figure, "Do not run gnuplot (figure.gp is not written either)");
 }
@@ -90,6 +95,34 @@ void checkSimulationOptions(const core::SimulationOptions& options,
       }
     }
     throw BadInput(what);
+  }
+}
+
+void RunOptions::checkLimits(const core::LinearLagrangianSystem& system, bool has_master,
+                             bool has_slave) const {
+  cli::checkRunLimits(system, t_end, sim, has_master, has_slave, force);
+}
+
+void checkRunLimits(const core::LinearLagrangianSystem& system, double t_end,
+                    const core::SimulationOptions& options, bool has_master, bool has_slave,
+                    bool force, const std::string& dt_flag, const std::string& step_flag) {
+  if (force) return;
+  try {
+    analysis::checkRunLimits(
+        analysis::estimateRun(system, t_end, options, has_master, has_slave), options);
+  } catch (const analysis::RunTooLarge& e) {
+    std::string what = e.what();
+    const std::pair<std::string, std::string> names[] = {
+        {"t_end, dt_output:", "--t-end, " + dt_flag + ":"},
+        {"t_end, integrator.time_stepping.step:", "--t-end, " + step_flag + ":"},
+        {"t_end, integrator.max_step:", "--t-end, --max-step:"}};
+    for (const auto& [lib, flag] : names) {
+      if (what.rfind(lib, 0) == 0) {
+        what = flag + what.substr(lib.size());
+        break;
+      }
+    }
+    throw BadInput(what + "; --force runs it anyway");
   }
 }
 

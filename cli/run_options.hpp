@@ -23,8 +23,13 @@ struct RunOptions {
   std::string out_dir;
   bool quiet = false;
   bool no_figure = false;
+  bool force = false;  // --force: run beyond analysis::RunLimits
 
   void addOptions(CLI::App& cmd);
+  /// The run's estimated output and work against analysis::RunLimits (unless --force): BadInput
+  /// naming --t-end and the option that sets the estimate.
+  void checkLimits(const core::LinearLagrangianSystem& system, bool has_master,
+                   bool has_slave) const;
   /// Validates the numbers (BadInput naming the option) and fills sim.integrator.method and .kind.
   void check();
   /// A progress sink printing "t = .. s, N events, R simulated s per wall s" on stderr at most
@@ -37,6 +42,14 @@ struct RunOptions {
 /// (pairs library name, flag).
 void checkSimulationOptions(const core::SimulationOptions& options,
                             const std::vector<std::pair<std::string, std::string>>& flags);
+
+/// analysis::checkRunLimits on estimateRun(...), its RunTooLarge turned into BadInput naming the
+/// command's flags (--t-end, --dt-output, --max-step, --step; `dt_flag` for the output grid) and
+/// --force. Does nothing with force.
+void checkRunLimits(const core::LinearLagrangianSystem& system, double t_end,
+                    const core::SimulationOptions& options, bool has_master, bool has_slave,
+                    bool force, const std::string& dt_flag = "--dt-output",
+                    const std::string& step_flag = "--step");
 
 /// Turns a run's outcome into the final stderr line (unless quiet) and exit code 0.
 int reportRun(const analysis::RunOutcome& outcome, const RunOptions& o);

@@ -19,6 +19,7 @@ Runner addSimulateCommand(CLI::App& app) {
     if (!system.description().master) {
       throw BadInput("the system has no master initial state (master.q0, master.u0)");
     }
+    o->checkLimits(system, true, false);
     analysis::RunRequest rq;
     rq.mode = analysis::RunMode::Simulate;
     rq.master = system.description().master;

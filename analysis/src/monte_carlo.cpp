@@ -27,6 +27,11 @@
 #include "impactkit/version.hpp"
 
 namespace impactkit::analysis {
+
+int maxMonteCarloThreads() {
+  return 4 * std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+}
+
 namespace {
 
 using nlohmann::json;
@@ -326,8 +331,7 @@ class Study {
     std::atomic<std::size_t> cursor{0};
     std::atomic<int> finished{0}, active{0};
     const auto start = std::chrono::steady_clock::now();
-    const int threads = std::max(
-        1, o_.threads > 0 ? o_.threads : static_cast<int>(std::thread::hardware_concurrency()));
+    const int threads = o_.threads > 0 ? o_.threads : maxMonteCarloThreads() / 4;
     auto worker = [&] {
       for (;;) {
         if (o_.stop && o_.stop->load()) break;
@@ -430,7 +434,15 @@ class Study {
 
  private:
   void validate() const {
-    if (o_.trials < 0) throw std::invalid_argument("--trials: must be >= 0");
+    if (o_.trials < 1)
+      throw std::invalid_argument(fmt::format("--trials: {} (must be >= 1)", o_.trials));
+    const int max_threads = maxMonteCarloThreads();
+    if (o_.threads < 0 || o_.threads > max_threads) {
+      throw std::invalid_argument(
+          fmt::format("--threads: {} (must be 0 = one per hardware thread, or 1..{} = 4 x the {} "
+                      "hardware threads)",
+                      o_.threads, max_threads, max_threads / 4));
+    }
     if (!(o_.t_end > 0) || !std::isfinite(o_.t_end))
       throw std::invalid_argument("--t-end: must be a positive number");
     if (o_.pairs < 0) throw std::invalid_argument("--pairs: must be >= 0");

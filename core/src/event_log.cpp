@@ -1,5 +1,7 @@
 #include "impactkit/core/event_log.hpp"
 
+#include "impactkit/core/system_file.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -231,9 +233,15 @@ EventLog EventLog::readCsv(std::istream& is, int contacts, const std::string& so
   return log;
 }
 
-EventLog EventLog::readCsvFile(const std::filesystem::path& path, int contacts) {
-  std::ifstream is(path);
-  if (!is) throw EventLogError(path.string() + ": cannot open the event log");
+EventLog EventLog::readCsvFile(const std::filesystem::path& path, int contacts,
+                               std::uintmax_t max_bytes) {
+  std::string text;
+  try {
+    text = readBoundedFile(path, max_bytes, "the event log", "EventLog::kMaxEventLogBytes");
+  } catch (const std::runtime_error& e) {
+    throw EventLogError(e.what());
+  }
+  std::istringstream is(text);
   return readCsv(is, contacts, path.string());
 }
 

@@ -60,6 +60,24 @@ void requirePositive(double value, const char* name) {
 /// cannot pass on any state of size >> atol and CVODE stops with CV_TOO_MUCH_ACC. No other
 /// integrator resolves a relative change below it either.
 constexpr double kUnitRoundOff = std::numeric_limits<double>::epsilon();
+
+/// Upper bounds of the tolerances (docs/simulation.md). Above them a run still completes, but
+/// with an error control or a cut-off that no longer resolves the events (rtol 10 and atol 1e10
+/// give 1-2 events where the double mass has 200).
+constexpr double kMaxRelativeTolerance = 1e-2;
+constexpr double kMaxAbsoluteTolerance = 1e-2;
+constexpr double kMaxFractionTolerance = 1e-2;
+
+/// A tolerance that is a fraction of a run's scale: in (0, kMaxFractionTolerance].
+void requireFraction(double value, const char* name) {
+  requirePositive(value, name);
+  if (value > kMaxFractionTolerance) {
+    throw std::invalid_argument(fmt::format(
+        "{}: {} is above {:g} (must be in (0, {:g}]: a fraction of the run's scale beyond it "
+        "cuts off or merges real events)",
+        name, value, kMaxFractionTolerance, kMaxFractionTolerance));
+  }
+}
 }  // namespace
 
 void validateSimulationOptions(const SimulationOptions& o) {
@@ -70,11 +88,25 @@ void validateSimulationOptions(const SimulationOptions& o) {
                     "meet it)",
                     kUnitRoundOff, o.integrator.rtol));
   }
+  if (o.integrator.rtol > kMaxRelativeTolerance) {
+    throw std::invalid_argument(fmt::format(
+        "integrator.rtol: {} is above {:g} (must be in [{:.2g}, {:g}]: a looser relative "
+        "tolerance lets the error test pass on steps that miss impacts, the run's events are "
+        "then meaningless)",
+        o.integrator.rtol, kMaxRelativeTolerance, kUnitRoundOff, kMaxRelativeTolerance));
+  }
   // atol is in the state's units, so it has no scale-free floor: with rtol >= the unit
   // round-off a tiny atol only makes the test relative. atol = 0 is refused although CVODE
   // accepts it: velocities and error states pass through zero, where a pure relative test
   // demands exact arithmetic.
   requirePositive(o.integrator.atol, "integrator.atol");
+  if (o.integrator.atol > kMaxAbsoluteTolerance) {
+    throw std::invalid_argument(fmt::format(
+        "integrator.atol: {} is above {:g} (must be in (0, {:g}] in the state's units: a larger "
+        "absolute tolerance accepts any step on states of the examples' size; rescale the "
+        "system's units for states much larger than 1)",
+        o.integrator.atol, kMaxAbsoluteTolerance, kMaxAbsoluteTolerance));
+  }
   if (!std::isfinite(o.integrator.max_step) || o.integrator.max_step < 0.0) {
     throw std::invalid_argument("integrator.max_step: must be finite and >= 0 (0 = automatic)");
   }
@@ -118,12 +150,9 @@ void validateSimulationOptions(const SimulationOptions& o) {
   if (o.root_offset >= o.gap_tolerance) {
     throw std::invalid_argument("root_offset: must be below gap_tolerance");
   }
-  requirePositive(o.contact_velocity_tolerance, "contact_velocity_tolerance");
-  requirePositive(o.zeno_velocity_tolerance, "zeno_velocity_tolerance");
-  if (o.zeno_velocity_tolerance >= 1.0) {
-    throw std::invalid_argument("zeno_velocity_tolerance: must be below 1");
-  }
-  requirePositive(o.force_tolerance, "force_tolerance");
+  requireFraction(o.contact_velocity_tolerance, "contact_velocity_tolerance");
+  requireFraction(o.zeno_velocity_tolerance, "zeno_velocity_tolerance");
+  requireFraction(o.force_tolerance, "force_tolerance");
   if (o.max_events_per_second < 1) {
     throw std::invalid_argument("max_events_per_second: must be >= 1");
   }

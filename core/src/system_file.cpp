@@ -3,9 +3,14 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <limits>
+#include <map>
 #include <set>
+#include <vector>
 #include <sstream>
 
 namespace impactkit::core {
@@ -48,14 +53,69 @@ class Reader {
 
   double number(const YAML::Node& node, const std::string& field) const {
     if (!node.IsScalar()) fail(node, field, "expected a number");
+    // Strict rule (docs/system-file.md): a number is a plain YAML/JSON scalar; a quoted "2" is a
+    // string, and yaml-cpp would convert it silently. Plain scalars carry the tag "?".
+    if (node.Tag() != "?") {
+      fail(node, field,
+           "'" + node.Scalar() + "' is quoted or tagged: numbers must be plain (unquoted) scalars");
+    }
     double v = 0.0;
     try {
       v = node.as<double>();
     } catch (const YAML::Exception&) {
-      fail(node, field, "'" + node.Scalar() + "' is not a number");
+      // yaml-cpp refuses a number outside the double range like a word: tell them apart.
+      const std::string& text = node.Scalar();
+      char* end = nullptr;
+      errno = 0;
+      const double parsed = std::strtod(text.c_str(), &end);
+      if (!text.empty() && end == text.c_str() + text.size() && errno == ERANGE) {
+        if (std::abs(parsed) > 1.0) {
+          fail(node, field,
+               fmt::format("'{}' overflows the double range (|x| <= {:.4g})", text,
+                           std::numeric_limits<double>::max()));
+        }
+        fail(node, field,
+             fmt::format("'{}' underflows the double range (nonzero |x| >= {:.4g})", text,
+                         std::numeric_limits<double>::min()));
+      }
+      fail(node, field, "'" + text + "' is not a number");
     }
     if (!std::isfinite(v)) fail(node, field, "'" + node.Scalar() + "' is not finite");
     return v;
+  }
+
+  /// Strict rule: true or false, plain (not "yes", "on", "True" or a quoted "true").
+  bool boolean(const YAML::Node& node, const std::string& field) const {
+    if (!node.IsScalar() || node.Tag() != "?" ||
+        (node.Scalar() != "true" && node.Scalar() != "false")) {
+      fail(node, field,
+           "expected true or false (plain, unquoted)" +
+               (node.IsScalar() ? ", got '" + node.Scalar() + "'" : std::string()));
+    }
+    return node.Scalar() == "true";
+  }
+
+  /// yaml-cpp keeps the first of two equal keys and drops the other silently: refuse them, in
+  /// every mapping of the document.
+  void requireUniqueKeys(const YAML::Node& node) const {
+    if (node.IsMap()) {
+      std::map<std::string, int> seen;
+      for (const auto& kv : node) {
+        if (kv.first.IsScalar()) {
+          const int line = kv.first.Mark().line + 1;
+          const auto [it, inserted] = seen.emplace(kv.first.Scalar(), line);
+          if (!inserted) {
+            fail(kv.first, kv.first.Scalar(),
+                 fmt::format("duplicate key (first at line {})", it->second));
+          }
+        }
+        requireUniqueKeys(kv.second);
+      }
+    } else if (node.IsSequence()) {
+      for (const auto& item : node) {
+        if (!item.IsScalar()) requireUniqueKeys(item);
+      }
+    }
   }
 
   Eigen::VectorXd vector(const YAML::Node& node, const std::string& field) const {
@@ -171,6 +231,7 @@ SystemDescription parseChecked(const std::string& text, const std::string& sourc
   const Reader r(source);
   if (!root.IsMap())
     throw SystemFileError(source + ": expected a mapping of keys at the top level");
+  r.requireUniqueKeys(root);
   r.requireKeys(root, "",
                 {"name", "M", "C", "K", "W", "g_r", "forcing", "gap_offset", "impact_law", "master",
                  "slave", "allow_undamped"});
@@ -198,11 +259,7 @@ SystemDescription parseChecked(const std::string& text, const std::string& sourc
   if (root["master"]) s.master = r.state(root["master"], "master");
   if (root["slave"]) s.slave = r.state(root["slave"], "slave");
   if (root["allow_undamped"]) {
-    try {
-      s.allow_undamped = root["allow_undamped"].as<bool>();
-    } catch (const YAML::Exception&) {
-      r.fail(root["allow_undamped"], "allow_undamped", "expected true or false");
-    }
+    s.allow_undamped = r.boolean(root["allow_undamped"], "allow_undamped");
   }
   return s;
 }
@@ -267,13 +324,49 @@ std::string formatSystemFile(const SystemDescription& d) {
   return s;
 }
 
-SystemDescription readSystemFile(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw SystemFileError(path.string() + ": cannot open system file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw SystemFileError(path.string() + ": read error");
-  return parseSystemFile(text.str(), path.string());
+std::string readBoundedFile(const std::filesystem::path& path, std::uintmax_t max_bytes,
+                            const std::string& what, const std::string& limit_name) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const auto st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) throw std::runtime_error(path.string() + ": cannot open " + what);
+  if (fs::is_directory(st))
+    throw std::runtime_error(path.string() + ": is a directory, not " + what);
+  if (!fs::is_regular_file(st)) {
+    throw std::runtime_error(path.string() + ": not a regular file (a device, FIFO or socket): " +
+                             what + " is read from regular files only");
+  }
+  const auto size = fs::file_size(path, ec);
+  const auto refuse = [&](std::uintmax_t bytes) {
+    throw std::runtime_error(fmt::format(
+        "{}: {} bytes, above the limit of {} bytes ({:.3g} MiB, {}) for {}; refused before "
+        "parsing",
+        path.string(), bytes, max_bytes, static_cast<double>(max_bytes) / (1024.0 * 1024.0),
+        limit_name, what));
+  };
+  if (!ec && size > max_bytes) refuse(size);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path.string() + ": cannot open " + what);
+  // Read at most max_bytes + 1 bytes: a file that grows while it is read is refused too.
+  std::string text;
+  std::vector<char> buffer(1 << 16);
+  while (in) {
+    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    text.append(buffer.data(), static_cast<std::size_t>(in.gcount()));
+    if (text.size() > max_bytes) refuse(text.size());
+  }
+  if (in.bad()) throw std::runtime_error(path.string() + ": read error");
+  return text;
+}
+
+SystemDescription readSystemFile(const std::filesystem::path& path, std::uintmax_t max_bytes) {
+  std::string text;
+  try {
+    text = readBoundedFile(path, max_bytes, "system file", "kMaxSystemFileBytes");
+  } catch (const std::runtime_error& e) {
+    throw SystemFileError(e.what());
+  }
+  return parseSystemFile(text, path.string());
 }
 
 LinearLagrangianSystem loadSystemFile(const std::filesystem::path& path) {

@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <cmath>
+#include <limits>
 
 namespace impactkit::core {
 namespace {
@@ -34,6 +35,41 @@ void requireSymmetric(const std::string& field, const Eigen::MatrixXd& A, double
     throw ValidationError(
         field, fmt::format("not symmetric (|A - A^T|_max = {:.3g}, relative {:.3g} > {:.1g})", asym,
                            asym / scale, tol));
+  }
+}
+
+/// Every nonzero entry in [lo, hi] in magnitude (subnormal and tiny entries, huge ones).
+void requireScale(const std::string& field, const Eigen::Ref<const Eigen::MatrixXd>& A, double lo,
+                  double hi) {
+  for (Eigen::Index i = 0; i < A.rows(); ++i) {
+    for (Eigen::Index j = 0; j < A.cols(); ++j) {
+      const double a = std::abs(A(i, j));
+      if (a == 0.0 || (a >= lo && a <= hi)) continue;
+      throw ValidationError(
+          field, fmt::format("entry ({}, {}) = {:.3g} is {} (nonzero entries must have magnitude "
+                             "in [{:.0e}, {:.0e}]; rescale the units)",
+                             i, j, A(i, j), a < lo ? "too small" : "too large", lo, hi));
+    }
+  }
+}
+
+/// The 2-norm condition number of a symmetric positive definite matrix.
+double conditionNumber(const Eigen::MatrixXd& A) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(A, Eigen::EigenvaluesOnly);
+  const auto& ev = eig.eigenvalues();
+  if (ev.size() == 0) return 1.0;
+  const double lo = ev.minCoeff(), hi = ev.maxCoeff();
+  if (!(lo > 0.0)) return std::numeric_limits<double>::infinity();
+  return hi / lo;
+}
+
+void requireConditioned(const std::string& field, const std::string& what,
+                        const Eigen::MatrixXd& A, double bound) {
+  const double cond = conditionNumber(A);
+  if (!(cond <= bound)) {
+    throw ValidationError(field, fmt::format("{}condition number {:.3g} exceeds {:.0e} (ill-"
+                                             "conditioned: its solves lose every digit)",
+                                             what, cond, bound));
   }
 }
 
@@ -92,6 +128,11 @@ void requireFiniteEnergy(const std::string& field, const SystemDescription& s,
 void validate(const SystemDescription& s, const ValidationOptions& options) {
   const auto f = s.M.rows();
   if (f == 0) throw ValidationError("M", "is empty");
+  if (f > options.max_dofs) {
+    throw ValidationError(
+        "M", fmt::format("{} degrees of freedom, above the limit of {} (ValidationOptions::max_dofs)",
+                         f, options.max_dofs));
+  }
   requireShape("M", s.M, f, f);
   requireShape("C", s.C, f, f);
   requireShape("K", s.K, f, f);
@@ -115,6 +156,10 @@ void validate(const SystemDescription& s, const ValidationOptions& options) {
   requireFinite("K", s.K);
   requireFinite("W", s.W);
   requireFinite("g_r", s.g_r);
+  requireScale("M", s.M, options.min_entry, options.max_entry);
+  requireScale("C", s.C, options.min_entry, options.max_entry);
+  requireScale("K", s.K, options.min_entry, options.max_entry);
+  requireScale("W", s.W, options.min_entry, options.max_entry);
   requireSymmetric("M", s.M, options.symmetry_tolerance);
   requireSymmetric("K", s.K, options.symmetry_tolerance);
   if (!positiveDefinite(s.M)) throw ValidationError("M", "not positive definite");
@@ -139,6 +184,13 @@ void validate(const SystemDescription& s, const ValidationOptions& options) {
     throw ValidationError(
         "W", fmt::format("columns are linearly dependent (singular values {:.3g} .. {:.3g})", sv(0),
                          sv(m - 1)));
+  }
+  requireConditioned("M", "", s.M, options.max_condition);
+  requireConditioned("K", "", s.K, options.max_condition);
+  {
+    const Eigen::MatrixXd G = s.W.transpose() * Eigen::LLT<Eigen::MatrixXd>(s.M).solve(s.W);
+    requireConditioned("W", "the Delassus matrix G = W^T M^-1 W has ", 0.5 * (G + G.transpose()),
+                       options.max_condition);
   }
   if (s.forcing.dimension() != f) {
     throw ValidationError("forcing",

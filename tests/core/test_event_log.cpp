@@ -2,6 +2,8 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include "impactkit/core/event_log.hpp"
@@ -94,4 +96,32 @@ BOOST_AUTO_TEST_CASE(held_closed_from_breaks_a1_by_hand) {
   BOOST_TEST(held2.size() == 4u);
   BOOST_TEST(held2.chi(0, 100.0));
   BOOST_CHECK_THROW((void)impactkit::core::heldClosedFrom(log, 2, 1.0), impactkit::core::EventLogError);
+}
+
+BOOST_AUTO_TEST_CASE(only_regular_files_of_bounded_size_are_read) {
+  auto fileError = [](const std::filesystem::path& p, std::uintmax_t limit) {
+    try {
+      (void)EventLog::readCsvFile(p, 2, limit);
+    } catch (const EventLogError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const auto dir = std::filesystem::temp_directory_path() / "impactkit_test_event_log_limits";
+  std::filesystem::create_directories(dir);
+  BOOST_TEST(fileError(dir, EventLog::kMaxEventLogBytes).find("is a directory") !=
+             std::string::npos);
+  if (std::filesystem::exists("/dev/zero")) {
+    BOOST_TEST(fileError("/dev/zero", EventLog::kMaxEventLogBytes).find("not a regular file") !=
+               std::string::npos);
+  }
+  const auto path = dir / "log.csv";
+  {
+    std::ofstream out(path);
+    out << "t,contact,kind\n1,0,impact\n";
+  }
+  BOOST_TEST(EventLog::readCsvFile(path, 2, 26).size() == 1u);
+  BOOST_TEST(fileError(path, 25).find("26 bytes, above the limit of 25 bytes") != std::string::npos,
+             fileError(path, 25));
+  std::filesystem::remove_all(dir);
 }

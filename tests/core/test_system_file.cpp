@@ -129,3 +129,77 @@ BOOST_AUTO_TEST_CASE(validation_errors_carry_the_file_name) {
   BOOST_CHECK_THROW((void)readSystemFile(dir / "missing.yaml"), SystemFileError);
   std::filesystem::remove_all(dir);
 }
+
+BOOST_AUTO_TEST_CASE(duplicate_keys_are_refused_with_both_lines) {
+  // yaml-cpp keeps the first of two equal keys: the second K (line 11) would be ignored.
+  expectError(kDoubleMassYaml + "K: [[3, -1], [-1, 1]]\n",
+              {"sys.yaml:11:", "K: duplicate key (first at line 4)"});
+  // In a nested mapping too.
+  expectError(replaced(kDoubleMassYaml, "u0: [1, 1]}", "u0: [1, 1], q0: [0, 0]}"),
+              {"sys.yaml:9:", "q0: duplicate key (first at line 9)"});
+}
+
+BOOST_AUTO_TEST_CASE(numbers_and_booleans_are_plain_scalars) {
+  // A quoted number is a string (yaml-cpp would convert it): refused, naming the field.
+  expectError(replaced(kDoubleMassYaml, "[[2, 0], [0, 2]]", "[[\"2\", 0], [0, 2]]"),
+              {"sys.yaml:2:", "M[0][0]", "'2' is quoted or tagged"});
+  expectError(replaced(kDoubleMassYaml, "omega: 3", "omega: '3'"), {"forcing.omega", "quoted"});
+  // Booleans: plain true / false only (yaml-cpp also takes yes, on, y, True and "true").
+  for (const std::string v : {"\"yes\"", "yes", "on", "True", "\"true\"", "1"}) {
+    expectError(kDoubleMassYaml + "allow_undamped: " + v + "\n",
+                {"sys.yaml:11:", "allow_undamped: expected true or false (plain, unquoted)"});
+  }
+  BOOST_TEST(parseSystemFile(kDoubleMassYaml + "allow_undamped: true\n", "s").allow_undamped);
+  BOOST_TEST(!parseSystemFile(kDoubleMassYaml + "allow_undamped: false\n", "s").allow_undamped);
+  // JSON numbers are plain scalars.
+  BOOST_CHECK_NO_THROW((void)parseSystemFile(
+      R"({"M": [[2, 0], [0, 2]], "C": [[0.04, -0.02], [-0.02, 0.02]], "K": [[2, -1], [-1, 1]],
+          "W": [[1, 0], [0, 1]], "impact_law": {"type": "poisson", "restitution": [0.8, 0.8]},
+          "allow_undamped": false})",
+      "s.json"));
+}
+
+BOOST_AUTO_TEST_CASE(numbers_outside_the_double_range_say_so) {
+  expectError(replaced(kDoubleMassYaml, "[-1, 1]]", "[-1, 1e400]]"),
+              {"K[1][1]", "'1e400' overflows the double range"});
+  expectError(replaced(kDoubleMassYaml, "[-1, 1]]", "[-1, -1e400]]"),
+              {"K[1][1]", "overflows the double range"});
+  expectError(replaced(kDoubleMassYaml, "[-1, 1]]", "[-1, 1e-400]]"),
+              {"K[1][1]", "'1e-400' underflows the double range"});
+  expectError(replaced(kDoubleMassYaml, "[-1, 1]]", "[-1, x]]"), {"'x' is not a number"});
+}
+
+BOOST_AUTO_TEST_CASE(only_regular_files_of_bounded_size_are_read) {
+  const auto dir = std::filesystem::temp_directory_path() / "impactkit_test_system_file_limits";
+  std::filesystem::create_directories(dir);
+  auto message = [](const std::filesystem::path& p, std::uintmax_t limit) {
+    try {
+      (void)readSystemFile(p, limit);
+    } catch (const SystemFileError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  // A directory, a device that never ends (read without a bound, it exhausts memory).
+  BOOST_TEST(message(dir, kMaxSystemFileBytes).find("is a directory, not system file") !=
+                 std::string::npos,
+             message(dir, kMaxSystemFileBytes));
+  if (std::filesystem::exists("/dev/zero")) {
+    const auto m = message("/dev/zero", kMaxSystemFileBytes);
+    BOOST_TEST(m.find("/dev/zero: not a regular file") != std::string::npos, m);
+  }
+  const auto path = dir / "sys.yaml";
+  {
+    std::ofstream out(path);
+    out << kDoubleMassYaml;
+  }
+  const auto size = std::filesystem::file_size(path);
+  BOOST_CHECK_NO_THROW((void)readSystemFile(path, size));
+  const auto m = message(path, size - 1);
+  BOOST_TEST(m.find(std::to_string(size) + " bytes, above the limit of " +
+                    std::to_string(size - 1) + " bytes") != std::string::npos,
+             m);
+  BOOST_TEST(m.find("refused before parsing") != std::string::npos, m);
+  BOOST_TEST(kMaxSystemFileBytes == 16u * 1024u * 1024u);
+  std::filesystem::remove_all(dir);
+}

@@ -94,6 +94,37 @@ BOOST_AUTO_TEST_CASE(every_validation_error_names_its_field) {
   expectInvalid([](auto& d) { d.slave->q0(0) = NAN; }, "slave.q0", "not finite");
 }
 
+BOOST_AUTO_TEST_CASE(size_and_scale_limits_are_refused_at_load) {
+  // Above the limit of degrees of freedom (checked before any factorisation).
+  expectInvalid([](auto& d) { d.M = Eigen::MatrixXd::Identity(501, 501); }, "M",
+                "501 degrees of freedom, above the limit of 500");
+  // A subnormal mass passes every definiteness test but the LCPs fail on it later.
+  expectInvalid([](auto& d) { d.M *= 1e-320; }, "M", "too small");
+  expectInvalid([](auto& d) { d.K(0, 0) = 1e200; }, "K", "too large");
+  expectInvalid([](auto& d) { d.W(0, 0) = 1e-200; }, "W", "too small");
+  // Condition numbers against independent closed forms: diagonal matrices, cond = max/min.
+  expectInvalid([](auto& d) { d.M = Eigen::Vector2d(1.0, 1e-13).asDiagonal(); }, "M",
+                "condition number 1e+13 exceeds 1e+12");
+  expectInvalid([](auto& d) { d.K = Eigen::Vector2d(1e13, 1.0).asDiagonal(); }, "K",
+                "condition number 1e+13 exceeds 1e+12");
+  // W with full column rank (singular values 1.4 and 7e-8 > 1e-10 x 1.4) but G = W^T M^-1 W
+  // with condition (1.4 / 7e-8)^2 ~ 4e14 for M = I.
+  expectInvalid(
+      [](auto& d) {
+        d.M.setIdentity();
+        d.W << 1.0, 1.0, 0.0, 1e-7;
+        d.master.reset();
+        d.slave.reset();
+      },
+      "W", "Delassus matrix G = W^T M^-1 W has condition number");
+  // Just inside the bound: accepted.
+  SystemDescription d = doubleMassExample();
+  d.K = Eigen::Vector2d(1e11, 1.0).asDiagonal();
+  d.master.reset();
+  d.slave.reset();
+  BOOST_CHECK_NO_THROW(validate(d));
+}
+
 BOOST_AUTO_TEST_CASE(allow_undamped_accepts_zero_damping_only_when_asked) {
   SystemDescription d = doubleMassExample();
   d.C.setZero();
@@ -171,6 +202,24 @@ BOOST_AUTO_TEST_CASE(simulation_options_name_the_option) {
   expectBadOption(o, "integrator.atol", "must be finite and > 0");
   o.integrator.atol = 1e-300;  // no floor: atol is in the state's units
   BOOST_CHECK_NO_THROW(validateSimulationOptions(o));
+  // Upper bounds: a tolerance beyond them no longer resolves the events.
+  o = SimulationOptions{};
+  o.integrator.rtol = 1e-2;
+  BOOST_CHECK_NO_THROW(validateSimulationOptions(o));
+  o.integrator.rtol = 10.0;
+  expectBadOption(o, "integrator.rtol", "10 is above 0.01");
+  o = SimulationOptions{};
+  o.integrator.atol = 1e10;
+  expectBadOption(o, "integrator.atol", "is above 0.01");
+  o = SimulationOptions{};
+  o.zeno_velocity_tolerance = 0.5;
+  expectBadOption(o, "zeno_velocity_tolerance", "0.5 is above 0.01");
+  o = SimulationOptions{};
+  o.contact_velocity_tolerance = 0.1;
+  expectBadOption(o, "contact_velocity_tolerance", "above 0.01");
+  o = SimulationOptions{};
+  o.force_tolerance = 1.0;
+  expectBadOption(o, "force_tolerance", "above 0.01");
   // Moreau-Jean's theta in [1/2, 1]: both ends accepted, A-stability lost below 1/2.
   o = SimulationOptions{};
   for (const double theta : {0.5, 0.75, 1.0}) {

@@ -67,11 +67,16 @@ class TrialDistributor {
   [[nodiscard]] virtual bool othersFinished() const = 0;
 };
 
+/// The largest MonteCarloOptions::threads: 4 x the hardware threads (at least 4).
+[[nodiscard]] int maxMonteCarloThreads();
+
 struct MonteCarloOptions {
-  int trials = 100;
+  int trials = 100;  ///< >= 1
   double t_end = 200.0;
   std::uint64_t seed = 1;
-  int threads = 0;  ///< 0: every core
+  /// Worker threads per process: 0 = one per hardware thread, otherwise 1..maxMonteCarloThreads()
+  /// (4 x std::thread::hardware_concurrency(): more only adds stacks and contention).
+  int threads = 0;
   /// Slave initial state (q0, u0), 2f components, drawn around the center (the system's slave
   /// state, or the master's with center_on_master): uniform in center + [lo_k, hi_k] (box), or
   /// center + N(0, sigma_k^2) (gaussian). Exactly one of box / sigma is non-empty.

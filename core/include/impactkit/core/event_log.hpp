@@ -4,6 +4,7 @@
 /// accumulations), the only information passed to the slave (Section 7). The switching
 /// functions chi(t) of Definition 2 are read off it.
 
+#include <cstdint>
 #include <filesystem>
 #include <iosfwd>
 #include <stdexcept>
@@ -75,7 +76,12 @@ class EventLog {
   /// (sorted times, known contacts and kinds, consistent close/open pairs); throws
   /// EventLogError "<source>:<line>: <problem>".
   [[nodiscard]] static EventLog readCsv(std::istream& is, int contacts, const std::string& source);
-  [[nodiscard]] static EventLog readCsvFile(const std::filesystem::path& path, int contacts);
+  /// The largest event-log file read (256 MiB, about 5 million events of a written log).
+  static constexpr std::uintmax_t kMaxEventLogBytes = std::uintmax_t{256} << 20;
+  /// readCsv on a file; a missing file, a directory, a non-regular file (device, FIFO) or one
+  /// larger than max_bytes is refused before parsing (EventLogError).
+  [[nodiscard]] static EventLog readCsvFile(const std::filesystem::path& path, int contacts,
+                                            std::uintmax_t max_bytes = kMaxEventLogBytes);
 
  private:
   int contacts_ = 0;

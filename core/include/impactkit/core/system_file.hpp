@@ -2,6 +2,7 @@
 /// \file
 /// \brief Reading system files (YAML; JSON is valid YAML). The schema is in docs/system-file.md.
 
+#include <cstdint>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -21,8 +22,22 @@ class SystemFileError : public std::runtime_error {
 /// required keys, numeric entries, rectangular matrices) but not the mechanics (see validate()).
 [[nodiscard]] SystemDescription parseSystemFile(const std::string& text, const std::string& source);
 
-/// Reads and parses a file; throws SystemFileError if it is missing or unreadable.
-[[nodiscard]] SystemDescription readSystemFile(const std::filesystem::path& path);
+/// The largest system file read (16 MiB): an f = 500 system written with full matrices is about
+/// 6 MiB; a larger file, a device (/dev/zero) or a FIFO is refused before parsing (yaml-cpp keeps
+/// the whole document in memory, about 100 bytes per entry).
+inline constexpr std::uintmax_t kMaxSystemFileBytes = std::uintmax_t{16} << 20;
+
+/// Reads a whole regular file of at most max_bytes bytes; throws std::runtime_error "<path>: ..."
+/// for a missing file, a directory, a non-regular file (device, FIFO, socket) or a larger file
+/// (`what` names the kind of file, `limit_name` the limit in the message).
+[[nodiscard]] std::string readBoundedFile(const std::filesystem::path& path,
+                                          std::uintmax_t max_bytes, const std::string& what,
+                                          const std::string& limit_name);
+
+/// Reads and parses a file; throws SystemFileError if it is missing, unreadable, not a regular
+/// file or larger than max_bytes.
+[[nodiscard]] SystemDescription readSystemFile(const std::filesystem::path& path,
+                                               std::uintmax_t max_bytes = kMaxSystemFileBytes);
 
 /// Writes a description as system-file YAML (every number in its shortest round-trip form, so that
 /// parseSystemFile(formatSystemFile(d)) reproduces d exactly).
