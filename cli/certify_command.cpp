@@ -80,14 +80,14 @@ int runCertify(const CertifyOptions& o) {
   if (o.margin_starts < 1) throw BadInput("--margin-starts: must be >= 1");
   if (!(o.monotonicity_tolerance >= 0.0 && o.monotonicity_tolerance <= kMaxMonotonicityTolerance)) {
     throw BadInput(fmt::format(
-        "--monotonicity-tolerance: {} (must be in [0, {:g}]: the piece norms carry round-off "
+        "--monotonicity-tolerance: {:g} (must be in [0, {:g}]: the piece norms carry round-off "
         "~1e-15, a larger tolerance calls laws with L_S above 1 monotone)",
         o.monotonicity_tolerance, kMaxMonotonicityTolerance));
   }
   if (!(o.full_dimension_tolerance > 0.0 &&
         o.full_dimension_tolerance <= kMaxFullDimensionTolerance)) {
     throw BadInput(fmt::format(
-        "--full-dimension-tolerance: {} (must be in (0, {:g}]: a larger inscribed radius drops "
+        "--full-dimension-tolerance: {:g} (must be in (0, {:g}]: a larger inscribed radius drops "
         "full-dimensional pieces from the certificate)",
         o.full_dimension_tolerance, kMaxFullDimensionTolerance));
   }
@@ -165,7 +165,8 @@ Runner addCertifyCommand(CLI::App& app) {
   cmd->add_option("--margin-starts", o->margin_starts, "Ipopt starts per piece for --margin")
       ->capture_default_str();
   cmd->add_flag("--sweep", o->sweep, "Sweep the (eps1, eps2) square (two contacts only)");
-  cmd->add_option("--sweep-resolution", o->sweep_resolution, "Grid points per axis of --sweep, in [2, 1001]")
+  cmd->add_option("--sweep-resolution", o->sweep_resolution,
+                  "Grid points per axis of --sweep, in [2, 1001]")
       ->capture_default_str();
   cmd->add_option("--monotonicity-tolerance", o->monotonicity_tolerance,
                   "Monotone iff L_S <= 1 + tol, tol in [0, 1e-6]")

@@ -139,7 +139,9 @@ Runner addMonteCarloCommand(CLI::App& app) {
   cmd->add_option("--trials", o->trials, "Number of slave trials (>= 1)")->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed: trial i's random stream depends only on (seed, i)")
       ->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Worker threads: 0 = one per hardware thread, or 1..4 x the hardware threads")->capture_default_str();
+  cmd->add_option("--threads", o->threads,
+                  "Worker threads: 0 = one per hardware thread, or 1..4 x the hardware threads")
+      ->capture_default_str();
   cmd->add_option("--slave-box", o->box,
                   "Slave initial state = center + uniform offsets lo:hi,... (2f intervals, q then "
                   "u; default -1:1 each)");

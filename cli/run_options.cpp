@@ -30,18 +30,23 @@ void RunOptions::addOptions(CLI::App& cmd) {
                  "Moreau-Jean's theta in [0.5, 1] (0.5 trapezoidal, 1 implicit Euler smooth part; "
                  "--scheme moreau-jean)")
       ->capture_default_str();
-  cmd.add_option("--rtol", sim.integrator.rtol, "CVODE relative tolerance")->capture_default_str();
-  cmd.add_option("--atol", sim.integrator.atol, "CVODE absolute tolerance")->capture_default_str();
+  cmd.add_option("--rtol", sim.integrator.rtol, "CVODE relative tolerance, in [2.2e-16, 1e-2]")
+      ->capture_default_str();
+  cmd.add_option("--atol", sim.integrator.atol, "CVODE absolute tolerance, in (0, 1e-2]")
+      ->capture_default_str();
   cmd.add_option("--method", method, "CVODE method: adams | bdf")->capture_default_str();
   cmd.add_option("--max-step", sim.integrator.max_step,
                  "Largest CVODE step [s] (0 = 1/8 of the shortest natural/forcing period)")
       ->capture_default_str();
-  cmd.add_option("--dt-output", sim.dt_output, "Output grid spacing of trajectory.csv [s]")
+  cmd.add_option(
+         "--dt-output", sim.dt_output,
+         "Output grid spacing of trajectory.csv [s] (t_end / dt_output x columns x 24 bytes "
+         "at most 1 GiB unless --force)")
       ->capture_default_str();
   cmd.add_option(
          "--zeno-tolerance", sim.zeno_velocity_tolerance,
          "Accumulation cut-off: impacts slower than this fraction of the velocity scale end "
-         "the sequence")
+         "the sequence; in (0, 1e-2]")
       ->capture_default_str();
   cmd.add_option("--max-events-per-second", sim.max_events_per_second,
                  "Stop with an error if more events fall into one simulated second")
@@ -108,8 +113,8 @@ void checkRunLimits(const core::LinearLagrangianSystem& system, double t_end,
                     bool force, const std::string& dt_flag, const std::string& step_flag) {
   if (force) return;
   try {
-    analysis::checkRunLimits(
-        analysis::estimateRun(system, t_end, options, has_master, has_slave), options);
+    analysis::checkRunLimits(analysis::estimateRun(system, t_end, options, has_master, has_slave),
+                             options);
   } catch (const analysis::RunTooLarge& e) {
     std::string what = e.what();
     const std::pair<std::string, std::string> names[] = {

@@ -73,7 +73,7 @@ void requireFraction(double value, const char* name) {
   requirePositive(value, name);
   if (value > kMaxFractionTolerance) {
     throw std::invalid_argument(fmt::format(
-        "{}: {} is above {:g} (must be in (0, {:g}]: a fraction of the run's scale beyond it "
+        "{}: {:g} is above {:g} (must be in (0, {:g}]: a fraction of the run's scale beyond it "
         "cuts off or merges real events)",
         name, value, kMaxFractionTolerance, kMaxFractionTolerance));
   }
@@ -90,7 +90,7 @@ void validateSimulationOptions(const SimulationOptions& o) {
   }
   if (o.integrator.rtol > kMaxRelativeTolerance) {
     throw std::invalid_argument(fmt::format(
-        "integrator.rtol: {} is above {:g} (must be in [{:.2g}, {:g}]: a looser relative "
+        "integrator.rtol: {:g} is above {:g} (must be in [{:.2g}, {:g}]: a looser relative "
         "tolerance lets the error test pass on steps that miss impacts, the run's events are "
         "then meaningless)",
         o.integrator.rtol, kMaxRelativeTolerance, kUnitRoundOff, kMaxRelativeTolerance));
@@ -102,7 +102,7 @@ void validateSimulationOptions(const SimulationOptions& o) {
   requirePositive(o.integrator.atol, "integrator.atol");
   if (o.integrator.atol > kMaxAbsoluteTolerance) {
     throw std::invalid_argument(fmt::format(
-        "integrator.atol: {} is above {:g} (must be in (0, {:g}] in the state's units: a larger "
+        "integrator.atol: {:g} is above {:g} (must be in (0, {:g}] in the state's units: a larger "
         "absolute tolerance accepts any step on states of the examples' size; rescale the "
         "system's units for states much larger than 1)",
         o.integrator.atol, kMaxAbsoluteTolerance, kMaxAbsoluteTolerance));

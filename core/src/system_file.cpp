@@ -10,8 +10,8 @@
 #include <limits>
 #include <map>
 #include <set>
-#include <vector>
 #include <sstream>
+#include <vector>
 
 namespace impactkit::core {
 namespace {
@@ -81,6 +81,16 @@ class Reader {
       fail(node, field, "'" + text + "' is not a number");
     }
     if (!std::isfinite(v)) fail(node, field, "'" + node.Scalar() + "' is not finite");
+    if (std::abs(v) < std::numeric_limits<double>::min()) {
+      // 1e-400 converts to 0 (or a subnormal) without complaint: refuse what underflowed.
+      errno = 0;
+      (void)std::strtod(node.Scalar().c_str(), nullptr);
+      if (errno == ERANGE) {
+        fail(node, field,
+             fmt::format("'{}' underflows the double range (nonzero |x| >= {:.4g})", node.Scalar(),
+                         std::numeric_limits<double>::min()));
+      }
+    }
     return v;
   }
 
@@ -331,10 +341,10 @@ std::string readBoundedFile(const std::filesystem::path& path, std::uintmax_t ma
   const auto st = fs::status(path, ec);
   if (ec || !fs::exists(st)) throw std::runtime_error(path.string() + ": cannot open " + what);
   if (fs::is_directory(st))
-    throw std::runtime_error(path.string() + ": is a directory, not " + what);
+    throw std::runtime_error(path.string() + ": is a directory, not a regular file (" + what + ")");
   if (!fs::is_regular_file(st)) {
-    throw std::runtime_error(path.string() + ": not a regular file (a device, FIFO or socket): " +
-                             what + " is read from regular files only");
+    throw std::runtime_error(path.string() + ": not a regular file (a device, FIFO or socket; " +
+                             what + " is read from regular files only)");
   }
   const auto size = fs::file_size(path, ec);
   const auto refuse = [&](std::uintmax_t bytes) {

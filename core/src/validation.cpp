@@ -63,8 +63,8 @@ double conditionNumber(const Eigen::MatrixXd& A) {
   return hi / lo;
 }
 
-void requireConditioned(const std::string& field, const std::string& what,
-                        const Eigen::MatrixXd& A, double bound) {
+void requireConditioned(const std::string& field, const std::string& what, const Eigen::MatrixXd& A,
+                        double bound) {
   const double cond = conditionNumber(A);
   if (!(cond <= bound)) {
     throw ValidationError(field, fmt::format("{}condition number {:.3g} exceeds {:.0e} (ill-"
@@ -130,8 +130,9 @@ void validate(const SystemDescription& s, const ValidationOptions& options) {
   if (f == 0) throw ValidationError("M", "is empty");
   if (f > options.max_dofs) {
     throw ValidationError(
-        "M", fmt::format("{} degrees of freedom, above the limit of {} (ValidationOptions::max_dofs)",
-                         f, options.max_dofs));
+        "M",
+        fmt::format("{} degrees of freedom, above the limit of {} (ValidationOptions::max_dofs)", f,
+                    options.max_dofs));
   }
   requireShape("M", s.M, f, f);
   requireShape("C", s.C, f, f);

@@ -95,7 +95,8 @@ BOOST_AUTO_TEST_CASE(held_closed_from_breaks_a1_by_hand) {
   const auto held2 = impactkit::core::heldClosedFrom(log, 0, 3.5);
   BOOST_TEST(held2.size() == 4u);
   BOOST_TEST(held2.chi(0, 100.0));
-  BOOST_CHECK_THROW((void)impactkit::core::heldClosedFrom(log, 2, 1.0), impactkit::core::EventLogError);
+  BOOST_CHECK_THROW((void)impactkit::core::heldClosedFrom(log, 2, 1.0),
+                    impactkit::core::EventLogError);
 }
 
 BOOST_AUTO_TEST_CASE(only_regular_files_of_bounded_size_are_read) {

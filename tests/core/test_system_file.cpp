@@ -181,9 +181,10 @@ BOOST_AUTO_TEST_CASE(only_regular_files_of_bounded_size_are_read) {
     return std::string("no error");
   };
   // A directory, a device that never ends (read without a bound, it exhausts memory).
-  BOOST_TEST(message(dir, kMaxSystemFileBytes).find("is a directory, not system file") !=
-                 std::string::npos,
-             message(dir, kMaxSystemFileBytes));
+  BOOST_TEST(
+      message(dir, kMaxSystemFileBytes).find("is a directory, not a regular file (system file)") !=
+          std::string::npos,
+      message(dir, kMaxSystemFileBytes));
   if (std::filesystem::exists("/dev/zero")) {
     const auto m = message("/dev/zero", kMaxSystemFileBytes);
     BOOST_TEST(m.find("/dev/zero: not a regular file") != std::string::npos, m);
@@ -200,6 +201,6 @@ BOOST_AUTO_TEST_CASE(only_regular_files_of_bounded_size_are_read) {
                     std::to_string(size - 1) + " bytes") != std::string::npos,
              m);
   BOOST_TEST(m.find("refused before parsing") != std::string::npos, m);
-  BOOST_TEST(kMaxSystemFileBytes == 16u * 1024u * 1024u);
+  BOOST_TEST(kMaxSystemFileBytes == 32u * 1024u * 1024u);
   std::filesystem::remove_all(dir);
 }

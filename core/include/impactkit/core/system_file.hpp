@@ -22,10 +22,10 @@ class SystemFileError : public std::runtime_error {
 /// required keys, numeric entries, rectangular matrices) but not the mechanics (see validate()).
 [[nodiscard]] SystemDescription parseSystemFile(const std::string& text, const std::string& source);
 
-/// The largest system file read (16 MiB): an f = 500 system written with full matrices is about
-/// 6 MiB; a larger file, a device (/dev/zero) or a FIFO is refused before parsing (yaml-cpp keeps
-/// the whole document in memory, about 100 bytes per entry).
-inline constexpr std::uintmax_t kMaxSystemFileBytes = std::uintmax_t{16} << 20;
+/// The largest system file read (32 MiB): an f = 500 system (the limit of ValidationOptions) with
+/// dense full-precision matrices is about 15 MB; a larger file, a device (/dev/zero) or a FIFO is
+/// refused before parsing (yaml-cpp keeps the whole document in memory, about 100 bytes per entry).
+inline constexpr std::uintmax_t kMaxSystemFileBytes = std::uintmax_t{32} << 20;
 
 /// Reads a whole regular file of at most max_bytes bytes; throws std::runtime_error "<path>: ..."
 /// for a missing file, a directory, a non-regular file (device, FIFO, socket) or a larger file
