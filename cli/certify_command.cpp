@@ -22,7 +22,7 @@ namespace {
 namespace pc = proofs_checks;
 
 /// The largest --sweep-resolution: its square of exact certificates (docs/certification.md).
-constexpr int kMaxSweepResolution = 1001;
+constexpr int kMaxSweepResolution = 501;
 /// The verdict is L_S <= 1 + tol; beyond 1e-6 the tolerance exceeds the pieces' round-off by
 /// nine orders of magnitude and flips verdicts (docs/certification.md).
 constexpr double kMaxMonotonicityTolerance = 1e-6;
@@ -166,7 +166,7 @@ Runner addCertifyCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--sweep", o->sweep, "Sweep the (eps1, eps2) square (two contacts only)");
   cmd->add_option("--sweep-resolution", o->sweep_resolution,
-                  "Grid points per axis of --sweep, in [2, 1001]")
+                  "Grid points per axis of --sweep, in [2, 501]")
       ->capture_default_str();
   cmd->add_option("--monotonicity-tolerance", o->monotonicity_tolerance,
                   "Monotone iff L_S <= 1 + tol, tol in [0, 1e-6]")
