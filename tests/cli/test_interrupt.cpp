@@ -74,7 +74,7 @@ void interruptObserve(int signo, const std::string& name) {
   const auto out = dir / "run";
   const pid_t pid =
       startCli({"observe", "--example", "double-mass", "--t-end", "100000", "--integrator", "exact",
-                "--no-figure", "--quiet", "--out", out.string()},
+                "--no-figure", "--quiet", "--force", "--out", out.string()},
                err);
   BOOST_TEST_REQUIRE(pid > 0);
   const auto csv_path = out / "trajectory.csv";
