@@ -56,6 +56,13 @@ int runAccuracy(const AccuracyCliOptions& o) {
     throw BadInput("--atol-factor: must be a finite number > 0");
   if (!std::isfinite(o.threshold) || !(o.threshold > 0.0))
     throw BadInput("--threshold: must be a finite number > 0");
+  if (o.threshold > 1.0) {
+    // A difference above the state scale itself is no longer "parted from the reference".
+    throw BadInput(
+        fmt::format("--threshold: {:g} (must be in (0, 1]: a fraction of the state "
+                    "scale)",
+                    o.threshold));
+  }
   if (!std::isfinite(o.horizon_dt) || !(o.horizon_dt > 0.0))
     throw BadInput("--horizon-dt: must be a finite number > 0");
   const auto rtols = positiveList(o.rtols, "--rtols");
@@ -163,7 +170,7 @@ Runner addAccuracyCommand(CLI::App& app) {
                   "t-end)");
   cmd->add_option("--threshold", o->threshold,
                   "A run has parted from the reference where |x - x_ref|_inf > threshold x state "
-                  "scale")
+                  "scale; in (0, 1]")
       ->capture_default_str();
   cmd->add_option("--horizon-dt", o->horizon_dt, "Grid spacing of the horizon comparison [s]")
       ->capture_default_str();

@@ -1,5 +1,7 @@
 // impactkit impact: one impact of the system's law, printed as JSON.
 
+#include <fmt/format.h>
+
 #include <nlohmann/json.hpp>
 
 #include <iostream>
@@ -26,6 +28,12 @@ struct ImpactOptions {
 };
 
 int runImpact(const ImpactOptions& o) {
+  // A relative slack on gamma+ >= 0: round-off is ~1e-15; beyond 1e-3 an inconsistent
+  // (penetrating) post-impact velocity would pass as consistent.
+  if (!(o.consistency_tolerance >= 0.0 && o.consistency_tolerance <= 1e-3)) {
+    throw BadInput(fmt::format("--consistency-tolerance: {:g} (must be in [0, 1e-3])",
+                               o.consistency_tolerance));
+  }
   const auto system = o.source.load();
   const int m = system.contacts();
   const laws::ImpactLaw law = impactLawWithOverrides(system, o.law, o.restitution);
@@ -85,7 +93,8 @@ Runner addImpactCommand(CLI::App& app) {
   cmd->add_option("--restitution", o->restitution,
                   "Restitution coefficients e1,e2,... in [0, 1] (default: the system's)");
   cmd->add_option("--consistency-tolerance", o->consistency_tolerance,
-                  "gamma+_i >= -tol * max(|gamma-|_inf, 1) counts as kinematically consistent")
+                  "gamma+_i >= -tol * max(|gamma-|_inf, 1) counts as kinematically consistent; tol "
+                  "in [0, 1e-3]")
       ->capture_default_str();
   return [o] { return runImpact(*o); };
 }

@@ -158,7 +158,8 @@ Runner addMonteCarloCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--pairs", o->pairs, "Also follow this many pairs of slaves under the same chi")
       ->capture_default_str();
-  cmd->add_option("--sync-tol", o->sync_tolerance, "Synchronised once V <= tol * V0 to the end")
+  cmd->add_option("--sync-tol", o->sync_tolerance,
+                  "Synchronised once V <= tol * V0 to the end; tol in (0, 1e-2]")
       ->capture_default_str();
   cmd->add_option("--control", o->control,
                   "Negative control: none | newton-slave | hold-closed:CONTACT,T")

@@ -446,8 +446,11 @@ class Study {
     if (!(o_.t_end > 0) || !std::isfinite(o_.t_end))
       throw std::invalid_argument("--t-end: must be a positive number");
     if (o_.pairs < 0) throw std::invalid_argument("--pairs: must be >= 0");
-    if (!(o_.sync_tolerance > 0 && o_.sync_tolerance < 1))
-      throw std::invalid_argument("--sync-tol: must be in (0, 1)");
+    if (!(o_.sync_tolerance > 0 && o_.sync_tolerance <= 1e-2)) {
+      // V <= tol V0 with tol near 1 says nothing about synchronisation.
+      throw std::invalid_argument(
+          fmt::format("--sync-tol: {:g} (must be in (0, 1e-2])", o_.sync_tolerance));
+    }
     const std::size_t n = 2 * static_cast<std::size_t>(base_.dofs());
     if (!o_.box.empty() && o_.box.size() != n) {
       throw std::invalid_argument(fmt::format(

@@ -92,7 +92,7 @@ struct MonteCarloOptions {
   int pairs = 0;
   /// A trial is synchronised from the first grid time after which V <= sync_tolerance * V0 holds
   /// to the end.
-  double sync_tolerance = 1e-6;
+  double sync_tolerance = 1e-6;  ///< in (0, 1e-2]
   NegativeControl control = NegativeControl::None;
   int hold_contact = 0;
   double hold_from = 0.0;
