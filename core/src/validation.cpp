@@ -4,6 +4,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -67,9 +68,10 @@ void requireConditioned(const std::string& field, const std::string& what, const
                         double bound) {
   const double cond = conditionNumber(A);
   if (!(cond <= bound)) {
-    throw ValidationError(field, fmt::format("{}condition number {:.3g} exceeds {:.0e} (ill-"
-                                             "conditioned: its solves lose every digit)",
-                                             what, cond, bound));
+    throw ValidationError(
+        field, fmt::format("{}condition number {:.3g} exceeds {:.0e} (ill-conditioned: solves with "
+                           "it lose about {:.0f} of the 16 significant digits)",
+                           what, cond, bound, std::min(16.0, std::log10(cond))));
   }
 }
 
