@@ -31,6 +31,7 @@ struct AccuracyCliOptions {
   bool observe = false;
   bool quiet = false;
   bool no_figure = false;
+  bool force = false;
   std::string out = "accuracy";
   std::string command_line;
 };
@@ -55,6 +56,13 @@ int runAccuracy(const AccuracyCliOptions& o) {
     throw BadInput("--atol-factor: must be a finite number > 0");
   if (!std::isfinite(o.threshold) || !(o.threshold > 0.0))
     throw BadInput("--threshold: must be a finite number > 0");
+  if (o.threshold > 1.0) {
+    // A difference above the state scale itself is no longer "parted from the reference".
+    throw BadInput(
+        fmt::format("--threshold: {:g} (must be in (0, 1]: a fraction of the state "
+                    "scale)",
+                    o.threshold));
+  }
   if (!std::isfinite(o.horizon_dt) || !(o.horizon_dt > 0.0))
     throw BadInput("--horizon-dt: must be a finite number > 0");
   const auto rtols = positiveList(o.rtols, "--rtols");
@@ -97,6 +105,9 @@ int runAccuracy(const AccuracyCliOptions& o) {
     checkSimulationOptions(c.options, {{"integrator.rtol", "--rtols"},
                                        {"integrator.atol", "--atol-factor"},
                                        {"integrator.time_stepping.step", "--steps"}});
+    core::SimulationOptions grid = c.options;
+    grid.dt_output = o.horizon_dt;  // the horizon comparison's samples
+    checkRunLimits(system, o.t_end, grid, true, o.observe, o.force, "--horizon-dt", "--steps");
   }
   const std::size_t total = rq.configurations.size() + 1;
   auto done = std::make_shared<std::size_t>(0);
@@ -159,7 +170,7 @@ Runner addAccuracyCommand(CLI::App& app) {
                   "t-end)");
   cmd->add_option("--threshold", o->threshold,
                   "A run has parted from the reference where |x - x_ref|_inf > threshold x state "
-                  "scale")
+                  "scale; in (0, 1]")
       ->capture_default_str();
   cmd->add_option("--horizon-dt", o->horizon_dt, "Grid spacing of the horizon comparison [s]")
       ->capture_default_str();
@@ -168,6 +179,9 @@ Runner addAccuracyCommand(CLI::App& app) {
   cmd->add_flag("--observe", o->observe,
                 "Also run the observer (master + slave) and compare V(t) at the times");
   cmd->add_option("--out", o->out, "Output directory")->capture_default_str();
+  cmd->add_flag("--force", o->force,
+                "Run although a configuration's estimated output or work exceeds the limits of "
+                "docs/simulation.md");
   cmd->add_flag("--quiet", o->quiet, "No progress lines on stderr");
   cmd->add_flag("--no-figure", o->no_figure, "Do not run gnuplot");
   return [o, cmd] {
