@@ -11,6 +11,7 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "impactkit/analysis/accuracy_study.hpp"
+#include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/observer_result.hpp"
 #include "run_options.hpp"
 
@@ -49,7 +50,7 @@ std::vector<double> positiveList(const std::string& text, const std::string& opt
 int runAccuracy(const AccuracyCliOptions& o) {
   if (!std::isfinite(o.t_end) || !(o.t_end > 0.0))
     throw BadInput("--t-end: must be a finite number > 0");
-  if (o.events < 1) throw BadInput(fmt::format("--events: {} (must be >= 1)", o.events));
+  if (o.events < 1) throw BadInput(fmt::format("--compare-events: {} (must be >= 1)", o.events));
   if (o.repeats < 1) throw BadInput(fmt::format("--repeats: {} (must be >= 1)", o.repeats));
   if (!std::isfinite(o.atol_factor) || !(o.atol_factor > 0.0))
     throw BadInput("--atol-factor: must be a finite number > 0");
@@ -57,6 +58,7 @@ int runAccuracy(const AccuracyCliOptions& o) {
     throw BadInput("--threshold: must be a finite number > 0");
   if (!std::isfinite(o.horizon_dt) || !(o.horizon_dt > 0.0))
     throw BadInput("--horizon-dt: must be a finite number > 0");
+  checkOutOption(o.out);
   const auto rtols = positiveList(o.rtols, "--rtols");
   const auto steps = positiveList(o.steps, "--steps");
   if (rtols.empty() && steps.empty()) throw BadInput("--rtols, --steps: no configuration left");
@@ -114,6 +116,8 @@ int runAccuracy(const AccuracyCliOptions& o) {
           std::isnan(r.parts_at) ? std::string("never") : fmt::format("{:g} s", r.parts_at));
     };
   }
+  // The study owns its directory: no file of an earlier study stays, also when this one fails.
+  analysis::prepareOutputDirectory(o.out, analysis::accuracyStudyFiles());
   const auto start = std::chrono::steady_clock::now();
   analysis::AccuracyResult result;
   try {
@@ -126,12 +130,15 @@ int runAccuracy(const AccuracyCliOptions& o) {
   const std::string label = o.source.file.empty() ? o.source.example : o.source.file;
   analysis::writeAccuracyStudy(o.out, system, rq, result, label, o.command_line, wall,
                                !o.no_figure);
-  std::cout << fmt::format(
-      "accuracy: {} configurations, horizon ({}) {}; wrote {}/accuracy.{{csv,md}}, summary.json\n",
-      result.rows.size(), result.horizon_label.empty() ? "none" : result.horizon_label,
-      std::isnan(result.horizon) ? fmt::format("beyond t_end = {} s", o.t_end)
-                                 : fmt::format("{:g} s", result.horizon),
-      o.out);
+  // The study's result is its files; this summary is for a human: stderr.
+  if (!o.quiet)
+    std::cerr << fmt::format(
+        "accuracy: {} configurations, horizon ({}) {}; wrote {}/accuracy.{{csv,md}}, "
+        "summary.json\n",
+        result.rows.size(), result.horizon_label.empty() ? "none" : result.horizon_label,
+        std::isnan(result.horizon) ? fmt::format("beyond t_end = {} s", o.t_end)
+                                   : fmt::format("{:g} s", result.horizon),
+        o.out);
   return kOk;
 }
 
@@ -145,7 +152,7 @@ Runner addAccuracyCommand(CLI::App& app) {
   auto o = std::make_shared<AccuracyCliOptions>();
   o->source.addOptions(*cmd);
   cmd->add_option("--t-end", o->t_end, "Simulated time horizon [s]")->required();
-  cmd->add_option("--events", o->events, "Compare the first N master events")
+  cmd->add_option("--compare-events", o->events, "Compare the first N master events (event times)")
       ->capture_default_str();
   cmd->add_option("--rtols", o->rtols, "CVODE relative tolerances (list, or none)")
       ->capture_default_str();
@@ -171,14 +178,7 @@ Runner addAccuracyCommand(CLI::App& app) {
   cmd->add_flag("--quiet", o->quiet, "No progress lines on stderr");
   cmd->add_flag("--no-figure", o->no_figure, "Do not run gnuplot");
   return [o, cmd] {
-    o->command_line = "impactkit accuracy";
-    for (const auto* opt : cmd->get_options()) {
-      if (opt->count() == 0 || opt->get_name() == "--help") continue;
-      o->command_line += " " + opt->get_name();
-      for (const auto& r : opt->results()) {
-        if (opt->get_expected_max() != 0) o->command_line += " " + r;
-      }
-    }
+    o->command_line = commandLine(*cmd, "impactkit accuracy");
     return runAccuracy(*o);
   };
 }

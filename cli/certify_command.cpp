@@ -11,6 +11,7 @@
 
 #include "cli_support.hpp"
 #include "commands.hpp"
+#include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/proofs_checks/certification.hpp"
 #include "impactkit/proofs_checks/certification_report.hpp"
 #include "impactkit/proofs_checks/restitution_sweep.hpp"
@@ -70,12 +71,11 @@ int runCertify(const CertifyOptions& o) {
   if (!(o.monotonicity_tolerance >= 0.0)) throw BadInput("--monotonicity-tolerance: must be >= 0");
   if (!(o.full_dimension_tolerance > 0.0))
     throw BadInput("--full-dimension-tolerance: must be > 0");
+  checkOutOption(o.out);
   const std::filesystem::path dir(o.out);
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec || !std::filesystem::is_directory(dir)) {
-    throw BadInput("--out: cannot create directory '" + o.out + "'");
-  }
+  // The run owns its directory: no report or sweep of an earlier run stays (core::IoError, exit
+  // 4, when it cannot be created or cleared).
+  analysis::prepareOutputDirectory(dir, pc::certificationFiles());
 
   const pc::CertificationProblem problem(system.M(), system.W(), law, domain, sets);
   pc::CertificationOptions copt;

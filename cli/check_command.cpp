@@ -9,6 +9,7 @@
 
 #include "cli_support.hpp"
 #include "commands.hpp"
+#include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/proofs_checks/check_suite.hpp"
 
 namespace impactkit::cli {
@@ -26,7 +27,7 @@ int runCheck(CheckOptions& o) {
   if (!(o.suite.t_end > 0) || !std::isfinite(o.suite.t_end))
     throw BadInput("--t-end: must be a positive number");
   if (o.suite.samples < 1) throw BadInput("--samples: must be >= 1");
-  if (o.out.empty()) throw BadInput("--out: an output directory is required");
+  checkOutOption(o.out);
   o.suite.out = o.out;
   o.suite.only.clear();
   if (!o.only.empty()) {
@@ -34,6 +35,7 @@ int runCheck(CheckOptions& o) {
     std::string item;
     while (std::getline(ss, item, ',')) o.suite.only.push_back(item);
   }
+  analysis::prepareOutputDirectory(o.suite.out, proofs_checks::checkSuiteFiles());
   std::vector<proofs_checks::CheckResult> results;
   try {
     results = proofs_checks::runCheckSuite(system, o.suite);

@@ -1,8 +1,10 @@
 #include "cli_support.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <string_view>
 
 #include "impactkit/core/examples.hpp"
 #include "impactkit/core/system_file.hpp"
@@ -14,6 +16,10 @@ void SystemSource::addOptions(CLI::App& app) {
   auto* ex = app.add_option("--example", example, "Built-in example: double-mass | beam");
   sys->excludes(ex);
   ex->excludes(sys);
+  addVariantOptions(app);
+}
+
+void SystemSource::addVariantOptions(CLI::App& app) {
   app.add_option("--node", beam_node,
                  "Beam only: the node of mode 3 carrying the support, 1 (x_c/l = 0.504) or 2 "
                  "(0.868, default)");
@@ -83,6 +89,10 @@ laws::ImpactLaw impactLawWithOverrides(const core::LinearLagrangianSystem& syste
   return law;
 }
 
+void checkOutOption(const std::string& dir, const std::string& option) {
+  if (dir.empty()) throw BadInput(option + ": empty path (an output directory is required)");
+}
+
 Eigen::VectorXd parseVector(const std::string& text, const std::string& option) {
   std::vector<double> values;
   std::size_t start = 0;
@@ -130,6 +140,42 @@ std::vector<int> parseIndexList(const std::string& text, const std::string& opti
     start = comma + 1;
   }
   return out;
+}
+
+std::string shellQuote(const std::string& text) {
+  const bool plain = !text.empty() && std::all_of(text.begin(), text.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) != 0 ||
+           std::string_view("_./:=,+@%-").find(c) != std::string_view::npos;
+  });
+  if (plain) return text;
+  std::string out = "'";
+  for (char c : text) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string commandLine(const CLI::App& cmd, const std::string& prefix,
+                        const std::vector<std::string>& skip) {
+  std::string line = prefix;
+  for (const auto* opt : cmd.get_options()) {
+    const std::string name = opt->get_name();
+    if (opt->count() == 0 || name == "--help" ||
+        std::find(skip.begin(), skip.end(), name) != skip.end())
+      continue;
+    if (opt->get_expected_max() == 0) {  // a flag: its name when true, nothing when false
+      if (opt->as<bool>()) line += " " + name;
+      continue;
+    }
+    for (const auto& value : opt->results()) {
+      if (!opt->nonpositional()) {
+        line += " " + shellQuote(value);
+      } else if (!value.empty() && value[0] == '-') {
+        line += " " + shellQuote(name + "=" + value);
+      } else {
+        line += " " + name + " " + shellQuote(value);
+      }
+    }
+  }
+  return line;
 }
 
 std::vector<std::string> joinNegativeValues(int argc, char** argv) {

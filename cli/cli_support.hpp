@@ -13,8 +13,17 @@
 
 namespace impactkit::cli {
 
-/// Exit codes of every subcommand (DESIGN.md).
-enum ExitCode : int { kOk = 0, kCheckFailed = 1, kBadInput = 2, kNumericalFailure = 3 };
+/// Exit codes of every subcommand (DESIGN.md, docs/errors.md): 4 is an I/O or environment
+/// failure (an output directory or file that cannot be created or written, a full disk, a
+/// stdout that cannot be written), thrown by the libraries as core::IoError and mapped in
+/// main.cpp alone. 130/143: interrupted by SIGINT/SIGTERM (cli/interrupt.hpp).
+enum ExitCode : int {
+  kOk = 0,
+  kCheckFailed = 1,
+  kBadInput = 2,
+  kNumericalFailure = 3,
+  kIoFailure = 4
+};
 
 /// Bad input found by a subcommand after parsing: reported as one line, exit code 2.
 class BadInput : public std::runtime_error {
@@ -29,6 +38,9 @@ struct SystemSource {
   int beam_node = 0;      ///< --node 1|2 (beam only; 0: the default, 2)
   std::string beam_stop;  ///< --beam-stop fixed|moving (beam only)
   void addOptions(CLI::App& app);
+  /// --node and --beam-stop alone (addOptions adds them too): `example` takes them beside its
+  /// positional name, so that every variant --example can run can be printed as a file.
+  void addVariantOptions(CLI::App& app);
   /// Loads and validates; throws BadInput with the file/field in the message.
   [[nodiscard]] core::LinearLagrangianSystem load() const;
   [[nodiscard]] core::SystemDescription loadDescription() const;
@@ -40,6 +52,10 @@ struct SystemSource {
                                                      const std::string& law_option,
                                                      const std::string& restitution_option);
 
+/// Throws BadInput when an output directory option is empty (`--out ""`): an empty path is
+/// bad input (exit 2); a directory that cannot be created or written is an I/O failure (4).
+void checkOutOption(const std::string& dir, const std::string& option = "--out");
+
 /// Parses "v1,v2,..." into a vector; throws BadInput naming the option.
 [[nodiscard]] Eigen::VectorXd parseVector(const std::string& text, const std::string& option);
 /// Parses "i,j,..." into non-negative indices; throws BadInput naming the option.
@@ -48,6 +64,17 @@ struct SystemSource {
 /// "contacts are 0..m-1", or "the system has no contacts" for m = 0 (for messages naming a
 /// contact that does not exist).
 [[nodiscard]] std::string contactRange(int m);
+
+/// `text` quoted for a POSIX shell: unchanged when it holds only characters no shell treats
+/// specially (letters, digits, _ . / : = , + @ % -), else in single quotes, each ' as '\''.
+[[nodiscard]] std::string shellQuote(const std::string& text);
+
+/// A command line that reruns `cmd` exactly as parsed, pasteable into a shell: `prefix`, then
+/// every option given (in the order the command declares them, except those in `skip`), a flag
+/// as its bare name (only when true), a value shell-quoted, a value starting with '-' as
+/// --opt=value.
+[[nodiscard]] std::string commandLine(const CLI::App& cmd, const std::string& prefix,
+                                      const std::vector<std::string>& skip = {});
 
 /// Rewrites "--opt -0.5,0.2" into "--opt=-0.5,0.2" so that a vector value may start with '-'.
 [[nodiscard]] std::vector<std::string> joinNegativeValues(int argc, char** argv);

@@ -1,5 +1,5 @@
-// impactkit example NAME: print a built-in example as a system file (a starting point for your
-// own).
+// impactkit example [NAME]: print a built-in example as a system file (a starting point for your
+// own), with the same variant options as --example NAME; without NAME, list the examples.
 
 #include <iostream>
 #include <memory>
@@ -12,18 +12,28 @@
 namespace impactkit::cli {
 
 Runner addExampleCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("example",
-                                 "Print a built-in example (double-mass | beam) as a system file");
-  auto name = std::make_shared<std::string>();
-  cmd->add_option("name", *name, "Example name: double-mass | beam")->required();
-  return [name] {
-    core::SystemDescription d;
-    try {
-      d = core::exampleByName(*name);
-    } catch (const std::invalid_argument& e) {
-      throw BadInput(std::string("example: ") + e.what());
+  auto* cmd = app.add_subcommand(
+      "example",
+      "Print a built-in example (double-mass | beam) as a system file; without a name, list them");
+  auto source = std::make_shared<SystemSource>();
+  cmd->add_option("name", source->example,
+                  "Example name: double-mass | beam (none: list the examples on stdout)");
+  source->addVariantOptions(*cmd);
+  return [source] {
+    if (source->example.empty()) {
+      if (source->beam_node != 0 || !source->beam_stop.empty())
+        throw BadInput(std::string(source->beam_node != 0 ? "--node" : "--beam-stop") +
+                       ": only with the example beam");
+      for (const auto& name : core::exampleNames()) std::cout << name << '\n';
+      return static_cast<int>(kOk);
     }
-    std::cout << "# impactkit built-in example '" << *name << "' (docs/system-file.md)\n"
+    // The same description --example NAME [--node N] [--beam-stop S] runs.
+    const core::SystemDescription d = source->loadDescription();
+    std::string variant;
+    if (source->beam_node != 0) variant += " --node " + std::to_string(source->beam_node);
+    if (!source->beam_stop.empty()) variant += " --beam-stop " + source->beam_stop;
+    std::cout << "# impactkit built-in example '" << source->example << "'" << variant
+              << " (docs/system-file.md)\n"
               << core::formatSystemFile(d);
     return static_cast<int>(kOk);
   };

@@ -1,30 +1,61 @@
 // impactkit: the command line. Thin subcommands; library exceptions become exit codes
-// (0 ok, 1 a check failed, 2 bad input, 3 numerical failure), each error one line on stderr.
+// (0 ok, 1 a check failed, 2 bad input, 3 numerical failure, 4 I/O or environment failure),
+// each error one line on stderr. This file is the one place where exceptions become codes.
 
 #include <CLI/CLI.hpp>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <map>
+#include <new>
 
 #include "cli_support.hpp"
 #include "commands.hpp"
+#include "impactkit/core/io_error.hpp"
 #include "impactkit/laws/lcp.hpp"
 #include "impactkit/version.hpp"
 
-int main(int argc, char** argv) {
-  using namespace impactkit::cli;
-  CLI::App app{"impactkit: impact oscillators, impact laws and the collision-time observer"};
-  app.set_version_flag("--version", std::string(impactkit::kVersion));
-  app.require_subcommand(1);
-  std::map<std::string, Runner> runners;
-  runners["impact"] = addImpactCommand(app);
-  runners["certify"] = addCertifyCommand(app);
-  runners["simulate"] = addSimulateCommand(app);
-  runners["observe"] = addObserveCommand(app);
-  runners["example"] = addExampleCommand(app);
-  runners["montecarlo"] = addMonteCarloCommand(app);
-  runners["check"] = addCheckCommand(app);
-  runners["accuracy"] = addAccuracyCommand(app);
+namespace {
 
+using namespace impactkit::cli;
+
+constexpr const char* kExitCodes =
+    "Exit codes: 0 ok, 1 a check failed, 2 bad input, 3 numerical failure, 4 I/O or environment "
+    "failure (an output directory or file that cannot be created or written, a full disk, an "
+    "unwritable stdout), 130/143 interrupted by SIGINT/SIGTERM.";
+
+/// What each subcommand's exit code says about its verdict (the --help footer).
+const std::map<std::string, std::string>& verdicts() {
+  static const std::map<std::string, std::string> v{
+      {"impact",
+       "A kinematically inconsistent outcome is a result, not an error: exit 0 "
+       "(kinematically_consistent in the JSON on stdout)."},
+      {"certify",
+       "The verdict is a result, not an error: 'monotone' and 'NOT monotone' both exit "
+       "0; read it on stdout or in report.json."},
+      {"check",
+       "Exit 1 when a check fails; not_applicable (the theorem's assumptions fail on "
+       "this system) counts as neither pass nor fail."},
+      {"simulate",
+       "Exit 3 when the run cannot continue (partial output, summary.json status "
+       "incomplete); 130/143 when interrupted (status interrupted)."},
+      {"observe",
+       "Exit 3 when the run cannot continue (partial output, summary.json status "
+       "incomplete); 130/143 when interrupted (status interrupted)."},
+      {"montecarlo",
+       "Exit 0 whatever fraction synchronises (a failed trial is recorded in "
+       "trials.jsonl); 130/143 when interrupted (--resume continues)."},
+      {"accuracy",
+       "A configuration that fails is a row status in accuracy.csv, not an error: "
+       "exit 0."},
+      {"example", "Exit 0; 4 when stdout cannot be written."},
+  };
+  return v;
+}
+
+int runCommand(CLI::App& app, std::map<std::string, Runner>& runners, int argc, char** argv) {
   if (argc > 1 && argv[1][0] != '-' && !runners.contains(argv[1])) {
     std::string known;
     for (const auto& [name, runner] : runners) {
@@ -34,6 +65,14 @@ int main(int argc, char** argv) {
     std::cerr << "impactkit: error: unknown subcommand '" << argv[1] << "' (known: " << known
               << ")\n";
     return kBadInput;
+  }
+  // --version / -V before any subcommand: CLI11 would first insist on a subcommand.
+  for (int i = 1; i < argc && argv[i][0] == '-'; ++i) {
+    const std::string a = argv[i];
+    if (a == "--version" || a == "-V") {
+      std::cout << "impactkit " << impactkit::kVersion << '\n';
+      return kOk;
+    }
   }
   auto args = joinNegativeValues(argc, argv);
   std::vector<char*> cargs;
@@ -55,6 +94,15 @@ int main(int argc, char** argv) {
   } catch (const BadInput& e) {
     std::cerr << "impactkit: error: " << e.what() << '\n';
     return kBadInput;
+  } catch (const impactkit::core::IoError& e) {
+    std::cerr << "impactkit: I/O error: " << e.what() << '\n';
+    return kIoFailure;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::cerr << "impactkit: I/O error: " << e.what() << '\n';
+    return kIoFailure;
+  } catch (const std::ios_base::failure& e) {
+    std::cerr << "impactkit: I/O error: " << e.what() << '\n';
+    return kIoFailure;
   } catch (const impactkit::laws::LcpError& e) {
     std::cerr << "impactkit: numerical failure: " << e.what() << '\n';
     return kNumericalFailure;
@@ -66,4 +114,40 @@ int main(int argc, char** argv) {
     return kNumericalFailure;
   }
   return kOk;
+}
+
+/// stdout is the machine output of several commands: a write that failed (a full disk, a closed
+/// pipe's EPIPE, /dev/full) must not end in exit 0. Flushes and checks the stream state.
+int checkStdout(int code) {
+  errno = 0;
+  std::cout.flush();
+  const bool stream_bad = !std::cout;
+  const bool flush_failed = std::fflush(stdout) != 0 || std::ferror(stdout) != 0;
+  if (!stream_bad && !flush_failed) return code;
+  const int err = errno;
+  if (code != kOk && code != kCheckFailed) return code;  // its own error line is out already
+  std::cerr << "impactkit: I/O error: cannot write to stdout"
+            << (err != 0 ? std::string(": ") + std::strerror(err) : std::string()) << '\n';
+  return kIoFailure;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"impactkit: impact oscillators, impact laws and the collision-time observer"};
+  app.set_version_flag("-V,--version", std::string("impactkit ") + impactkit::kVersion);
+  app.require_subcommand(1);
+  app.footer(kExitCodes);
+  std::map<std::string, Runner> runners;
+  runners["impact"] = addImpactCommand(app);
+  runners["certify"] = addCertifyCommand(app);
+  runners["simulate"] = addSimulateCommand(app);
+  runners["observe"] = addObserveCommand(app);
+  runners["example"] = addExampleCommand(app);
+  runners["montecarlo"] = addMonteCarloCommand(app);
+  runners["check"] = addCheckCommand(app);
+  runners["accuracy"] = addAccuracyCommand(app);
+  for (const auto& [name, verdict] : verdicts())
+    app.get_subcommand(name)->footer(std::string(kExitCodes) + "\n" + verdict);
+  return checkStdout(runCommand(app, runners, argc, argv));
 }

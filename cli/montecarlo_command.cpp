@@ -63,6 +63,7 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   mc.trials_per_master = o.trials_per_master;
   mc.sync_tolerance = o.sync_tolerance;
   mc.progress = !o.run.quiet;
+  mc.figure = !o.run.no_figure;
   mc.command_line = o.command_line;
   mc.distributor = mpi.distributor();
   if (!o.box.empty() && !o.gauss.empty())
@@ -108,8 +109,10 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   } catch (const std::invalid_argument& e) {
     throw BadInput(e.what());
   }
-  if (mpi.rank() == 0) {  // the other ranks' outcome is rank 0's
-    std::cout << fmt::format(
+  // The study's result is its files; this summary is for a human: stderr (docs/simulation.md,
+  // "Output streams").
+  if (mpi.rank() == 0 && !o.run.quiet) {  // the other ranks' outcome is rank 0's
+    std::cerr << fmt::format(
         "montecarlo: {} trials, {:.4f} synchronised{}{}\n", outcome.trials_done,
         outcome.fraction_synchronized,
         outcome.trials_failed ? fmt::format(", {} failed", outcome.trials_failed) : "",
@@ -154,15 +157,9 @@ Runner addMonteCarloCommand(CLI::App& app) {
   cmd->add_flag("--resume", o->resume,
                 "Continue the study in --out: run only the trials missing from trials.jsonl");
   return [o, cmd] {
-    // The command line as parsed (CLI11 keeps no raw argv): every option that was given.
-    o->command_line = "impactkit montecarlo";
-    for (const auto* opt : cmd->get_options()) {
-      if (opt->count() == 0 || opt->get_name() == "--help") continue;
-      o->command_line += " " + opt->get_name();
-      for (const auto& r : opt->results()) {
-        if (opt->get_type_size() != 0) o->command_line += " " + r;
-      }
-    }
+    // A command line that reruns the study (reports, summary.json): every option given,
+    // shell-quoted; not --resume, which is how this run went, not what the study is.
+    o->command_line = commandLine(*cmd, "impactkit montecarlo", {"--resume"});
     return runMonteCarloCommand(*o);
   };
 }

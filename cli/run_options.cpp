@@ -49,6 +49,7 @@ void RunOptions::addOptions(CLI::App& cmd) {
 }
 
 void RunOptions::check() {
+  checkOutOption(out_dir);
   if (!std::isfinite(t_end) || !(t_end > 0.0))
     throw BadInput("--t-end: must be a finite number > 0");
   try {

@@ -428,6 +428,12 @@ std::string accuracyCsv(const AccuracyResult& result) {
   return csv;
 }
 
+std::vector<std::string> accuracyStudyFiles() {
+  std::vector<std::string> files{"accuracy.csv", "accuracy.md", "accuracy.dat", "summary.json"};
+  for (auto& f : figureFiles("accuracy")) files.push_back(std::move(f));
+  return files;
+}
+
 void writeAccuracyStudy(const std::filesystem::path& dir,
                         const core::LinearLagrangianSystem& system, const AccuracyRequest& rq,
                         const AccuracyResult& result, const std::string& system_label,

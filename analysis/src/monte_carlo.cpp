@@ -24,6 +24,7 @@
 #include "impactkit/analysis/gnuplot.hpp"
 #include "impactkit/core/linear_lagrangian_system.hpp"
 #include "impactkit/core/master_simulation.hpp"
+#include "impactkit/core/system_file.hpp"
 #include "impactkit/version.hpp"
 
 namespace impactkit::analysis {
@@ -264,22 +265,33 @@ class Study {
     std::ofstream out;
     if (root) {
       try {
-        fs::create_directories(o_.out);
-        if (o_.resume) {
-          readTrials(trials_path, done);
-        } else if (fs::exists(trials_path)) {
+        if (!o_.resume && fs::exists(trials_path)) {
           throw std::invalid_argument(
               "--out: " + trials_path.string() +
               " exists (use --resume to continue it, or another directory)");
         }
+        const fs::path study_path = o_.out / "study.json";
+        if (o_.resume && (fs::exists(trials_path) || fs::exists(study_path)))
+          checkFingerprint(study_path, trials_path);
+        // The study owns its directory: every file it writes goes (trials.jsonl and study.json
+        // stay on --resume: they are the study being continued).
+        std::vector<std::string> files = monteCarloFiles();
+        if (o_.resume)
+          std::erase_if(
+              files, [](const std::string& f) { return f == "trials.jsonl" || f == "study.json"; });
+        prepareOutputDirectory(o_.out, files);
+        if (!fs::exists(study_path)) writeFileAtomically(study_path, fingerprint().dump(2) + "\n");
+        if (o_.resume) readTrials(trials_path, done);
         out.open(trials_path, std::ios::app);
-        if (!out) throw std::runtime_error(trials_path.string() + ": cannot open for appending");
+        if (!out) throw core::IoError(trials_path.string() + ": cannot open for appending");
         json keys = json::array();
         for (const auto& entry : done.digests())
           keys.push_back({entry.first.first, entry.first.second});
         start_message["done"] = std::move(keys);
       } catch (const std::invalid_argument& e) {
         start_message = {{"invalid", e.what()}};
+      } catch (const core::IoError& e) {
+        start_message = {{"io_error", e.what()}};
       } catch (const std::exception& e) {
         start_message = {{"error", e.what()}};
       }
@@ -287,6 +299,8 @@ class Study {
     if (dist) start_message = json::parse(dist->broadcast(root ? start_message.dump() : ""));
     if (start_message.contains("invalid"))
       throw std::invalid_argument(start_message["invalid"].get<std::string>());
+    if (start_message.contains("io_error"))
+      throw core::IoError(start_message["io_error"].get<std::string>());
     if (start_message.contains("error"))
       throw std::runtime_error(start_message["error"].get<std::string>());
     std::set<std::pair<int, int>> done_keys;
@@ -404,13 +418,16 @@ class Study {
     MonteCarloOutcome outcome;
     if (root) {
       try {
-        if (!out) throw std::runtime_error(trials_path.string() + ": write failed");
+        if (!out) throw core::IoError(trials_path.string() + ": write failed");
         out.close();
         outcome = aggregate(done);
         end_message = {{"trials_done", outcome.trials_done},
                        {"trials_failed", outcome.trials_failed},
                        {"complete", outcome.complete},
                        {"fraction_synchronized", outcome.fraction_synchronized}};
+      } catch (const core::IoError& e) {
+        if (!dist) throw;
+        end_message = {{"io_error", e.what()}};
       } catch (const std::exception& e) {
         if (!dist) throw;
         end_message = {{"error", e.what()}};
@@ -418,6 +435,8 @@ class Study {
     }
     if (!dist) return outcome;
     end_message = json::parse(dist->broadcast(root ? end_message.dump() : ""));
+    if (end_message.contains("io_error"))
+      throw core::IoError(end_message["io_error"].get<std::string>());
     if (end_message.contains("error"))
       throw std::runtime_error(end_message["error"].get<std::string>());
     outcome.trials_done = end_message["trials_done"];
@@ -429,6 +448,97 @@ class Study {
   }
 
  private:
+  /// Everything that changes the study's results: the system (its canonical text, hashed) and
+  /// every option, under the names of the CLI flags. Stored as study.json; --resume refuses a
+  /// directory whose study.json differs.
+  [[nodiscard]] nlohmann::ordered_json fingerprint() const {
+    nlohmann::ordered_json f;
+    const std::string text = core::formatSystemFile(base_);
+    std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a 64
+    for (unsigned char c : text) {
+      h ^= c;
+      h *= 0x100000001b3ULL;
+    }
+    f["system"] = base_.name;
+    f["system-content-hash"] = fmt::format("fnv1a64:{:016x}", h);
+    f["trials"] = o_.trials;
+    f["pairs"] = o_.pairs;
+    f["t-end"] = o_.t_end;
+    f["seed"] = o_.seed;
+    nlohmann::ordered_json box = nlohmann::ordered_json::array();
+    for (const auto& [lo, hi] : o_.box) box.push_back({lo, hi});
+    f["slave-box"] = box;
+    f["slave-gauss"] = o_.sigma;
+    f["center"] = o_.center_on_master ? "master" : "slave";
+    nlohmann::ordered_json vary = nlohmann::ordered_json::array();
+    for (const auto& v : o_.vary) vary.push_back({v.key, v.lo, v.hi});
+    f["vary"] = vary;
+    f["trials-per-master"] = tpm_;
+    f["sync-tol"] = o_.sync_tolerance;
+    f["control"] = o_.control == NegativeControl::None          ? "none"
+                   : o_.control == NegativeControl::NewtonSlave ? "newton-slave"
+                                                                : "hold-closed";
+    if (o_.control == NegativeControl::HoldClosed) {
+      f["control-contact"] = o_.hold_contact;
+      f["control-time"] = o_.hold_from;
+    }
+    const auto& s = o_.simulation;
+    f["integrator"] = core::toString(s.integrator.kind);
+    f["method"] = core::toString(s.integrator.method);
+    f["rtol"] = s.integrator.rtol;
+    f["atol"] = s.integrator.atol;
+    f["max-step"] = s.integrator.max_step;
+    f["max-internal-steps"] = s.integrator.max_internal_steps;
+    f["scheme"] = core::toString(s.integrator.time_stepping.scheme);
+    f["step"] = s.integrator.time_stepping.step;
+    f["theta"] = s.integrator.time_stepping.theta;
+    f["dt-output"] = s.dt_output;
+    f["gap-tol"] = s.gap_tolerance;
+    f["root-offset"] = s.root_offset;
+    f["grazing-guard"] = s.grazing_guard;
+    f["contact-velocity-tol"] = s.contact_velocity_tolerance;
+    f["zeno-velocity-tol"] = s.zeno_velocity_tolerance;
+    f["force-tol"] = s.force_tolerance;
+    f["max-events-per-second"] = s.max_events_per_second;
+    return f;
+  }
+
+  /// --resume: the directory's study.json must be this study's fingerprint; throws
+  /// std::invalid_argument naming the first field that differs, with both values.
+  void checkFingerprint(const std::filesystem::path& study_path,
+                        const std::filesystem::path& trials_path) const {
+    std::ifstream in(study_path);
+    if (!in) {
+      throw std::invalid_argument(fmt::format(
+          "--resume: {} has no {}: cannot tell which study {} belongs to (start a new study in "
+          "another directory)",
+          o_.out.string(), study_path.filename().string(), trials_path.filename().string()));
+    }
+    nlohmann::ordered_json stored;
+    try {
+      stored = nlohmann::ordered_json::parse(in);
+    } catch (const nlohmann::json::exception&) {
+      throw std::invalid_argument(
+          fmt::format("--resume: {}: not a JSON study fingerprint", study_path.string()));
+    }
+    const auto current = fingerprint();
+    auto text = [](const nlohmann::ordered_json* v) { return v ? v->dump() : "(absent)"; };
+    auto differs = [&](const std::string& key, const nlohmann::ordered_json* there,
+                       const nlohmann::ordered_json* here) {
+      return std::invalid_argument(
+          fmt::format("--resume: {} holds another study: {} is {} there, {} here (see {})",
+                      o_.out.string(), key, text(there), text(here), study_path.string()));
+    };
+    for (const auto& [key, value] : current.items()) {
+      const auto it = stored.find(key);
+      if (it == stored.end()) throw differs(key, nullptr, &value);
+      if (*it != value) throw differs(key, &*it, &value);
+    }
+    for (const auto& [key, value] : stored.items()) {
+      if (!current.contains(key)) throw differs(key, &value, nullptr);
+    }
+  }
+
   void validate() const {
     if (o_.trials < 0) throw std::invalid_argument("--trials: must be >= 0");
     if (!(o_.t_end > 0) || !std::isfinite(o_.t_end))
@@ -856,7 +966,7 @@ MonteCarloOutcome Study::aggregate(const FinishedTrials& done) const {
                   : "plot 'envelope.dat' using 1:2:4 with filledcurves lc rgb '#b0c4de' title "
                     "'5-95 %', '' using 1:3 with lines lw 2 lc rgb '#00008b' title 'median'\n";
   }
-  runGnuplot(o_.out, "figures", script);
+  if (o_.figure) runGnuplot(o_.out, "figures", script);
 
   // report.md
   std::string md = "# Monte-Carlo study of attractive incremental stability\n\n";
@@ -915,6 +1025,14 @@ MonteCarloOutcome Study::aggregate(const FinishedTrials& done) const {
 }
 
 }  // namespace
+
+std::vector<std::string> monteCarloFiles() {
+  std::vector<std::string> files{
+      "study.json",   "trials.jsonl",   "summary.json",   "report.md",    "sync_times.dat",
+      "envelope.dat", "sync_times.png", "sync_times.svg", "envelope.png", "envelope.svg"};
+  for (auto& f : figureFiles("figures")) files.push_back(std::move(f));
+  return files;
+}
 
 ParameterRange parseParameterRange(const std::string& text, int dofs) {
   const auto eq = text.find('=');

@@ -1,5 +1,7 @@
 #include "impactkit/analysis/observer_result.hpp"
 
+#include "impactkit/core/io_error.hpp"
+
 #include <fmt/format.h>
 
 #include <Eigen/Eigenvalues>
@@ -103,7 +105,7 @@ void ObserverRecorder::flushBuffer() {
   if (csv_ == nullptr || buffer_.empty()) return;
   csv_->write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
   csv_->flush();
-  if (!*csv_) throw std::runtime_error("trajectory.csv: write failed");
+  if (!*csv_) throw core::IoError("trajectory.csv: write failed");
   buffer_.clear();
 }
 

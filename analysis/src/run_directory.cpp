@@ -87,6 +87,12 @@ std::string stoppedSummaryJson(const core::LinearLagrangianSystem& system,
 
 }  // namespace
 
+std::vector<std::string> runDirectoryFiles() {
+  std::vector<std::string> files{"trajectory.csv", "events.csv", "summary.json"};
+  for (auto& f : figureFiles("figure")) files.push_back(std::move(f));
+  return files;
+}
+
 RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunRequest& rq) {
   const bool has_master = rq.mode != RunMode::ObserveLog;
   const bool has_slave = rq.mode != RunMode::Simulate;
@@ -96,13 +102,12 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
     throw std::invalid_argument("run: the slave's initial state is missing");
   if (rq.mode == RunMode::ObserveLog && rq.log == nullptr)
     throw std::invalid_argument("run: no event log");
-  std::error_code ec;
-  std::filesystem::create_directories(rq.out_dir, ec);
-  if (ec)
-    throw std::runtime_error(rq.out_dir.string() + ": cannot create directory: " + ec.message());
+  // The run owns its directory: no file of an earlier run stays beside this run's (a figure of
+  // another system, the summary of a run that got further), also when this run fails.
+  prepareOutputDirectory(rq.out_dir, runDirectoryFiles());
   const auto csv_path = rq.out_dir / "trajectory.csv";
   std::ofstream csv(csv_path, std::ios::binary | std::ios::trunc);
-  if (!csv) throw std::runtime_error(csv_path.string() + ": cannot open for writing");
+  if (!csv) throw core::IoError(csv_path.string() + ": cannot open for writing");
 
   // events.csv is streamed in whole lines as the engine resolves each event instant, so that a
   // run that stops early keeps the events it had (and no stale file of an earlier run stays).
@@ -110,7 +115,7 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   // per event), and whatever is pending is written when the run stops.
   const auto events_path = rq.out_dir / "events.csv";
   std::ofstream events_csv(events_path, std::ios::binary | std::ios::trunc);
-  if (!events_csv) throw std::runtime_error(events_path.string() + ": cannot open for writing");
+  if (!events_csv) throw core::IoError(events_path.string() + ": cannot open for writing");
   std::string events_pending = core::EventLog::csvHeader();
   long events_streamed = 0;
   auto flushEvents = [&] {
@@ -197,6 +202,8 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
         good_samples > 0 ? last_good.t : 0.0);
   } catch (const std::invalid_argument&) {
     throw;  // bad input the engine found before running: nothing to keep
+  } catch (const core::IoError&) {
+    throw;  // an output file cannot be written: not a numerical failure
   } catch (const std::exception& e) {
     const std::string error = e.what();
     const std::string note = stopped("incomplete", error);
@@ -209,7 +216,7 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   out.summary = recorder.finish();
   csv.close();
-  if (!csv) throw std::runtime_error(csv_path.string() + ": write failed");
+  if (!csv) throw core::IoError(csv_path.string() + ": write failed");
 
   report.wall_time_s = out.wall_time_s;
   // writeRunReport's two files, with "status": "complete" so that every summary.json says

@@ -294,4 +294,10 @@ void writeCertificationReport(const std::filesystem::path& dir, const Certificat
   analysis::writeFileAtomically(dir / "report.md", certificationReportMarkdown(r));
 }
 
+std::vector<std::string> certificationFiles() {
+  std::vector<std::string> files{"report.json", "report.md", "sweep.csv", "gnuplot.log"};
+  for (auto& f : analysis::figureFiles("sweep")) files.push_back(std::move(f));
+  return files;
+}
+
 }  // namespace impactkit::proofs_checks

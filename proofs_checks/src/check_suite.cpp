@@ -126,8 +126,9 @@ CheckResult assumptionsCheck(const core::LinearLagrangianSystem& s, const CheckS
     r.figures[fmt::format("contact{}_shortest_open_window", i)] =
         std::isfinite(shortest_open) ? shortest_open : o.t_end;
     r.figures[fmt::format("contact{}_closures", i)] = static_cast<double>(closures);
-    per_contact += fmt::format("contact {}: {} closures, longest closed {:.3g} s{}; ", i, closures,
-                               longest_closed, stuck_at_end ? " (still closed at the end)" : "");
+    per_contact +=
+        fmt::format("{}contact {}: {} closures, longest closed {:.3g} s{}", i > 0 ? "; " : "", i,
+                    closures, longest_closed, stuck_at_end ? " (still closed at the end)" : "");
   }
   const double f_max = s.forcing().bound();
   const bool a2 = std::isfinite(f_max);
@@ -209,7 +210,7 @@ std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& s,
   if (wanted("energy_identity")) out.push_back(energyCheck(s, o, false));
   if (wanted("dissipativity")) out.push_back(energyCheck(s, o, true));
   bool a3 = false;
-  if (wanted("maximal_monotonicity") || wanted("assumptions")) {
+  if (wanted("maximal_monotonicity") || wanted("assumptions") || wanted("theorem1_ais")) {
     CheckResult mm = monotonicityCheck(s, o, a3);
     if (wanted("maximal_monotonicity")) out.push_back(std::move(mm));
   }
@@ -218,7 +219,19 @@ std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& s,
     Theorem1Options t;
     t.t_end = o.t_end;
     t.seed = o.seed;
-    out.push_back(checkTheorem1(s, t));
+    CheckResult r = checkTheorem1(s, t);
+    // The check draws switching signals of class K^m (A1 by construction); A2 and A3 are the
+    // system's. A theorem whose assumptions fail claims nothing: not applicable, never pass.
+    const bool a2 = std::isfinite(s.forcing().bound());
+    if (!a2 || !a3) {
+      r.status = CheckStatus::NotApplicable;
+      r.message = fmt::format(
+          "Theorem 1 does not apply: assumption {} fails on this system{}. "
+          "Measured anyway: {}",
+          !a3 ? "(A3) (the impact law is not maximal monotone)" : "(A2) (unbounded forcing)",
+          !a3 && !a2 ? " (and (A2))" : "", r.message);
+    }
+    out.push_back(std::move(r));
   }
   if (wanted("corollary1_continuity")) {
     Corollary1Options c;
@@ -271,6 +284,10 @@ void writeCheckReport(const core::LinearLagrangianSystem& s, const CheckSuiteOpt
   }
   analysis::writeFileAtomically(o.out / "report.json", j.dump(2) + "\n");
   analysis::writeFileAtomically(o.out / "report.md", md);
+}
+
+std::vector<std::string> checkSuiteFiles() {
+  return {"report.json", "report.md", "observer/"};
 }
 
 }  // namespace impactkit::proofs_checks

@@ -92,6 +92,7 @@ BOOST_AUTO_TEST_CASE(resume_after_a_torn_file_equals_an_uninterrupted_run) {
     std::getline(in, line);
     out << line.substr(0, line.size() / 2);
   }
+  fs::copy_file(full / "study.json", part / "study.json");  // the study's fingerprint
   o.out = part;
   BOOST_CHECK_THROW((void)analysis::runMonteCarlo(wellDamped(), o),
                     std::invalid_argument);  // exists, no --resume

@@ -140,6 +140,7 @@ BOOST_AUTO_TEST_CASE(resume_with_two_ranks_runs_only_the_missing_trials) {
     for (int k = 0; k < 7; ++k) out << all[static_cast<std::size_t>(k)] << "\n";
     out << all[7].substr(0, all[7].size() / 2);
   }
+  fs::copy_file(reference.dir / "study.json", dir / "study.json");  // the study's fingerprint
   const auto r = run(mpirun(2), kStudy + " --threads 1 --resume --out '" + dir.string() + "'");
   BOOST_TEST_REQUIRE(r.exit_code == 0, r.err);
   const json s = summary(dir);

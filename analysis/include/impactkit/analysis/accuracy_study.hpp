@@ -124,6 +124,9 @@ struct AccuracyResult {
 [[nodiscard]] AccuracyResult runAccuracyStudy(const core::LinearLagrangianSystem& system,
                                               const AccuracyRequest& request);
 
+/// Every file writeAccuracyStudy may write in its directory (for prepareOutputDirectory).
+[[nodiscard]] std::vector<std::string> accuracyStudyFiles();
+
 /// Writes dir/accuracy.csv (one row per configuration, the reference first), dir/accuracy.md
 /// (table, horizon, command line), dir/summary.json ({"results", "run"}) atomically, and the
 /// work-precision plot dir/accuracy.png/svg (gnuplot; not with figure = false).

@@ -93,6 +93,7 @@ struct MonteCarloOptions {
   double hold_from = 0.0;
   core::SimulationOptions simulation;
   bool resume = false;
+  bool figure = true;    ///< run gnuplot for sync_times.png/svg and envelope.png/svg
   bool progress = true;  ///< progress on stderr (a bar on a terminal, periodic lines otherwise)
   std::filesystem::path out;
   std::string command_line;
@@ -110,9 +111,17 @@ struct MonteCarloOutcome {
   int ranks = 1;  ///< processes that shared the study (every rank returns the root's outcome)
 };
 
-/// Runs the study into options.out (trials.jsonl, summary.json, report.md, sync_times.png/svg,
-/// envelope.png/svg). Throws std::invalid_argument on bad options (naming the option) and
-/// std::runtime_error on I/O failures; a failing trial is recorded, not thrown. With
+/// Every file a study may write in its directory (study.json, trials.jsonl, summary.json,
+/// report.md, the figures and their data): removed when a study starts, except trials.jsonl
+/// and study.json on resume.
+[[nodiscard]] std::vector<std::string> monteCarloFiles();
+
+/// Runs the study into options.out (study.json, trials.jsonl, summary.json, report.md,
+/// sync_times.png/svg, envelope.png/svg). study.json is the study's fingerprint (the system's
+/// content hash and every option that changes results): `resume` refuses (std::invalid_argument
+/// naming the first differing field and both values) a directory of another study, or one
+/// with trials.jsonl and no study.json. Throws std::invalid_argument on bad options (naming the
+/// option) and core::IoError on I/O failures; a failing trial is recorded, not thrown. With
 /// options.distributor every rank calls it with the same arguments; a failure the root finds
 /// (e.g. trials.jsonl exists without resume) is thrown on every rank, so none waits forever.
 [[nodiscard]] MonteCarloOutcome runMonteCarlo(const core::SystemDescription& system,

@@ -11,6 +11,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "impactkit/analysis/observer_result.hpp"
 #include "impactkit/core/event_log.hpp"
@@ -78,9 +79,14 @@ struct RunOutcome {
   double wall_time_s = 0.0;
 };
 
+/// Every file runToDirectory may write in its directory (trajectory.csv, events.csv,
+/// summary.json, figure.*): each is removed when a run starts (prepareOutputDirectory).
+[[nodiscard]] std::vector<std::string> runDirectoryFiles();
+
 /// Runs and writes every output file. A run that stops early throws RunFailed or RunInterrupted
 /// after writing the partial summary atomically; std::invalid_argument (bad input found by the
-/// engine) passes through unchanged; std::runtime_error for file or gnuplot failures. Every
+/// engine) passes through unchanged; core::IoError for file failures (std::runtime_error for a
+/// gnuplot failure). Every
 /// sample is checked for NaN/Inf (the engine does not check its state): a non-finite one is a
 /// RunFailed and is not written.
 [[nodiscard]] RunOutcome runToDirectory(const core::LinearLagrangianSystem& system,

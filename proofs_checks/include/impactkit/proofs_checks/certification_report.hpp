@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "impactkit/proofs_checks/certification.hpp"
 #include "impactkit/proofs_checks/restitution_sweep.hpp"
@@ -30,6 +31,10 @@ struct CertificationReport {
 
 /// Writes DIR/report.json and DIR/report.md, each atomically (analysis::writeFileAtomically).
 /// Throws std::invalid_argument if the report lacks its problem or certification.
+/// Every file `certify` may write in its directory (report.*, sweep.*, gnuplot.log), for
+/// analysis::prepareOutputDirectory.
+[[nodiscard]] std::vector<std::string> certificationFiles();
+
 void writeCertificationReport(const std::filesystem::path& dir, const CertificationReport& report);
 
 }  // namespace impactkit::proofs_checks

@@ -29,6 +29,10 @@ struct CheckSuiteOptions {
                                                      const CheckSuiteOptions& options);
 
 /// Writes out/report.md and out/report.json atomically.
+/// Every file `check` may write in its directory (report.json, report.md, the observer/ run),
+/// for analysis::prepareOutputDirectory.
+[[nodiscard]] std::vector<std::string> checkSuiteFiles();
+
 void writeCheckReport(const core::LinearLagrangianSystem& system, const CheckSuiteOptions& options,
                       const std::vector<CheckResult>& results);
 
