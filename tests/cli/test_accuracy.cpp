@@ -47,7 +47,7 @@ BOOST_AUTO_TEST_CASE(accuracy_writes_table_summary_and_plot) {
   const auto dir = scratch("quick");
   const auto r = runCli(
       "accuracy --example double-mass --t-end 5 --rtols 1e-6,1e-8 --steps 1e-3 "
-      "--events 10 --observe --out '" +
+      "--compare-events 10 --observe --out '" +
       dir.string() + "'");
   BOOST_TEST_REQUIRE(r.exit_code == 0, r.err);
   for (const char* f : {"accuracy.csv", "accuracy.md", "summary.json", "accuracy.png",
@@ -94,7 +94,7 @@ BOOST_AUTO_TEST_CASE(accuracy_writes_table_summary_and_plot) {
 }
 
 BOOST_AUTO_TEST_CASE(accuracy_bad_options_exit_2) {
-  for (const std::string bad : {"--rtols 0", "--events 0", "--steps -1e-3", "--times 9"}) {
+  for (const std::string bad : {"--rtols 0", "--compare-events 0", "--steps -1e-3", "--times 9"}) {
     const auto r = runCli(
         "accuracy --example double-mass --t-end 5 --quiet --out /tmp/impactkit_acc_bad " + bad);
     BOOST_TEST(r.exit_code == 2, bad << ": " << r.err);

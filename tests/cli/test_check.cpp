@@ -85,3 +85,27 @@ BOOST_AUTO_TEST_CASE(bad_input_exit_2) {
   BOOST_TEST(t.exit_code == 2);
   BOOST_TEST(t.err.find("--t-end") != std::string::npos, t.err);
 }
+
+BOOST_AUTO_TEST_CASE(theorem1_is_not_applicable_when_a3_fails) {
+  // The coupled law is not maximal monotone (A3 fails): Theorem 1 claims nothing there, so its
+  // check is not_applicable (exit 0: not a failure), never pass; the assumptions text lists the
+  // contacts without a dangling separator.
+  const fs::path dir =
+      fs::temp_directory_path() / ("impactkit_check_na_" + std::to_string(::getpid()));
+  const std::string sys =
+      std::string(IMPACTKIT_SOURCE_DIR) + "/tests/data/coupled_nonmonotone.yaml";
+  const auto r = impactkit::test::runCli("check --system '" + sys +
+                                         "' --only theorem1_ais,assumptions --t-end 20 --samples "
+                                         "200 --out '" +
+                                         dir.string() + "'");
+  BOOST_TEST(r.out.find("theorem1_ais           not_applicable") != std::string::npos, r.out);
+  const auto j = report(dir);
+  BOOST_TEST(byName(j, "theorem1_ais")["status"] == "not_applicable");
+  BOOST_TEST(byName(j, "theorem1_ais")["message"].get<std::string>().find("(A3)") !=
+             std::string::npos);
+  BOOST_TEST(byName(j, "assumptions")["figures"]["A3"] == 0.0);
+  const std::string assumptions = byName(j, "assumptions")["message"];
+  BOOST_TEST(assumptions.find("; )") == std::string::npos, assumptions);
+  BOOST_TEST(assumptions.find("s)") != std::string::npos, assumptions);
+  fs::remove_all(dir);
+}

@@ -1,0 +1,140 @@
+#define BOOST_TEST_MODULE cli.run_directory
+#include <boost/test/unit_test.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
+
+#include "cli/cli_runner.hpp"
+
+// A run owns its output directory: a second run into the directory of a first leaves no file of
+// the first (a figure of another system beside the new trajectory.csv), also when it fails;
+// files the run never writes (the user's own) stay.
+
+using impactkit::test::runCli;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  const fs::path p =
+      fs::temp_directory_path() / ("impactkit_rundir_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+
+std::set<std::string> files(const fs::path& dir) {
+  std::set<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) out.insert(e.path().filename().string());
+  return out;
+}
+
+std::string q(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(a_run_without_figure_removes_the_figure_of_the_earlier_run) {
+  const fs::path dir = scratch("sim");
+  const auto a = runCli("observe --example beam --t-end 0.5 --quiet --out " + q(dir));
+  BOOST_TEST_REQUIRE(a.exit_code == 0, a.err);
+  BOOST_TEST_REQUIRE(fs::exists(dir / "figure.png"));
+  BOOST_TEST_REQUIRE(fs::exists(dir / "figure.gp"));
+  std::ofstream(dir / "notes.txt") << "mine\n";
+  const auto b =
+      runCli("simulate --example double-mass --t-end 0.5 --no-figure --quiet --out " + q(dir));
+  BOOST_TEST_REQUIRE(b.exit_code == 0, b.err);
+  BOOST_TEST((files(dir) ==
+              std::set<std::string>{"trajectory.csv", "events.csv", "summary.json", "notes.txt"}));
+  fs::remove_all(dir);
+}
+
+BOOST_AUTO_TEST_CASE(a_failed_run_leaves_no_file_of_the_earlier_run) {
+  const fs::path dir = scratch("fail");
+  const auto a = runCli("observe --example beam --t-end 0.5 --quiet --out " + q(dir));
+  BOOST_TEST_REQUIRE(a.exit_code == 0, a.err);
+  BOOST_TEST_REQUIRE(fs::exists(dir / "figure.svg"));
+  // The event cap stops the double mass early: exit 3, partial output, no figure.
+  const auto b =
+      runCli("simulate --example double-mass --t-end 60 --max-events-per-second 5 --quiet --out " +
+             q(dir));
+  BOOST_TEST_REQUIRE(b.exit_code == 3, b.err);
+  BOOST_TEST((files(dir) == std::set<std::string>{"trajectory.csv", "events.csv", "summary.json"}));
+  std::ifstream in(dir / "summary.json");
+  const std::string summary(std::istreambuf_iterator<char>(in), {});
+  BOOST_TEST(summary.find("\"incomplete\"") != std::string::npos);
+  BOOST_TEST(summary.find("beam") == std::string::npos);  // nothing of run A
+  fs::remove_all(dir);
+}
+
+BOOST_AUTO_TEST_CASE(certify_without_sweep_removes_the_sweep_of_the_earlier_run) {
+  const fs::path dir = scratch("certify");
+  const auto a = runCli(
+      "certify --example double-mass --samples 100 --sweep --sweep-resolution 5 "
+      "--out " +
+      q(dir) + " >/dev/null");
+  BOOST_TEST_REQUIRE(a.exit_code == 0, a.err);
+  BOOST_TEST_REQUIRE(fs::exists(dir / "sweep.csv"));
+  const auto b =
+      runCli("certify --example double-mass --samples 100 --out " + q(dir) + " >/dev/null");
+  BOOST_TEST_REQUIRE(b.exit_code == 0, b.err);
+  BOOST_TEST((files(dir) == std::set<std::string>{"report.json", "report.md"}));
+  fs::remove_all(dir);
+}
+
+BOOST_AUTO_TEST_CASE(check_and_accuracy_own_their_directories) {
+  const fs::path dir = scratch("check");
+  const auto a = runCli(
+      "check --example double-mass --t-end 2 --samples 20 --only "
+      "energy_identity,observer --out " +
+      q(dir) + " >/dev/null");
+  BOOST_TEST_REQUIRE(a.exit_code == 0, a.err);
+  BOOST_TEST_REQUIRE(fs::exists(dir / "observer" / "trajectory.csv"));
+  const auto b = runCli(
+      "check --example double-mass --t-end 2 --samples 20 --only "
+      "energy_identity --out " +
+      q(dir) + " >/dev/null");
+  BOOST_TEST_REQUIRE(b.exit_code == 0, b.err);
+  BOOST_TEST((files(dir) == std::set<std::string>{"report.json", "report.md"}));
+  fs::remove_all(dir);
+
+  const fs::path acc = scratch("accuracy");
+  const auto c = runCli(
+      "accuracy --example double-mass --t-end 1 --rtols 1e-6 --steps none "
+      "--quiet --out " +
+      q(acc));
+  BOOST_TEST_REQUIRE(c.exit_code == 0, c.err);
+  BOOST_TEST_REQUIRE(fs::exists(acc / "accuracy.png"));
+  // A second study without a figure must leave no figure of the first.
+  const auto d = runCli(
+      "accuracy --example double-mass --t-end 1 --rtols 1e-7 --steps none "
+      "--no-figure --quiet --out " +
+      q(acc));
+  BOOST_TEST_REQUIRE(d.exit_code == 0, d.err);
+  for (const auto& f : files(acc))
+    BOOST_TEST(f.rfind("accuracy.", 0) != 0 || f == "accuracy.csv" || f == "accuracy.md" ||
+                   f == "accuracy.dat",
+               f);
+  BOOST_TEST(!fs::exists(acc / "accuracy.png"));
+  fs::remove_all(acc);
+}
+
+BOOST_AUTO_TEST_CASE(a_new_montecarlo_study_removes_the_files_of_the_earlier_one) {
+  const fs::path dir = scratch("mc");
+  const std::string study =
+      "montecarlo --example double-mass --trials 2 --t-end 1 --threads 1 --quiet --out " + q(dir);
+  const auto a = runCli(study);
+  BOOST_TEST_REQUIRE(a.exit_code == 0, a.err);
+  BOOST_TEST_REQUIRE(fs::exists(dir / "envelope.png"));
+  // The user removes trials.jsonl to start again: nothing of the old study may stay beside the
+  // new one.
+  fs::remove(dir / "trials.jsonl");
+  const auto c = runCli(study + " --no-figure");
+  BOOST_TEST_REQUIRE(c.exit_code == 0, c.err);
+  BOOST_TEST(!fs::exists(dir / "envelope.png"));
+  BOOST_TEST(fs::exists(dir / "trials.jsonl"));
+  BOOST_TEST(fs::exists(dir / "study.json"));
+  fs::remove_all(dir);
+}
