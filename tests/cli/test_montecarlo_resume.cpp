@@ -2,6 +2,7 @@
 #include <boost/test/unit_test.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -77,9 +78,13 @@ std::string shellArg(const std::string& a) {
   return out + "'";
 }
 
-const std::string kStudy =
-    "montecarlo --example double-mass --trials 3 --t-end 2 --seed 7 --threads 1 --no-figure "
-    "--quiet --out ";
+/// The study A of these tests, with `seed`, `t_end` and `threads` replaceable, into --out.
+std::string study(const std::string& seed = "7", const std::string& t_end = "2",
+                  const std::string& threads = "1") {
+  return "montecarlo --example double-mass --trials 3 --seed " + seed + " --t-end " + t_end +
+         " --threads " + threads + " --no-figure --quiet --out ";
+}
+const std::string kStudy = study();
 
 }  // namespace
 
@@ -95,14 +100,17 @@ BOOST_AUTO_TEST_CASE(resume_refuses_another_study_naming_the_field) {
   };
   const std::string other_system = std::string(IMPACTKIT_SOURCE_DIR) + "/docs/examples/beam.yaml";
   const std::vector<Case> cases = {
-      {"--seed 8", "seed", "7", "8"},
-      {"--t-end 3", "t-end", "2.0", "3.0"},
+      {"", "seed", "7", "8"},
+      {"", "t-end", "2.0", "3.0"},
       {"--sync-tol 1e-3", "sync-tol", "1e-06", "0.001"},
       {"--rtol 1e-8", "rtol", "1e-10", "1e-08"},
       {"--control newton-slave", "control", "\"none\"", "\"newton-slave\""},
   };
   for (const auto& c : cases) {
-    const auto r = runCli(kStudy + "'" + dir.string() + "' --resume " + c.args);
+    const std::string base = c.field == "seed"    ? study("8")
+                             : c.field == "t-end" ? study("7", "3")
+                                                  : kStudy;
+    const auto r = runCli(base + "'" + dir.string() + "' --resume " + c.args);
     BOOST_TEST(r.exit_code == 2, c.args << ": exit " << r.exit_code << " " << r.err);
     BOOST_TEST(lineCount(r.err) == 1, r.err);
     const std::string expected = c.field + " is " + c.there + " there, " + c.here + " here";
@@ -143,7 +151,7 @@ BOOST_AUTO_TEST_CASE(resume_refuses_another_study_naming_the_field) {
   BOOST_TEST(text(dir / "trials.jsonl") == trials_before);
   BOOST_TEST(text(dir / "summary.json") == summary_before);
   // The same study resumes (nothing left to do) and reports the same results.
-  const auto same = runCli(kStudy + "'" + dir.string() + "' --resume --threads 2");
+  const auto same = runCli(study("7", "2", "2") + "'" + dir.string() + "' --resume");
   BOOST_TEST(same.exit_code == 0, same.err);
   BOOST_TEST(text(dir / "trials.jsonl") == trials_before);
   BOOST_TEST(summary(dir)["results"] == json::parse(summary_before)["results"]);
@@ -179,8 +187,8 @@ BOOST_AUTO_TEST_CASE(the_reported_command_line_reruns_the_study) {
   auto words = splitWords(line);
   BOOST_TEST_REQUIRE(words.size() > 2u);
   BOOST_TEST(words[0] == "impactkit");
-  BOOST_TEST(std::find(words.begin(), words.end(), sys.string()) != words.end(), line);
-  BOOST_TEST(std::find(words.begin(), words.end(), "--quiet") != words.end(), line);
+  BOOST_TEST((std::find(words.begin(), words.end(), sys.string()) != words.end()), line);
+  BOOST_TEST((std::find(words.begin(), words.end(), "--quiet") != words.end()), line);
   // Rerun it into another directory: the same results.
   const fs::path second = base / "second";
   std::string args;
