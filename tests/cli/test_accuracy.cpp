@@ -54,8 +54,10 @@ BOOST_AUTO_TEST_CASE(accuracy_writes_table_summary_and_plot) {
                         "accuracy.svg", "accuracy.gp"}) {
     BOOST_TEST(fs::exists(dir / f), f);
   }
-  // Reference + 2 CVODE + 2 time-stepper rows (one step, two schemes): one progress line each.
-  BOOST_TEST(lineCount(r.err) == 5, r.err);
+  // Reference + 2 CVODE + 2 time-stepper rows (one step, two schemes): one progress line each,
+  // and the summary ("wrote ..."), all on stderr: the study's result is its files.
+  BOOST_TEST(lineCount(r.err) == 6, r.err);
+  BOOST_TEST(r.out.empty(), r.out);
   const auto csv = lines(readText(dir / "accuracy.csv"));
   BOOST_TEST_REQUIRE(csv.size() == 6u);
   const auto header = fields(csv[0]);

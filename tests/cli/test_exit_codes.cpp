@@ -144,3 +144,21 @@ BOOST_AUTO_TEST_CASE(example_prints_every_variant_that_example_runs) {
   BOOST_TEST(bad.err.find("--node") != std::string::npos, bad.err);
   fs::remove_all(dir);
 }
+
+BOOST_AUTO_TEST_CASE(commands_whose_result_is_files_print_nothing_on_stdout) {
+  // One rule (README, "Output streams"): results that are values or verdicts on stdout; a
+  // command whose result is files prints its progress and summary on stderr only.
+  const fs::path dir = scratch("streams");
+  for (const std::string c :
+       {"simulate --example double-mass --t-end 0.5 --no-figure --out ",
+        "montecarlo --example double-mass --trials 2 --t-end 0.5 --threads 1 --no-figure --out ",
+        "accuracy --example double-mass --t-end 5 --rtols 1e-4,1e-6 --steps none --no-figure "
+        "--out "}) {
+    fs::remove_all(dir);
+    const auto r = runCli(c + "'" + dir.string() + "'");
+    BOOST_TEST(r.exit_code == 0, c << r.err);
+    BOOST_TEST(r.out.empty(), c << ": stdout " << r.out);
+    BOOST_TEST(!r.err.empty(), c);
+  }
+  fs::remove_all(dir);
+}
