@@ -51,10 +51,7 @@ int runInterruptibly(const core::LinearLagrangianSystem& system, analysis::RunRe
     std::cerr << "impactkit: " << (signo == SIGTERM ? "SIGTERM" : "SIGINT") << ": " << e.what()
               << '\n';
     return interruptExitCode();
-  } catch (const analysis::RunFailed& e) {
-    std::cerr << "impactkit: numerical failure: " << e.what() << '\n';
-    return kNumericalFailure;
-  }
+  }  // RunFailed: exit 3, in main.cpp with every other code
 }
 
 }  // namespace impactkit::cli

@@ -22,8 +22,9 @@ namespace impactkit::cli {
 [[nodiscard]] int interruptExitCode();
 
 /// simulate/observe: runs `request` with the interrupt flag installed and returns the exit code:
-/// reportRun's 0; 3 for a numerical failure (analysis::RunFailed), 128 + signo for an
-/// interrupted run, each with one line on stderr (the partial output stays in the directory).
+/// reportRun's 0, or 128 + signo for an interrupted run, with one line on stderr (the partial
+/// output stays in the directory). A numerical failure (analysis::RunFailed) passes through to
+/// main.cpp, which maps it to 3.
 [[nodiscard]] int runInterruptibly(const core::LinearLagrangianSystem& system,
                                    analysis::RunRequest request, const RunOptions& options);
 

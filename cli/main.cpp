@@ -13,6 +13,7 @@
 
 #include "cli_support.hpp"
 #include "commands.hpp"
+#include "impactkit/analysis/run_directory.hpp"
 #include "impactkit/core/io_error.hpp"
 #include "impactkit/laws/lcp.hpp"
 #include "impactkit/version.hpp"
@@ -103,6 +104,9 @@ int runCommand(CLI::App& app, std::map<std::string, Runner>& runners, int argc, 
   } catch (const std::ios_base::failure& e) {
     std::cerr << "impactkit: I/O error: " << e.what() << '\n';
     return kIoFailure;
+  } catch (const impactkit::analysis::RunFailed& e) {
+    std::cerr << "impactkit: numerical failure: " << e.what() << '\n';
+    return kNumericalFailure;
   } catch (const impactkit::laws::LcpError& e) {
     std::cerr << "impactkit: numerical failure: " << e.what() << '\n';
     return kNumericalFailure;
