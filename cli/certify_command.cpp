@@ -11,6 +11,7 @@
 
 #include "cli_support.hpp"
 #include "commands.hpp"
+#include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/proofs_checks/certification.hpp"
 #include "impactkit/proofs_checks/certification_report.hpp"
 #include "impactkit/proofs_checks/restitution_sweep.hpp"
@@ -91,12 +92,11 @@ int runCertify(const CertifyOptions& o) {
         "full-dimensional pieces from the certificate)",
         o.full_dimension_tolerance, kMaxFullDimensionTolerance));
   }
+  checkOutOption(o.out);
   const std::filesystem::path dir(o.out);
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec || !std::filesystem::is_directory(dir)) {
-    throw BadInput("--out: cannot create directory '" + o.out + "'");
-  }
+  // The run owns its directory: no report or sweep of an earlier run stays (core::IoError, exit
+  // 4, when it cannot be created or cleared).
+  analysis::prepareOutputDirectory(dir, pc::certificationFiles());
 
   const pc::CertificationProblem problem(system.M(), system.W(), law, domain, sets);
   pc::CertificationOptions copt;

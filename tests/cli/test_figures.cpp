@@ -344,7 +344,7 @@ BOOST_AUTO_TEST_CASE(gnuplot_failure_is_one_line_and_the_data_stays) {
     writeText(out / "figure.png", "stale");
     r = runWithPath(p,
                     "observe --example double-mass --t-end 20 --quiet --out " + shq(out.string()));
-    BOOST_TEST(r.exit_code != 0, label);
+    BOOST_TEST(r.exit_code == 4, label);
     BOOST_TEST(lineCount(r.err) == 1, label << ": " << r.err);
     BOOST_TEST(r.err.find("gnuplot") != std::string::npos, r.err);
     BOOST_TEST(r.err.find((out / "figure.gp").string()) != std::string::npos, r.err);
@@ -366,7 +366,7 @@ BOOST_AUTO_TEST_CASE(gnuplot_failure_is_one_line_and_the_data_stays) {
                 shq((fs::path(IMPACTKIT_SOURCE_DIR) / "docs/examples/coupled-nonmonotone.yaml")
                         .string()) +
                 " --sweep --sweep-resolution 4 --out " + shq(cert.string()));
-  BOOST_TEST(r.exit_code != 0);
+  BOOST_TEST(r.exit_code == 4);
   BOOST_TEST(lineCount(r.err) == 1, r.err);
   BOOST_TEST(r.err.find("sweep.gp") != std::string::npos, r.err);
   for (const char* f : {"report.json", "report.md", "sweep.csv"})
@@ -378,7 +378,7 @@ BOOST_AUTO_TEST_CASE(gnuplot_failure_is_one_line_and_the_data_stays) {
                   "montecarlo --example double-mass --trials 3 --threads 1 --t-end 5 "
                   "--quiet --out " +
                       shq(mc.string()));
-  BOOST_TEST(r.exit_code != 0);
+  BOOST_TEST(r.exit_code == 4);
   BOOST_TEST(lineCount(r.err) == 1, r.err);
   BOOST_TEST(r.err.find("figures.gp") != std::string::npos, r.err);
   for (const char* f : {"summary.json", "report.md", "trials.jsonl"})
