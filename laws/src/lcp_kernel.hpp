@@ -3,6 +3,18 @@
 /// \brief Private to the laws library: the allocation-free LCP kernel on raw column-major data,
 /// shared by solveLcp (lcp.cpp) and the impact laws (impact_law.cpp), which call it on stack
 /// copies of G_JJ to avoid every Eigen temporary in the hot path of small impacts.
+///
+/// The LCP module of laws, one algorithm per file (as Siconos' numerics LCP solvers):
+///  - lcp.cpp                 the public solveLcp, method resolution and the general kernel
+///                            solveLcpRaw (runtime or compile-time size, any method);
+///  - lcp_enumeration.hpp     enumeration of active sets from the sign-pattern guess;
+///  - lcp_pivoting.hpp        principal pivoting (Murty's least-index rule);
+///  - lcp_active_set.hpp      one candidate active set of a runtime-size LCP (closed-form blocks
+///                            of size 1-3, a Cholesky factor above);
+///  - lcp_spd_block.hpp       the closed-form SPD solves of size 1-3 both kernels share;
+///  - lcp_residual.hpp        clipping and the residual check every solve ends with;
+///  - lcp_small_fixed.hpp     the compile-time size kernel of the impact laws' small closed sets;
+///  - lcp_closed_set.hpp      the runtime-size LCP of a closed set (G_JJ gathered from G).
 
 #include <Eigen/Core>
 #include <array>
@@ -38,5 +50,11 @@ inline constexpr int kSmallLcpCapacity = 8;
 /// solveLcp does. Allocates only when m > kSmallLcpCapacity.
 double solveLcpRaw(int m, const double* A, Eigen::Index lda, const double* q, double* z, double* w,
                    const LcpOptions& options, LcpMethod method, int& candidates);
+
+/// The LcpErrors of every kernel, one wording each (out of line: cold paths).
+[[noreturn]] void throwNotPositiveDefinite(int k);
+[[noreturn]] void throwPivotLimit(int max_pivots, int m);
+[[noreturn]] void throwResidualTooLarge(double residual, double tolerance, int m,
+                                        LcpMethod method);
 
 }  // namespace impactkit::laws::detail
