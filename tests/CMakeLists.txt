@@ -4,6 +4,15 @@ file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cp
 if(NOT IMPACTKIT_WITH_MPI)  # test_*_mpi.cpp run `mpirun ... impactkit`: only with MPI built in
   list(FILTER test_sources EXCLUDE REGEX "_mpi\\.cpp$")
 endif()
+# Each test links only the module it tests (and so, transitively, the modules below it): a test
+# of laws cannot include core, a test of core cannot include analysis. The layering is
+# laws <- core <- analysis <- proofs_checks <- cli; a module not listed here (cli) links all.
+set(impactkit_test_libs_laws impactkit::laws)
+set(impactkit_test_libs_core impactkit::core)
+set(impactkit_test_libs_analysis impactkit::analysis)
+set(impactkit_test_libs_proofs_checks impactkit::proofs_checks)
+set(impactkit_test_libs_all impactkit::proofs_checks impactkit::analysis impactkit::core
+    impactkit::laws)
 foreach(src IN LISTS test_sources)
   get_filename_component(unit ${src} NAME_WE)
   string(REGEX REPLACE "^test_" "" unit ${unit})
@@ -11,13 +20,24 @@ foreach(src IN LISTS test_sources)
   get_filename_component(module ${dir} NAME)
   set(name ${module}.${unit})
   add_executable(test_${name} ${src})
-  target_link_libraries(test_${name} PRIVATE impactkit::proofs_checks impactkit::analysis
-    impactkit::core impactkit::laws Boost::unit_test_framework Boost::headers
+  if(DEFINED impactkit_test_libs_${module})
+    set(libs ${impactkit_test_libs_${module}})
+  else()
+    set(libs ${impactkit_test_libs_all})
+  endif()
+  target_link_libraries(test_${name} PRIVATE ${libs} Boost::unit_test_framework Boost::headers
     nlohmann_json::nlohmann_json fmt::fmt impactkit_warnings)
-  target_include_directories(test_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+  # tests/support: helpers shared by every module's tests (random matrices, matrix comparison).
+  target_include_directories(test_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+    ${CMAKE_CURRENT_SOURCE_DIR}/support ${PROJECT_BINARY_DIR}/generated)
   target_compile_definitions(test_${name} PRIVATE BOOST_TEST_DYN_LINK
     IMPACTKIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" IMPACTKIT_CLI="$<TARGET_FILE:impactkit>")
-  add_dependencies(test_${name} impactkit)  # CLI tests run the real executable
+  # Tests that run the real executable (the CLI tests, and any test naming IMPACTKIT_CLI or
+  # including the CLI runner) wait for it to be built.
+  file(READ ${src} test_text)
+  if(module STREQUAL "cli" OR test_text MATCHES "IMPACTKIT_CLI|cli_runner\\.hpp")
+    add_dependencies(test_${name} impactkit)
+  endif()
   add_test(NAME ${name} COMMAND test_${name} --report_level=short)
   set_tests_properties(${name} PROPERTIES LABELS ${module})
 endforeach()

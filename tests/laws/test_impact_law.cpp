@@ -19,24 +19,19 @@
 
 #include "impactkit/laws/impact_law.hpp"
 #include "impactkit/laws/impact_map.hpp"
+#include "matrix_compare.hpp"
+#include "random_matrices.hpp"
 
 namespace laws = impactkit::laws;
 namespace tt = boost::test_tools;
 
 namespace {
 
+using impactkit::test::randomSpd;
+
 // Round-off allowance, relative to the size of the quantities compared. The random Delassus
 // matrices have eigenvalues in [0.5, m + 0.5] (condition number < 20), so a few hundred ulps.
 constexpr double kRoundOff = 1e-12;
-
-Eigen::MatrixXd randomSpd(int m, std::mt19937& rng) {
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  Eigen::MatrixXd B(m, m);
-  for (int i = 0; i < m; ++i) {
-    for (int j = 0; j < m; ++j) B(i, j) = u(rng);
-  }
-  return B * B.transpose() + 0.5 * Eigen::MatrixXd::Identity(m, m);
-}
 
 Eigen::VectorXd uniform(int m, double lo, double hi, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(lo, hi);
@@ -191,16 +186,16 @@ BOOST_AUTO_TEST_CASE(newton_and_poisson_differ_on_a_coupled_case) {
   const Eigen::Vector2d gm(-1, -1);
   const auto J = laws::ContactSet::all(2);
   const auto n = impact(kNewton, G, e, gm, J);
-  BOOST_TEST(n.Lambda.isApprox(Eigen::Vector2d(4.0 / 3, 1.0 / 3), kRoundOff));
+  IMPACTKIT_EXPECT_APPROX(n.Lambda, Eigen::Vector2d(4.0 / 3, 1.0 / 3), kRoundOff);
   BOOST_TEST(n.gamma_plus(0) == 0.5, tt::tolerance(kRoundOff));
   BOOST_TEST(std::abs(n.gamma_plus(1)) <= kRoundOff);
   const auto p = impact(kPoisson, G, e, gm, J);
-  BOOST_TEST(p.Lambda_C.isApprox(Eigen::Vector2d(2.0 / 3, 2.0 / 3), kRoundOff));
+  IMPACTKIT_EXPECT_APPROX(p.Lambda_C, Eigen::Vector2d(2.0 / 3, 2.0 / 3), kRoundOff);
   BOOST_TEST(infNorm(p.gamma_C) <= kRoundOff);
   BOOST_TEST(p.Lambda_E(0) == 1.0 / 3, tt::tolerance(kRoundOff));
   BOOST_TEST(std::abs(p.Lambda_E(1)) <= kRoundOff);
-  BOOST_TEST(p.Lambda.isApprox(Eigen::Vector2d(1.0, 2.0 / 3), kRoundOff));
-  BOOST_TEST(p.gamma_plus.isApprox(Eigen::Vector2d(1.0 / 3, 1.0 / 6), kRoundOff));
+  IMPACTKIT_EXPECT_APPROX(p.Lambda, Eigen::Vector2d(1.0, 2.0 / 3), kRoundOff);
+  IMPACTKIT_EXPECT_APPROX(p.gamma_plus, Eigen::Vector2d(1.0 / 3, 1.0 / 6), kRoundOff);
 }
 
 BOOST_AUTO_TEST_CASE(newton_is_incompatible_with_switched_constraints) {
@@ -221,14 +216,14 @@ BOOST_AUTO_TEST_CASE(newton_is_incompatible_with_switched_constraints) {
   const Eigen::Vector2d gm(-1, 0.2);
   const auto J = laws::ContactSet::all(2);
   const auto n = impact(kNewton, G, e, gm, J);
-  BOOST_TEST(n.Lambda.isApprox(Eigen::Vector2d(1.8, 0.6), kRoundOff));
-  BOOST_TEST(n.gamma_plus.isApprox(Eigen::Vector2d(0.5, -0.1), kRoundOff));
+  IMPACTKIT_EXPECT_APPROX(n.Lambda, Eigen::Vector2d(1.8, 0.6), kRoundOff);
+  IMPACTKIT_EXPECT_APPROX(n.gamma_plus, Eigen::Vector2d(0.5, -0.1), kRoundOff);
   BOOST_TEST(gm(1) > 0.0);
   BOOST_TEST(n.gamma_plus(1) < 0.0);  // kinematically inconsistent
   const auto p = impact(kPoisson, G, e, gm, J);
-  BOOST_TEST(p.Lambda_C.isApprox(Eigen::Vector2d(1.2, 0.4), kRoundOff));
-  BOOST_TEST(p.Lambda_E.isApprox(Eigen::Vector2d(0.6, 0.3), kRoundOff));
-  BOOST_TEST(p.Lambda.isApprox(Eigen::Vector2d(1.8, 0.7), kRoundOff));
+  IMPACTKIT_EXPECT_APPROX(p.Lambda_C, Eigen::Vector2d(1.2, 0.4), kRoundOff);
+  IMPACTKIT_EXPECT_APPROX(p.Lambda_E, Eigen::Vector2d(0.6, 0.3), kRoundOff);
+  IMPACTKIT_EXPECT_APPROX(p.Lambda, Eigen::Vector2d(1.8, 0.7), kRoundOff);
   BOOST_TEST(p.gamma_plus(0) == 0.45, tt::tolerance(kRoundOff));
   BOOST_TEST(std::abs(p.gamma_plus(1)) <= kRoundOff);
 }

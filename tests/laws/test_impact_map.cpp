@@ -12,29 +12,19 @@
 #include <stdexcept>
 
 #include "impactkit/laws/impact_map.hpp"
+#include "random_matrices.hpp"
 
 namespace laws = impactkit::laws;
 namespace tt = boost::test_tools;
 
 namespace {
 
+using impactkit::test::randomMatrix;
+using impactkit::test::randomSpd;
+
 // Round-off allowance relative to the quantities compared; the random matrices below have
 // condition numbers below ~50.
 constexpr double kRoundOff = 1e-11;
-
-Eigen::MatrixXd randomMatrix(int r, int c, std::mt19937& rng) {
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  Eigen::MatrixXd B(r, c);
-  for (int i = 0; i < r; ++i) {
-    for (int j = 0; j < c; ++j) B(i, j) = u(rng);
-  }
-  return B;
-}
-
-Eigen::MatrixXd randomSpd(int n, std::mt19937& rng) {
-  const Eigen::MatrixXd B = randomMatrix(n, n, rng);
-  return B * B.transpose() + 0.5 * Eigen::MatrixXd::Identity(n, n);
-}
 
 // W with a well-conditioned full column rank: identity rows on top plus a random perturbation.
 Eigen::MatrixXd randomW(int f, int m, std::mt19937& rng) {

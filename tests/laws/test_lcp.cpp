@@ -12,26 +12,20 @@
 #include <random>
 
 #include "impactkit/laws/lcp.hpp"
+#include "matrix_compare.hpp"
+#include "random_matrices.hpp"
 
 namespace laws = impactkit::laws;
 
 namespace {
 
+// A = B B^T + shift I (tests/support/random_matrices.hpp): SPD, couplings of both signs.
+using impactkit::test::randomSpd;
+
 // Agreement of two exact solvers / of a solution with the LCP conditions, relative to the
 // problem scale max(1, |q|_inf, |z|_inf). The random matrices below have condition numbers
 // below ~50, so round-off stays many decades under this.
 constexpr double kAgreementTolerance = 1e-10;
-
-// A = B B^T + shift I with B uniform in [-1, 1]: SPD, off-diagonal couplings of both signs, and
-// eigenvalues in [shift, m + shift] so the condition number stays moderate.
-Eigen::MatrixXd randomSpd(int m, std::mt19937& rng, double shift = 0.5) {
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  Eigen::MatrixXd B(m, m);
-  for (int i = 0; i < m; ++i) {
-    for (int j = 0; j < m; ++j) B(i, j) = u(rng);
-  }
-  return B * B.transpose() + shift * Eigen::MatrixXd::Identity(m, m);
-}
 
 Eigen::VectorXd randomVector(int m, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -164,7 +158,7 @@ BOOST_AUTO_TEST_CASE(two_by_two_hand_case) {
   const Eigen::Vector2d r(-1, 0.5);
   for (auto method : {laws::LcpMethod::Enumeration, laws::LcpMethod::PrincipalPivoting}) {
     const auto s = laws::solveLcp(B, r, withMethod(method));
-    BOOST_TEST(s.z.isApprox(Eigen::Vector2d(0.55 / 0.19, 0.4 / 0.19), 1e-13));
+    IMPACTKIT_EXPECT_APPROX(s.z, Eigen::Vector2d(0.55 / 0.19, 0.4 / 0.19), 1e-13);
     BOOST_TEST(s.w.lpNorm<Eigen::Infinity>() <= 1e-14);
     BOOST_TEST(s.candidates >= 2);  // the sign-pattern guess was wrong
   }
@@ -179,18 +173,18 @@ BOOST_AUTO_TEST_CASE(degenerate_problems) {
     BOOST_TEST(s0.w.lpNorm<Eigen::Infinity>() == 0.0);
     // A = I, q = (0, -1, 0): z = (0, 1, 0), w = 0.
     const auto s1 = laws::solveLcp(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, -1, 0), opt);
-    BOOST_TEST(s1.z.isApprox(Eigen::Vector3d(0, 1, 0), 1e-15));
+    IMPACTKIT_EXPECT_APPROX(s1.z, Eigen::Vector3d(0, 1, 0), 1e-15);
     BOOST_TEST(s1.w.lpNorm<Eigen::Infinity>() == 0.0);
     // A = [[2, 1], [1, 2]], q = (-2, -1): z = (1, 0) with w_1 = -1 + 1 = 0 = z_1, a degenerate
     // component (both zero) that round-off must not upset.
     Eigen::Matrix2d A;
     A << 2, 1, 1, 2;
     const auto s2 = laws::solveLcp(A, Eigen::Vector2d(-2, -1), opt);
-    BOOST_TEST(s2.z.isApprox(Eigen::Vector2d(1, 0), 1e-14));
+    IMPACTKIT_EXPECT_APPROX(s2.z, Eigen::Vector2d(1, 0), 1e-14);
     BOOST_TEST(std::abs(s2.w(1)) <= 1e-15);
     // The same at a scale where the degenerate value is computed with round-off: 0.1 * 3 != 0.3.
     const auto s3 = laws::solveLcp(A * 0.1, Eigen::Vector2d(-0.2, -0.1) * 3.0, opt);
-    BOOST_TEST(s3.z.isApprox(Eigen::Vector2d(3, 0), 1e-13));
+    IMPACTKIT_EXPECT_APPROX(s3.z, Eigen::Vector2d(3, 0), 1e-13);
     BOOST_TEST(s3.residual <= 1e-14);
   }
 }

@@ -11,6 +11,7 @@
 #include "impactkit/laws/impact_law.hpp"
 #include "impactkit/laws/impact_map.hpp"
 #include "impactkit/proofs_checks/exact_certificate.hpp"
+#include "random_matrices.hpp"
 
 namespace pc = impactkit::proofs_checks;
 namespace laws = impactkit::laws;
@@ -24,14 +25,8 @@ using pc::test::realisingW;
 
 namespace {
 
-MatrixXd randomSpd(int n, std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  MatrixXd A(n, n);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) A(i, j) = u(rng);
-  }
-  return A * A.transpose() + 0.2 * MatrixXd::Identity(n, n);
-}
+// A A^T + 0.2 I, A uniform in [-1, 1] (tests/support/random_matrices.hpp).
+using impactkit::test::randomSpd;
 
 }  // namespace
 
@@ -116,7 +111,7 @@ BOOST_AUTO_TEST_CASE(newton_two_contacts_closed_form) {
 BOOST_AUTO_TEST_CASE(pieces_agree_with_the_laws) {
   std::mt19937_64 rng(11);
   for (int m = 1; m <= 3; ++m) {
-    const MatrixXd M = randomSpd(m + 1, rng);
+    const MatrixXd M = randomSpd(m + 1, rng, 0.2);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     const MatrixXd W = MatrixXd::NullaryExpr(m + 1, m, [&] { return u(rng); });
     VectorXd eps(m);
@@ -147,7 +142,7 @@ BOOST_AUTO_TEST_CASE(equal_restitution_is_monotone) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int m = 2; m <= 4; ++m) {
     for (int trial = 0; trial < 3; ++trial) {
-      const MatrixXd G = randomSpd(m, rng);
+      const MatrixXd G = randomSpd(m, rng, 0.2);
       const double e = u(rng);
       for (auto kind : kKinds) {
         for (auto domain : kDomains) {
@@ -192,7 +187,7 @@ BOOST_AUTO_TEST_CASE(lz_versus_ls) {
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int f : {2, 4}) {
-    const MatrixXd M = randomSpd(f, rng);
+    const MatrixXd M = randomSpd(f, rng, 0.2);
     const MatrixXd W = f == 2 ? realisingW(coupled(0.8)) * 1.3
                               : MatrixXd(MatrixXd::NullaryExpr(f, 2, [&] { return u(rng); }));
     for (auto kind : kKinds) {
@@ -212,7 +207,7 @@ BOOST_AUTO_TEST_CASE(lz_versus_ls) {
 // --all-subsets: the constants are the maxima over the closed sets certified one by one.
 BOOST_AUTO_TEST_CASE(all_subsets_is_the_maximum_over_closed_sets) {
   std::mt19937_64 rng(13);
-  const MatrixXd G = randomSpd(3, rng);
+  const MatrixXd G = randomSpd(3, rng, 0.2);
   const VectorXd eps = (VectorXd(3) << 0.9, 0.1, 0.5).finished();
   const auto sets = pc::CertificationProblem::allNonemptySubsets(3);
   BOOST_TEST(sets.size() == 7u);
