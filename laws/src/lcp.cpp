@@ -55,12 +55,7 @@ double solveWithScratch(int m_runtime, const double* A, Eigen::Index lda, const 
         m, S, [&](const FlagActiveSet& s) { solver.evaluate(s.flags, z, w); }, z, w, slack,
         options.max_pivots);
   }
-  double amax = 0.0;
-  for (int j = 0; j < m; ++j) {
-    const double* Aj = A + j * lda;
-    for (int i = 0; i < m; ++i) amax = std::max(amax, std::abs(Aj[i]));
-  }
-  return clipAndCheckResidual<N>(m, solver, q, z, w, qscale, amax, options, method);
+  return clipAndCheckResidual<N>(m, A, lda, q, z, w, qscale, options, method);
 }
 
 }  // namespace

@@ -37,7 +37,8 @@ int principalPivoting(int m_runtime, ActiveSet& S, Evaluate&& evaluate, const do
     evaluate(S);
     int flip = -1;
     for (int i = 0; i < m; ++i) {
-      if (S.test(i) ? z[i] < -slack : w[i] < -slack) {
+      const bool active = S.test(i);
+      if ((active && z[i] < -slack) || (!active && w[i] < -slack)) {
         flip = i;
         break;
       }

@@ -109,7 +109,10 @@ class SmallFixedLcp {
       if (k == 2) solveSpdBlock2(g, idx[0], idx[1], q[idx[0]], q[idx[1]], y.data());
     }
     if constexpr (K == 3) {
-      if (k == 3) solveSpdBlock3(g, 0, 1, 2, q[0], q[1], q[2], y.data());
+      if (k == 3) {
+        solveSpdBlock3(g_[0][0], g_[1][0], g_[2][0], g_[1][1], g_[2][1], g_[2][2], q[0], q[1],
+                       q[2], y.data());
+      }
     }
     for (int b = 0; b < k; ++b) z[idx[b]] = y[b];
     for (int a = 0; a < K; ++a) {

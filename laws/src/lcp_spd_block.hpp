@@ -30,12 +30,10 @@ inline void solveSpdBlock2(const At& a, int i, int j, double qi, double qj, doub
   y[1] = (-qj * aii + qi * aji) * inv;
 }
 
-template <class At>
-inline void solveSpdBlock3(const At& a, int i, int j, int l, double qi, double qj, double ql,
-                           double* y) {
-  // Symmetric adjugate of [a b c; b d e; c e f] (lower triangle): one division.
-  const double a0 = a(i, i), b0 = a(j, i), c0 = a(l, i);
-  const double d0 = a(j, j), e0 = a(l, j), f0 = a(l, l);
+/// The 3x3 block [a b c; b d e; c e f] given by its lower triangle.
+inline void solveSpdBlock3(double a0, double b0, double c0, double d0, double e0, double f0,
+                           double qi, double qj, double ql, double* y) {
+  // Symmetric adjugate: one division.
   const double c00 = d0 * f0 - e0 * e0;
   const double c01 = c0 * e0 - b0 * f0;
   const double c02 = b0 * e0 - c0 * d0;
@@ -48,6 +46,12 @@ inline void solveSpdBlock3(const At& a, int i, int j, int l, double qi, double q
   y[0] = (c00 * qi + c01 * qj + c02 * ql) * inv;
   y[1] = (c01 * qi + c11 * qj + c12 * ql) * inv;
   y[2] = (c02 * qi + c12 * qj + c22 * ql) * inv;
+}
+
+template <class At>
+inline void solveSpdBlock3(const At& a, int i, int j, int l, double qi, double qj, double ql,
+                           double* y) {
+  solveSpdBlock3(a(i, i), a(j, i), a(l, i), a(j, j), a(l, j), a(l, l), qi, qj, ql, y);
 }
 
 }  // namespace impactkit::laws::detail
