@@ -490,7 +490,7 @@ BOOST_AUTO_TEST_CASE(impact_size_errors) {
                     laws::LcpError);
 }
 
-// The closed-form path (|J| <= 3 under LcpMethod::Automatic, impact_law.cpp) against the
+// The closed-form path (|J| <= 3 under LcpMethod::Automatic, lcp_small_fixed.hpp) against the
 // general LCP kernels of lcp.cpp (forced Enumeration and forced PrincipalPivoting run the
 // runtime-size kernel) and against the laws composed here from eqs. 12-14 with solveLcp on
 // G_JJ, on thousands of random SPD G, scales, restitutions, velocities and closed sets.
