@@ -84,9 +84,10 @@ std::array<int, K> packedIndices(const ContactSet& closed) {
 }
 
 // target = source + G_{:,J} impulse_J over all m contacts, K closed columns.
-template <int K>
-void addCoupledChange(const Eigen::Ref<const Eigen::MatrixXd>& G, const std::array<int, K>& J,
+template <std::size_t N>
+void addCoupledChange(const Eigen::Ref<const Eigen::MatrixXd>& G, const std::array<int, N>& J,
                       const double* impulse, const double* source, double* target) {
+  constexpr int K = static_cast<int>(N);
   std::array<const double*, K> col{};
   for (int a = 0; a < K; ++a) col[a] = G.data() + J[a] * G.outerStride();
   for (Eigen::Index i = 0; i < G.rows(); ++i) {
@@ -97,32 +98,56 @@ void addCoupledChange(const Eigen::Ref<const Eigen::MatrixXd>& G, const std::arr
 }
 
 // full = packed_J on J (sorted), zero elsewhere: one pass, no memset call for a tiny vector.
-template <int K>
-void scatter(const std::array<int, K>& J, const double* packed, Eigen::VectorXd& full) {
+template <std::size_t N>
+void scatter(const std::array<int, N>& J, const double* packed, Eigen::VectorXd& full) {
+  constexpr int K = static_cast<int>(N);
   double* f = full.data();
   int a = 0;
   for (Eigen::Index i = 0; i < full.size(); ++i) f[i] = (a < K && J[a] == i) ? packed[a++] : 0.0;
 }
 
-// Newton (eq. 12) on |J| = K: the LCP (G_JJ, (I + E) gamma-_J).
+// The LCP solve of either closed-set kernel (the general one holds its options).
+template <int K>
+double solveClosedSet(const detail::SmallFixedLcp<K>& problem, const double* q, double* z,
+                      double* w, const LcpOptions& lcp) {
+  return problem.solve(q, z, w, lcp);
+}
+double solveClosedSet(const detail::ClosedSetLcp& problem, const double* q, double* z, double* w,
+                      const LcpOptions& /*lcp: held by problem*/) {
+  return problem.solve(q, z, w);
+}
+
+// Newton (eq. 12) on the k contacts J (a std::array<int, K> for the fixed-size kernel, the
+// ContactSet for the general one): the LCP (G_JJ, q_J), q_J = (I + E) gamma-_J, as
+// xi_J = G_JJ Lambda_J + q_J; gamma+ = gamma- + G_{:,J} Lambda_J.
+template <class Closed, class Problem>
+void newtonOnClosedSet(const Eigen::Ref<const Eigen::MatrixXd>& G,
+                       const Eigen::Ref<const Eigen::VectorXd>& restitution,
+                       const Eigen::Ref<const Eigen::VectorXd>& gamma_minus, const Closed& J,
+                       int k, const Problem& problem, double* q, double* z, double* w,
+                       ImpactOutcome& out, const LcpOptions& lcp) {
+  const auto m = gamma_minus.size();
+  for (int a = 0; a < k; ++a) q[a] = (1.0 + restitution(J[a])) * gamma_minus(J[a]);
+  out.complementarity_residual = solveClosedSet(problem, q, z, w, lcp);
+  out.Lambda.resize(m);
+  out.gamma_plus.resize(m);
+  scatter(J, z, out.Lambda);
+  addCoupledChange(G, J, z, gamma_minus.data(), out.gamma_plus.data());
+  out.Lambda_C.resize(0);
+  out.Lambda_E.resize(0);
+  out.gamma_C.resize(0);
+}
+
 template <int K>
 void newtonClosedForm(const Eigen::Ref<const Eigen::MatrixXd>& G,
                       const Eigen::Ref<const Eigen::VectorXd>& restitution,
                       const Eigen::Ref<const Eigen::VectorXd>& gamma_minus,
                       const ContactSet& closed, ImpactOutcome& out, const LcpOptions& lcp) {
-  const auto m = gamma_minus.size();
   const std::array<int, K> J = packedIndices<K>(closed);
   const detail::SmallFixedLcp<K> problem(G, J);
   std::array<double, K> q{}, z{}, w{};
-  for (int a = 0; a < K; ++a) q[a] = (1.0 + restitution(J[a])) * gamma_minus(J[a]);
-  out.complementarity_residual = problem.solve(q.data(), z.data(), w.data(), lcp);
-  out.Lambda.resize(m);
-  out.gamma_plus.resize(m);
-  scatter<K>(J, z.data(), out.Lambda);
-  addCoupledChange<K>(G, J, z.data(), gamma_minus.data(), out.gamma_plus.data());
-  out.Lambda_C.resize(0);
-  out.Lambda_E.resize(0);
-  out.gamma_C.resize(0);
+  newtonOnClosedSet(G, restitution, gamma_minus, J, K, problem, q.data(), z.data(), w.data(), out,
+                    lcp);
 }
 
 // Poisson (eqs. 13-14) on |J| = K: both phases on the one cached G_JJ.
@@ -170,28 +195,14 @@ void poissonClosedForm(const Eigen::Ref<const Eigen::MatrixXd>& G,
 // The laws on any other closed set (or a forced LcpMethod): the LCPs by the general kernel
 // (lcp_closed_set.hpp), scratch on the stack up to kSmallLcpCapacity contacts, the workspace above.
 
-// Newton (eq. 12) on J: the LCP (G_JJ, (I + E) gamma-_J).
 void newtonGeneral(const Eigen::Ref<const Eigen::MatrixXd>& G,
                    const Eigen::Ref<const Eigen::VectorXd>& restitution,
                    const Eigen::Ref<const Eigen::VectorXd>& gamma_minus, const ContactSet& closed,
                    ImpactOutcome& out, ImpactWorkspace& ws, const LcpOptions& lcp) {
-  const auto m = gamma_minus.size();
   const int k = closed.size();
   const detail::ClosedSetLcp problem(G, closed, ws.G_JJ, lcp);
   ClosedSetVectors v(k, 3, ws);
-  double* q = v[0];
-  double* z = v[1];
-  double* w = v[2];
-  // q_J = (I + E) gamma-_J: xi_J = G_JJ Lambda_J + q_J (eq. 12).
-  for (int a = 0; a < k; ++a) q[a] = (1.0 + restitution(closed[a])) * gamma_minus(closed[a]);
-  out.complementarity_residual = problem.solve(q, z, w);
-  out.Lambda.resize(m);
-  out.gamma_plus.resize(m);
-  scatter(closed, z, out.Lambda);
-  addCoupledChange(G, closed, z, gamma_minus.data(), out.gamma_plus.data());
-  out.Lambda_C.resize(0);
-  out.Lambda_E.resize(0);
-  out.gamma_C.resize(0);
+  newtonOnClosedSet(G, restitution, gamma_minus, closed, k, problem, v[0], v[1], v[2], out, lcp);
 }
 
 // Poisson (eqs. 13-14) on J: compression, then expansion, both on the one gathered G_JJ.
