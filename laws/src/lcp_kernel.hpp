@@ -6,11 +6,11 @@
 ///
 /// The LCP module of laws, one algorithm per file (as Siconos' numerics LCP solvers):
 ///  - lcp.cpp                 the public solveLcp, method resolution and the general kernel
-///                            solveLcpRaw (runtime or compile-time size, any method);
+///                            solveLcpRaw (runtime or compile-time size, any method), with its
+///                            candidate evaluation (closed-form blocks of size 1-3, a Cholesky
+///                            factor above);
 ///  - lcp_enumeration.hpp     enumeration of active sets from the sign-pattern guess;
 ///  - lcp_pivoting.hpp        principal pivoting (Murty's least-index rule);
-///  - lcp_active_set.hpp      one candidate active set of a runtime-size LCP (closed-form blocks
-///                            of size 1-3, a Cholesky factor above);
 ///  - lcp_spd_block.hpp       the closed-form SPD solves of size 1-3 both kernels share;
 ///  - lcp_residual.hpp        clipping and the residual check every solve ends with;
 ///  - lcp_small_fixed.hpp     the compile-time size kernel of the impact laws' small closed sets;

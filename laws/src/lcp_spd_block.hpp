@@ -3,7 +3,7 @@
 /// \brief Private to laws: y = -A_SS^-1 q_S for a symmetric positive definite principal block of
 /// size 1, 2 or 3 in closed form (Cramer's rule / the symmetric adjugate of the lower triangle,
 /// one division), positive definiteness by Sylvester's criterion (LcpError otherwise). Shared by
-/// the runtime-size kernel (lcp_active_set.hpp) and the fixed-size one (lcp_small_fixed.hpp), so
+/// the runtime-size kernel (lcp.cpp) and the fixed-size one (lcp_small_fixed.hpp), so
 /// both compute bit-identical candidates. `a(r, c)` reads A_rc; i, j, l index the block's rows
 /// and qi, qj, ql are the matching entries of q.
 
