@@ -150,45 +150,72 @@ void newtonClosedForm(const Eigen::Ref<const Eigen::MatrixXd>& G,
                     lcp);
 }
 
-// Poisson (eqs. 13-14) on |J| = K: both phases on the one cached G_JJ.
+// Where gamma+ is summed from. gamma+ = gamma- + G_{:,J} Lambda_J = gamma^C + G_{:,J} Lambda^E_J:
+// the same up to round-off; the fixed-size path sums from the input gamma-, the general one from
+// gamma^C, and each keeps the bits it has always produced.
+enum class GammaPlusFrom { GammaMinus, GammaC };
+
+// Poisson (eqs. 13-14) on the k contacts J (as newtonOnClosedSet), both phases on the one
+// gathered G_JJ; s: 5 scratch vectors of k entries (q, Lambda^C, w, Lambda^E, z).
+template <GammaPlusFrom kFrom, class Closed, class Problem>
+void poissonOnClosedSet(const Eigen::Ref<const Eigen::MatrixXd>& G,
+                        const Eigen::Ref<const Eigen::VectorXd>& restitution,
+                        const Eigen::Ref<const Eigen::VectorXd>& gamma_minus, const Closed& J,
+                        int k, const Problem& problem, double* q, double* LC, double* w,
+                        double* LE, double* z, ImpactOutcome& out, const LcpOptions& lcp) {
+  const auto m = gamma_minus.size();
+  out.gamma_plus.resize(m);
+  out.gamma_C.resize(m);
+  // Compression (eq. 13): LCP (G_JJ, gamma-_J) in Lambda^C_J; gamma^C = gamma- + G_{:,J}
+  // Lambda^C_J.
+  for (int a = 0; a < k; ++a) q[a] = gamma_minus(J[a]);
+  const double residual_C = solveClosedSet(problem, q, LC, w, lcp);
+  addCoupledChange(G, J, LC, gamma_minus.data(), out.gamma_C.data());
+  // Expansion (eq. 14) in z = Lambda^E_J - E Lambda^C_J: gamma+_J = G_JJ z + q_J with
+  // q_J = gamma^C_J + G_JJ E Lambda^C_J.
+  for (int a = 0; a < k; ++a) LE[a] = restitution(J[a]) * LC[a];
+  for (int a = 0; a < k; ++a) {
+    double s = out.gamma_C(J[a]);
+    for (int b = 0; b < k; ++b) s += problem(a, b) * LE[b];
+    q[a] = s;
+  }
+  const double residual_E = solveClosedSet(problem, q, z, w, lcp);
+  // Lambda^E = E Lambda^C + z; Lambda = Lambda^C + Lambda^E.
+  out.Lambda_C.resize(m);
+  out.Lambda_E.resize(m);
+  out.Lambda.resize(m);
+  if constexpr (kFrom == GammaPlusFrom::GammaMinus) {
+    double* L = q;  // free now
+    for (int a = 0; a < k; ++a) {
+      LE[a] += z[a];
+      L[a] = LC[a] + LE[a];
+    }
+    addCoupledChange(G, J, L, gamma_minus.data(), out.gamma_plus.data());
+    scatter(J, L, out.Lambda);
+  } else {
+    for (int a = 0; a < k; ++a) LE[a] += z[a];
+    addCoupledChange(G, J, LE, out.gamma_C.data(), out.gamma_plus.data());
+  }
+  scatter(J, LC, out.Lambda_C);
+  scatter(J, LE, out.Lambda_E);
+  if constexpr (kFrom == GammaPlusFrom::GammaC) {
+    double* L = out.Lambda.data();
+    for (Eigen::Index i = 0; i < m; ++i) L[i] = out.Lambda_C(i) + out.Lambda_E(i);
+  }
+  out.complementarity_residual = std::max(residual_C, residual_E);
+}
+
 template <int K>
 void poissonClosedForm(const Eigen::Ref<const Eigen::MatrixXd>& G,
                        const Eigen::Ref<const Eigen::VectorXd>& restitution,
                        const Eigen::Ref<const Eigen::VectorXd>& gamma_minus,
                        const ContactSet& closed, ImpactOutcome& out, const LcpOptions& lcp) {
-  const auto m = gamma_minus.size();
   const std::array<int, K> J = packedIndices<K>(closed);
   const detail::SmallFixedLcp<K> problem(G, J);
   std::array<double, K> q{}, LC{}, w{}, LE{}, z{};
-  out.gamma_plus.resize(m);
-  out.gamma_C.resize(m);
-  // Compression (eq. 13): LCP (G_JJ, gamma-_J) in Lambda^C_J; its w is gamma^C_J.
-  for (int a = 0; a < K; ++a) q[a] = gamma_minus(J[a]);
-  const double residual_C = problem.solve(q.data(), LC.data(), w.data(), lcp);
-  addCoupledChange<K>(G, J, LC.data(), gamma_minus.data(), out.gamma_C.data());
-  // Expansion (eq. 14) in z = Lambda^E_J - E Lambda^C_J, q_J = gamma^C_J + G_JJ E Lambda^C_J.
-  for (int a = 0; a < K; ++a) LE[a] = restitution(J[a]) * LC[a];
-  for (int a = 0; a < K; ++a) {
-    double s = out.gamma_C(J[a]);
-    for (int b = 0; b < K; ++b) s += problem(a, b) * LE[b];
-    q[a] = s;
-  }
-  const double residual_E = problem.solve(q.data(), z.data(), w.data(), lcp);
-  std::array<double, K> L{};  // Lambda = Lambda^C + Lambda^E
-  for (int a = 0; a < K; ++a) {
-    LE[a] += z[a];
-    L[a] = LC[a] + LE[a];
-  }
-  // gamma+ = gamma- + G_{:,J} Lambda_J (= gamma^C + G_{:,J} Lambda^E_J up to round-off), from
-  // the input rather than from gamma^C just written.
-  addCoupledChange<K>(G, J, L.data(), gamma_minus.data(), out.gamma_plus.data());
-  out.Lambda_C.resize(m);
-  out.Lambda_E.resize(m);
-  out.Lambda.resize(m);
-  scatter<K>(J, LC.data(), out.Lambda_C);
-  scatter<K>(J, LE.data(), out.Lambda_E);
-  scatter<K>(J, L.data(), out.Lambda);
-  out.complementarity_residual = std::max(residual_C, residual_E);
+  poissonOnClosedSet<GammaPlusFrom::GammaMinus>(G, restitution, gamma_minus, J, K, problem,
+                                                q.data(), LC.data(), w.data(), LE.data(),
+                                                z.data(), out, lcp);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -205,46 +232,15 @@ void newtonGeneral(const Eigen::Ref<const Eigen::MatrixXd>& G,
   newtonOnClosedSet(G, restitution, gamma_minus, closed, k, problem, v[0], v[1], v[2], out, lcp);
 }
 
-// Poisson (eqs. 13-14) on J: compression, then expansion, both on the one gathered G_JJ.
 void poissonGeneral(const Eigen::Ref<const Eigen::MatrixXd>& G,
                     const Eigen::Ref<const Eigen::VectorXd>& restitution,
                     const Eigen::Ref<const Eigen::VectorXd>& gamma_minus, const ContactSet& closed,
                     ImpactOutcome& out, ImpactWorkspace& ws, const LcpOptions& lcp) {
-  const auto m = gamma_minus.size();
   const int k = closed.size();
   const detail::ClosedSetLcp problem(G, closed, ws.G_JJ, lcp);
   ClosedSetVectors v(k, 5, ws);
-  double* q = v[0];
-  double* LC = v[1];
-  double* w = v[2];
-  double* LE = v[3];
-  double* z = v[4];
-  out.Lambda.resize(m);
-  out.gamma_plus.resize(m);
-  out.Lambda_C.resize(m);
-  out.Lambda_E.resize(m);
-  out.gamma_C.resize(m);
-  // Compression (eq. 13): LCP (G_JJ, gamma-_J) in Lambda^C_J; gamma^C = gamma- + G_{:,J}
-  // Lambda^C_J.
-  for (int a = 0; a < k; ++a) q[a] = gamma_minus(closed[a]);
-  const double residual_C = problem.solve(q, LC, w);
-  addCoupledChange(G, closed, LC, gamma_minus.data(), out.gamma_C.data());
-  // Expansion (eq. 14) in z = Lambda^E_J - E Lambda^C_J: gamma+_J = G_JJ z + q_J with
-  // q_J = gamma^C_J + G_JJ E Lambda^C_J .
-  for (int a = 0; a < k; ++a) LE[a] = restitution(closed[a]) * LC[a];
-  for (int a = 0; a < k; ++a) {
-    double s = out.gamma_C(closed[a]);
-    for (int b = 0; b < k; ++b) s += problem(a, b) * LE[b];
-    q[a] = s;
-  }
-  const double residual_E = problem.solve(q, z, w);
-  for (int a = 0; a < k; ++a) LE[a] += z[a];
-  addCoupledChange(G, closed, LE, out.gamma_C.data(), out.gamma_plus.data());
-  scatter(closed, LC, out.Lambda_C);
-  scatter(closed, LE, out.Lambda_E);
-  double* L = out.Lambda.data();
-  for (Eigen::Index i = 0; i < m; ++i) L[i] = out.Lambda_C(i) + out.Lambda_E(i);
-  out.complementarity_residual = std::max(residual_C, residual_E);
+  poissonOnClosedSet<GammaPlusFrom::GammaC>(G, restitution, gamma_minus, closed, k, problem, v[0],
+                                            v[1], v[2], v[3], v[4], out, lcp);
 }
 
 // ---------------------------------------------------------------------------------------------
