@@ -72,9 +72,10 @@ void scatter(const ContactSet& J, const double* packed, Eigen::VectorXd& full) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The laws on a closed set of |J| = K <= detail::kMaxClosedFormSize contacts under
-// LcpMethod::Automatic: the LCPs by the fixed-size kernel (lcp_small_fixed.hpp), G_JJ gathered
-// once per impact and shared by both Poisson phases, every loop with a compile-time bound.
+// A closed set of |J| = K <= detail::kMaxClosedFormSize contacts under LcpMethod::Automatic goes
+// to the fixed-size kernel (lcp_small_fixed.hpp): J packed into a std::array, G_JJ gathered once
+// per impact and shared by both Poisson phases, every loop with a compile-time bound. The laws
+// below are written once for both kernels (the closed set as a std::array or a ContactSet).
 
 template <int K>
 std::array<int, K> packedIndices(const ContactSet& closed) {
