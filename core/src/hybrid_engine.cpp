@@ -40,6 +40,9 @@ HybridEngine::HybridEngine(const LinearLagrangianSystem& system, const Simulatio
   m_ = sys_.contacts();
   has_master_ = setup_.master.has_value();
   has_slave_ = setup_.slave.has_value();
+  replay_ = setup_.track != nullptr;
+  if (replay_ && !(has_master_ && has_slave_))
+    throw std::invalid_argument("simulation: a replayed master needs master and slave");
   if (!has_master_ && !has_slave_) throw std::invalid_argument("simulation: nothing to simulate");
   if (!has_master_ && setup_.external_log == nullptr) {
     throw std::invalid_argument("simulation: a slave-only run needs an event log");
@@ -225,7 +228,9 @@ void HybridEngine::roots(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
                          Eigen::Ref<Eigen::VectorXd> r) {
   evaluate(t, y);
   sys_.gapOffset().derivative(t, r1_);
-  if (has_master_) {
+  if (replay_) {
+    r.head(master_roots_).setOnes();  // the master's events come from its track
+  } else if (has_master_) {
     const auto q = y.head(f_);
     const auto u = y.segment(f_, f_);
     sys_.gapOffset().value(t, r0_);
@@ -303,7 +308,11 @@ const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
     }
     throw std::logic_error("exact integrator: contact missing from its stuck set");
   };
-  for (int i = 0; has_master_ && i < m_; ++i) {
+  for (int i = 0; replay_ && i < m_; ++i) {
+    R(2 * i, one) = 1.0;
+    R(2 * i + 1, one) = 1.0;
+  }
+  for (int i = 0; has_master_ && !replay_ && i < m_; ++i) {
     if (m_stuck_[static_cast<std::size_t>(i)]) {
       put(2 * i, master_flow->forceRows().row(indexIn(master_flow->stuck(), i)), false);
       R(2 * i + 1, one) = 1.0;
@@ -378,6 +387,7 @@ void HybridEngine::countEvent() {
 }
 
 void HybridEngine::publishEvents() {
+  if (replay_) return;  // the master's engine publishes its own events
   const std::size_t upto = has_master_ ? result_.log.size() : log_cursor_;
   if (hooks_.on_event) {
     const auto& ev = result_.log.events();
@@ -387,6 +397,20 @@ void HybridEngine::publishEvents() {
 }
 
 void HybridEngine::emit(SampleKind kind) {
+  if (replay_) {
+    // Grid samples pair with the master's; the slave's own event instants (clutch stick and
+    // release) have no master sample and are not sampled (replayInstant samples the master's).
+    if (kind != SampleKind::Grid) return;
+    auto& samples = setup_.track->samples;
+    const auto it = std::find_if(samples.begin(), samples.end(),
+                                 [](const MasterSample& m) { return m.kind == SampleKind::Grid; });
+    if (it == samples.end() || std::abs(it->t - t_) > 1e-9 * (1.0 + std::abs(t_)))
+      throw std::logic_error("observer: no master sample at the output instant " + at());
+    const MasterSample m = std::move(*it);
+    samples.erase(it);
+    emitReplay(m);
+    return;
+  }
   if (!hooks_.on_sample) return;
   sample_.t = t_;
   sample_.kind = kind;
@@ -444,7 +468,7 @@ bool HybridEngine::handleRoots() {
   const auto& rf = integ_->rootsFound();
   std::vector<int> gap_roots, lambda_roots, slave_hits, slave_released;
   bool recovered = false;
-  if (has_master_) {
+  if (has_master_ && !replay_) {
     // Guard: a gamma_i root (a minimum of g_i) with g_i below zero means the gap dipped below
     // zero and came back within one step, so CVODE saw no sign change of g_i: find the
     // crossing by bisection on CVODE's interpolant over the last step.
@@ -669,7 +693,7 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
 
 void HybridEngine::applyLogEntries(std::size_t first, std::size_t last,
                                    const std::vector<int>& released) {
-  const auto& ev = result_.log.events();
+  const auto& ev = eventLog().events();
   std::vector<bool> chi = s_clutch_;  // chi_i(t) = 1 on closed intervals ...
   bool impact = false;
   std::vector<int> closes;
@@ -763,16 +787,132 @@ void HybridEngine::resolveSlaveClutches(const std::vector<int>& released) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Replay of a recorded master (observer)
+
+void HybridEngine::emitReplay(const MasterSample& m) {
+  if (!hooks_.on_sample) return;
+  sample_.t = m.t;
+  sample_.kind = m.kind;
+  sample_.q_m = m.q;
+  sample_.u_m = m.u;
+  sample_.e = y_.segment(2 * f_, f_);
+  sample_.v = y_.segment(3 * f_, f_);
+  sample_.q_s = m.q - sample_.e;
+  sample_.u_s = m.u - sample_.v;
+  hooks_.on_sample(sample_);
+}
+
+void HybridEngine::replayStart() {
+  // The master at t = 0 after its own start (projections, impacts, closes at t = 0): its copy
+  // takes that state, and the error state the same change (the slave does not move).
+  MasterTrack& track = *setup_.track;
+  if (track.samples.empty() || track.samples.front().kind != SampleKind::Grid)
+    throw std::logic_error("observer: the master's track does not start with its t = 0 sample");
+  const MasterSample& m0 = track.samples.front();
+  y_.segment(2 * f_, f_) += m0.q - y_.head(f_);
+  y_.segment(3 * f_, f_) += m0.u - y_.segment(f_, f_);
+  y_.head(f_) = m0.q;
+  y_.segment(f_, f_) = m0.u;
+  const auto& ev = eventLog().events();
+  std::size_t k = 0;
+  for (; k < ev.size() && ev[k].t <= 0.0; ++k) {
+    if (ev[k].kind == EventKind::Close) m_stuck_[static_cast<std::size_t>(ev[k].contact)] = true;
+    if (ev[k].kind == EventKind::Open) m_stuck_[static_cast<std::size_t>(ev[k].contact)] = false;
+  }
+  applyLogEntries(0, k, {});
+  log_cursor_ = k;
+}
+
+void HybridEngine::replayStopTime(double target) {
+  // The master runs ahead of the replay by more than one step of the replay's integrator, so
+  // that its next event instant is known before the replay's integrator could step past it.
+  MasterTrack& track = *setup_.track;
+  const double lookahead = 2.0 * std::max(opt_.integrator.max_step, opt_.dt_output);
+  if (!track.finished && track.t_known < target + lookahead) track.extend(target + lookahead);
+  for (const MasterSample& m : track.samples) {
+    if (m.kind == SampleKind::BeforeEvent) {
+      integ_->setStopTime(m.t);
+      return;
+    }
+  }
+  // No master event known yet: never integrate past the known master.
+  if (!track.finished) integ_->setStopTime(track.t_known);
+}
+
+void HybridEngine::replayInstant() {
+  auto& samples = setup_.track->samples;
+  const auto first = std::find_if(samples.begin(), samples.end(), [](const MasterSample& m) {
+    return m.kind != SampleKind::Grid;
+  });
+  if (first == samples.end() || first->t != t_) return;  // the end of the known master: go on
+  // Every master event of this instant (one or more Before/After pairs at the same t).
+  auto last = first;
+  while (std::next(last) != samples.end() && std::next(last)->t == t_ &&
+         std::next(last)->kind != SampleKind::Grid)
+    ++last;
+  if (first->kind != SampleKind::BeforeEvent || last->kind != SampleKind::AfterEvent)
+    throw std::logic_error("observer: incomplete master event at " + at());
+  const MasterSample before = *first;
+  const MasterSample after = *last;
+  samples.erase(first, std::next(last));
+  emitReplay(before);
+  // The master's jump moves the error state by the same amount (the slave does not move), and
+  // the master's copy is reset to the master, so that its integration error does not build up.
+  y_.segment(2 * f_, f_) += after.q - before.q;
+  y_.segment(3 * f_, f_) += after.u - before.u;
+  y_.head(f_) = after.q;
+  y_.segment(f_, f_) = after.u;
+  const auto& ev = eventLog().events();
+  std::size_t k = log_cursor_;
+  for (; k < ev.size() && ev[k].t <= t_; ++k) {
+    if (ev[k].kind == EventKind::Close) m_stuck_[static_cast<std::size_t>(ev[k].contact)] = true;
+    if (ev[k].kind == EventKind::Open) m_stuck_[static_cast<std::size_t>(ev[k].contact)] = false;
+  }
+  applyLogEntries(log_cursor_, k, {});
+  log_cursor_ = k;
+  countEvent();
+  emitReplay(after);
+  startPhase();
+}
+
+// ---------------------------------------------------------------------------------------------
 // The run
 
 SimulationResult HybridEngine::run(double t_end, const RunHooks& hooks) {
+  begin(t_end, hooks);
+  while (step()) {
+  }
+  return finish();
+}
+
+// Output instants: the grid k dt, the extra output times, and t_end, merged.
+double HybridEngine::nextTarget() {
+  const double grid = std::min(t_end_, static_cast<double>(k_grid_) * opt_.dt_output);
+  while (k_extra_ < extra_.size() && extra_[k_extra_] <= last_target_) ++k_extra_;
+  if (k_extra_ < extra_.size() && extra_[k_extra_] < grid) return extra_[k_extra_];
+  return grid;
+}
+
+void HybridEngine::advanceTarget(double target) {
+  last_target_ = target;
+  if (target >= std::min(t_end_, static_cast<double>(k_grid_) * opt_.dt_output)) ++k_grid_;
+}
+
+void HybridEngine::progress() {
+  if (hooks_.on_progress) hooks_.on_progress(t_, eventLog().size());
+}
+
+void HybridEngine::begin(double t_end, const RunHooks& hooks) {
   if (!std::isfinite(t_end) || !(t_end > 0.0))
     throw std::invalid_argument("t_end: must be finite and > 0");
   hooks_ = hooks;
   result_.t_end = t_end;
+  t_end_ = t_end;
   t_ = 0.0;
   const auto& ev = result_.log.events();
-  if (has_master_) {
+  if (replay_) {
+    replayStart();
+  } else if (has_master_) {
     resolveMaster({}, {});
     if (has_slave_) applyLogEntries(0, result_.log.size(), {});
   } else {
@@ -786,78 +926,73 @@ SimulationResult HybridEngine::run(double t_end, const RunHooks& hooks) {
   }
   publishEvents();
   startPhase();
-  const double dt = opt_.dt_output;
-  long k_grid = 0;
-  // Output instants: the grid k dt, the extra output times, and t_end, merged.
-  std::vector<double> extra;
+  k_grid_ = 0;
+  extra_.clear();
   for (double te : opt_.extra_output_times) {
-    if (te > 0.0 && te < t_end) extra.push_back(te);
+    if (te > 0.0 && te < t_end) extra_.push_back(te);
   }
-  std::sort(extra.begin(), extra.end());
-  std::size_t k_extra = 0;
-  double last_target = 0.0;
-  auto nextTarget = [&]() {
-    double grid = std::min(t_end, static_cast<double>(k_grid) * dt);
-    while (k_extra < extra.size() && extra[k_extra] <= last_target) ++k_extra;
-    if (k_extra < extra.size() && extra[k_extra] < grid) return extra[k_extra];
-    return grid;
-  };
-  auto advanceTarget = [&](double target) {
-    last_target = target;
-    if (target >= std::min(t_end, static_cast<double>(k_grid) * dt)) ++k_grid;
-  };
-  auto progress = [&] {
-    if (hooks_.on_progress) hooks_.on_progress(t_, result_.log.size());
-  };
+  std::sort(extra_.begin(), extra_.end());
+  k_extra_ = 0;
+  last_target_ = 0.0;
   emit(SampleKind::Grid);
   progress();
-  ++k_grid;
-  for (;;) {
-    const double target = nextTarget();
-    if (target - t_ <= 1e-13 * (1.0 + std::abs(t_))) {
-      // The output instant coincides with an event instant: the state there is the right limit.
-      const double keep = t_;
-      t_ = target;
-      emit(SampleKind::Grid);
-      t_ = keep;
-      progress();
-      if (target >= t_end) break;
-      advanceTarget(target);
-      continue;
-    }
-    double tret = t_;
-    const auto status = integ_->advance(target, tret, y_);
-    if (status == CvodeIntegrator::Status::ReachedOutput) {
-      t_ = target;
-      emit(SampleKind::Grid);
-      progress();
-      if (target >= t_end) break;
-      advanceTarget(target);
-    } else if (status == CvodeIntegrator::Status::Root) {
-      t_ = tret;
-      if (handleRoots()) {
-        startPhase();
-      } else if (exact_ == nullptr && t_ > phase_start_ && anyRootExactlyZero()) {
-        // A root without an event (e.g. the guard gamma_i of a contact just released with
-        // lambda_i -> 0, which stays at round-off zero): CVODE stops with CV_ILL_INPUT
-        // ("root found at and very near t") when a root function is exactly zero at the root
-        // and just after it. A restart deactivates such a root until it leaves zero (CVODE
-        // only: the exact integrator has no such rule; at most one restart per instant).
-        startPhase();
-      }
-    } else {  // StopTime: the next logged event (slave-only runs)
-      t_ = ev[log_cursor_].t;
-      std::size_t k = log_cursor_;
-      while (k < ev.size() && ev[k].t == t_) ++k;
-      emit(SampleKind::BeforeEvent);
-      applyLogEntries(log_cursor_, k, {});
-      log_cursor_ = k;
-      publishEvents();
-      countEvent();
-      emit(SampleKind::AfterEvent);
+  ++k_grid_;
+}
+
+bool HybridEngine::step() {
+  const double target = nextTarget();
+  if (target - t_ <= 1e-13 * (1.0 + std::abs(t_))) {
+    // The output instant coincides with an event instant: the state there is the right limit.
+    const double keep = t_;
+    t_ = target;
+    emit(SampleKind::Grid);
+    t_ = keep;
+    progress();
+    if (target >= t_end_) return false;
+    advanceTarget(target);
+    return true;
+  }
+  if (replay_) replayStopTime(target);
+  double tret = t_;
+  const auto status = integ_->advance(target, tret, y_);
+  if (status == CvodeIntegrator::Status::ReachedOutput) {
+    t_ = target;
+    emit(SampleKind::Grid);
+    progress();
+    if (target >= t_end_) return false;
+    advanceTarget(target);
+  } else if (status == CvodeIntegrator::Status::Root) {
+    t_ = tret;
+    if (handleRoots()) {
+      startPhase();
+    } else if (exact_ == nullptr && t_ > phase_start_ && anyRootExactlyZero()) {
+      // A root without an event (e.g. the guard gamma_i of a contact just released with
+      // lambda_i -> 0, which stays at round-off zero): CVODE stops with CV_ILL_INPUT
+      // ("root found at and very near t") when a root function is exactly zero at the root
+      // and just after it. A restart deactivates such a root until it leaves zero (CVODE
+      // only: the exact integrator has no such rule; at most one restart per instant).
       startPhase();
     }
+  } else if (replay_) {  // StopTime: a master event instant, or the end of the known master
+    t_ = tret;
+    replayInstant();
+  } else {  // StopTime: the next logged event (slave-only runs)
+    const auto& ev = result_.log.events();
+    t_ = ev[log_cursor_].t;
+    std::size_t k = log_cursor_;
+    while (k < ev.size() && ev[k].t == t_) ++k;
+    emit(SampleKind::BeforeEvent);
+    applyLogEntries(log_cursor_, k, {});
+    log_cursor_ = k;
+    publishEvents();
+    countEvent();
+    emit(SampleKind::AfterEvent);
+    startPhase();
   }
+  return true;
+}
+
+SimulationResult HybridEngine::finish() {
   result_.cvode = integ_->statistics();
   result_.final_state.t = t_;
   if (has_master_) {
@@ -891,12 +1026,52 @@ SimulationResult simulateObserver(const LinearLagrangianSystem& system, const In
                                   const SlaveOptions& slave_options, const RunHooks& hooks) {
   if (options.integrator.kind == IntegratorKind::TimeStep)
     return timeStepObserver(system, master, slave, t_end, options, slave_options, hooks);
+  // The master runs alone, exactly as simulateMaster runs it (same engine, same calls), a little
+  // ahead of the slave; the replay engine integrates the slave's error state (e, v) against the
+  // master's recorded modes, jumps and samples. Nothing flows back into the master.
+  detail::EngineSetup master_setup;
+  master_setup.master = master;
+  detail::HybridEngine master_engine(system, options, std::move(master_setup));
+  detail::MasterTrack track;
+  track.log = &master_engine.eventLog();
+  RunHooks master_hooks;
+  master_hooks.on_event = hooks.on_event;
+  master_hooks.on_sample = [&track](const Sample& s) {
+    track.samples.push_back({s.t, s.kind, s.q_m, s.u_m});
+    track.t_known = s.t;
+  };
+  track.extend = [&](double t) {
+    while (!track.finished && track.t_known < t) track.finished = !master_engine.step();
+  };
+  master_engine.begin(t_end, master_hooks);
+
   detail::EngineSetup setup;
   setup.master = master;
   setup.slave = slave;
+  setup.track = &track;
   setup.slave_options = slave_options;
   detail::HybridEngine engine(system, options, std::move(setup));
-  return engine.run(t_end, hooks);
+  RunHooks replay_hooks = hooks;
+  replay_hooks.on_event = nullptr;
+  SimulationResult result = engine.run(t_end, replay_hooks);
+  track.extend(std::numeric_limits<double>::infinity());
+  SimulationResult m = master_engine.finish();
+  result.log = std::move(m.log);
+  result.accumulations = std::move(m.accumulations);
+  result.max_position_projection = m.max_position_projection;
+  result.max_velocity_projection = m.max_velocity_projection;
+  result.grazing_recoveries = m.grazing_recoveries;
+  result.cvode.steps += m.cvode.steps;
+  result.cvode.rhs_evaluations += m.cvode.rhs_evaluations;
+  result.cvode.root_evaluations += m.cvode.root_evaluations;
+  result.cvode.jacobian_evaluations += m.cvode.jacobian_evaluations;
+  result.cvode.reinitialisations += m.cvode.reinitialisations;
+  Sample& fs = result.final_state;
+  fs.q_m = m.final_state.q_m;
+  fs.u_m = m.final_state.u_m;
+  fs.q_s = fs.q_m - fs.e;
+  fs.u_s = fs.u_m - fs.v;
+  return result;
 }
 
 SimulationResult simulateSlave(const LinearLagrangianSystem& system, const EventLog& log,

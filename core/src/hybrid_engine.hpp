@@ -4,11 +4,17 @@
 //   master only:        [q_m, u_m]
 //   master + slave:     [q_m, u_m, e, v]     (e = q_m - q_s, v = u_m - u_s)
 //   slave only (a log): [q_s, u_s]
+// The observer runs two engines side by side (simulateObserver): the master alone, exactly as
+// simulateMaster runs it, and a replay engine with [q_m', u_m', e, v] in which q_m', u_m' is a
+// copy of the master integrated with the master's recorded modes and reset to the recorded
+// master at every master event instant (MasterTrack), so that nothing of the slave feeds back
+// into the master.
 // Root functions: 2 per contact for the master (primary: g_i + offset when open, lambda_i when
 // stuck; guard: gamma_i when open), 1 per contact for the slave (gamma_s,i + offset when the
 // clutch is on and free, lambda_s,i when stuck).
 
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -27,10 +33,29 @@
 
 namespace impactkit::core::detail {
 
+/// One sample of the master (what a replay needs of it).
+struct MasterSample {
+  double t = 0.0;
+  SampleKind kind = SampleKind::Grid;
+  Eigen::VectorXd q, u;
+};
+
+/// The master of an observer run as the replay engine sees it: its samples from the replay's
+/// current time on (in time order), its growing event log, and `extend`, which runs the master
+/// until its latest sample is at or after a given time (or it has ended).
+struct MasterTrack {
+  std::deque<MasterSample> samples;
+  const EventLog* log = nullptr;
+  double t_known = 0.0;  // time of the latest master sample
+  bool finished = false;
+  std::function<void(double t)> extend;
+};
+
 struct EngineSetup {
   std::optional<InitialState> master;
   std::optional<InitialState> slave;
   const EventLog* external_log = nullptr;  // slave-only runs
+  MasterTrack* track = nullptr;            // master + slave: the replay engine of an observer
   SlaveOptions slave_options;
 };
 
@@ -39,6 +64,14 @@ class HybridEngine {
   HybridEngine(const LinearLagrangianSystem& system, const SimulationOptions& options,
                EngineSetup setup);
   SimulationResult run(double t_end, const RunHooks& hooks);
+  /// run() in pieces: begin, then step() until it returns false, then finish().
+  void begin(double t_end, const RunHooks& hooks);
+  bool step();
+  SimulationResult finish();
+  /// The run's event log so far (the master's for a replay engine).
+  [[nodiscard]] const EventLog& eventLog() const {
+    return replay_ ? *setup_.track->log : result_.log;
+  }
 
  private:
   // --- state access -------------------------------------------------------------------------
@@ -77,6 +110,11 @@ class HybridEngine {
                                                  const Eigen::VectorXd& u) const;
   void countEvent();
   void emit(SampleKind kind);
+  // --- replay of a recorded master (observer) -------------------------------------------------
+  void replayStart();
+  void replayStopTime(double target);
+  void replayInstant();
+  void emitReplay(const MasterSample& m);
   [[nodiscard]] std::string at() const;
 
   const LinearLagrangianSystem& sys_;
@@ -84,6 +122,7 @@ class HybridEngine {
   EngineSetup setup_;
   int f_ = 0, m_ = 0;
   bool has_master_ = false, has_slave_ = false;
+  bool replay_ = false;  // the master is replayed from setup_.track (no master roots)
   int master_roots_ = 0, slave_root0_ = 0, nroots_ = 0;
   laws::ImpactLaw slave_law_;
 
@@ -119,6 +158,15 @@ class HybridEngine {
   RunHooks hooks_;
   std::deque<double> recent_events_;
   Sample sample_;
+  // the run loop (begin/step/finish)
+  double t_end_ = 0.0;
+  long k_grid_ = 0;
+  std::vector<double> extra_;
+  std::size_t k_extra_ = 0;
+  double last_target_ = 0.0;
+  double nextTarget();
+  void advanceTarget(double target);
+  void progress();
 };
 
 }  // namespace impactkit::core::detail

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <iomanip>
 #include <numbers>
 #include <unsupported/Eigen/MatrixFunctions>
 
@@ -163,13 +164,19 @@ BOOST_AUTO_TEST_CASE(beam_observer_passes_t_25_and_agrees_with_cvode) {
     const auto r = core::simulateObserver(sys, *d.master, *d.slave, 30.0, o, {}, hooks);
     return std::pair{r.log.size(), V_end};
   };
+  // V(30) follows the master, whose state at 30 s differs between CVODE at 1e-12 and the exact
+  // flow by ~1e-4 (measured): V(30) of CVODE, relative to the exact flow's, is 6.8e-7, 1.3e-6,
+  // -6.2e-7, 1.5e-7 at rtol 1e-11, 1e-12, 1e-13, 3e-14 (the master alone, as simulateMaster
+  // runs it). The joint run of earlier versions (the error state in the master's step control)
+  // gave 6e-8 at 1e-12 by the accident of a tighter master; rtol 1e-13 here.
   core::SimulationOptions cv;
-  cv.integrator.rtol = 1e-12;
-  cv.integrator.atol = 1e-14;
+  cv.integrator.rtol = 1e-13;
+  cv.integrator.atol = 1e-15;
   const auto [events_cvode, V_cvode] = run(cv);
   const auto [events_exact, V_exact] = run(exactOptions());
   BOOST_TEST_MESSAGE("beam observer 30 s: events exact " << events_exact << ", cvode "
-                                                         << events_cvode << "; V_end " << V_exact
+                                                         << events_cvode << "; V_end "
+                                                         << std::setprecision(17) << V_exact
                                                          << " vs " << V_cvode);
   BOOST_TEST(events_exact == events_cvode);
   BOOST_TEST(std::abs(V_exact - V_cvode) <= 1e-6 * V_cvode);
