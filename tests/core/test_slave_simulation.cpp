@@ -166,3 +166,47 @@ BOOST_AUTO_TEST_CASE(newton_slave_is_reported_when_its_velocities_are_inadmissib
   BOOST_TEST(rp.slave.impacts == 1);
   BOOST_TEST(rp.slave.inadmissible_impacts == 0);
 }
+
+BOOST_AUTO_TEST_CASE(the_observers_master_is_the_master_alone) {
+  // Issue 14: nothing of the slave feeds back into the master. simulateObserver's event log and
+  // master samples equal simulateMaster's bit for bit (CVODE and the exact flow; the double
+  // mass over 200 s, through its accumulation and persistent contact, and the coupled chain).
+  // Before the master ran alone, the double mass had 253 events in the observer against 207.
+  struct Track {
+    std::vector<double> t, x;
+    std::vector<int> kind;
+    void add(const core::Sample& s) {
+      t.push_back(s.t);
+      kind.push_back(static_cast<int>(s.kind));
+      x.insert(x.end(), s.q_m.data(), s.q_m.data() + s.q_m.size());
+      x.insert(x.end(), s.u_m.data(), s.u_m.data() + s.u_m.size());
+    }
+  };
+  for (const auto& description : {core::doubleMassExample(), coupledThreeDof()}) {
+    const core::LinearLagrangianSystem sys(description);
+    const auto& d = sys.description();
+    for (const auto kind : {core::IntegratorKind::Cvode, core::IntegratorKind::Exact}) {
+      core::SimulationOptions opt;
+      opt.integrator.kind = kind;
+      Track alone, observed;
+      core::RunHooks ha, ho;
+      ha.on_sample = [&](const core::Sample& s) { alone.add(s); };
+      ho.on_sample = [&](const core::Sample& s) { observed.add(s); };
+      std::vector<core::Event> streamed;
+      ho.on_event = [&](const core::Event& e) { streamed.push_back(e); };
+      const auto m = core::simulateMaster(sys, *d.master, 200.0, opt, ha);
+      const auto o = core::simulateObserver(sys, *d.master, *d.slave, 200.0, opt, {}, ho);
+      BOOST_TEST_MESSAGE(d.name << ", " << core::toString(kind) << ": " << m.log.size()
+                                << " master events, " << o.log.size() << " in the observer");
+      BOOST_TEST(m.log.size() > 30u);
+      BOOST_TEST((m.log.toCsv() == o.log.toCsv()));
+      BOOST_TEST(streamed.size() == m.log.size());
+      BOOST_TEST(m.accumulations.size() == o.accumulations.size());
+      BOOST_TEST((alone.t == observed.t));
+      BOOST_TEST((alone.kind == observed.kind));
+      BOOST_TEST((alone.x == observed.x));
+      BOOST_TEST((m.final_state.q_m == o.final_state.q_m));
+      BOOST_TEST((o.final_state.q_s == o.final_state.q_m - o.final_state.e));
+    }
+  }
+}
