@@ -37,6 +37,7 @@ struct Sample {
   Eigen::VectorXd q_s, u_s;
   /// The error state e = q_m - q_s, v = u_m - u_s, integrated as state variables of its own
   /// (not formed as a difference), so that CVODE controls its error relative to its own size.
+  /// In an observer run q_s, u_s are formed as q_m - e, u_m - v.
   Eigen::VectorXd e, v;
 };
 

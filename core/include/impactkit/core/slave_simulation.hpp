@@ -28,9 +28,14 @@ struct SlaveOptions {
   double inadmissible_tolerance = 1e-9;
 };
 
-/// Master and slave together (the observer of Section 7). The master's events are found by
-/// root finding and logged; the slave reads only the log. The error state (e, v) = master -
-/// slave is integrated as a state of its own.
+/// Master and slave together (the observer of Section 7). The master runs exactly as
+/// simulateMaster runs it (same engine, nothing of the slave in its integrator), so its log and
+/// samples are simulateMaster's bit for bit; the slave reads only the log. The error state
+/// (e, v) = master - slave is integrated as a state of its own by a second engine that replays
+/// the master's modes, jumps and samples (docs/simulation.md, "One master, whatever runs beside
+/// it"). Samples: the master's (grid and event instants), not the slave's own clutch instants.
+/// The time stepper (IntegratorKind::TimeStep) keeps master, slave and error state in one step
+/// (its master does not depend on the slave either).
 [[nodiscard]] SimulationResult simulateObserver(const LinearLagrangianSystem& system,
                                                 const InitialState& master,
                                                 const InitialState& slave, double t_end,
