@@ -829,6 +829,8 @@ void HybridEngine::replayStopTime(double target) {
   MasterTrack& track = *setup_.track;
   const double lookahead = 2.0 * std::max(opt_.integrator.max_step, opt_.dt_output);
   if (!track.finished && track.t_known < target + lookahead) track.extend(target + lookahead);
+  if (track.failure && target > track.t_known && t_ >= track.t_known)
+    std::rethrow_exception(track.failure);
   for (const MasterSample& m : track.samples) {
     if (m.kind == SampleKind::BeforeEvent) {
       integ_->setStopTime(m.t);
@@ -836,7 +838,7 @@ void HybridEngine::replayStopTime(double target) {
     }
   }
   // No master event known yet: never integrate past the known master.
-  if (!track.finished) integ_->setStopTime(track.t_known);
+  if (!track.finished || track.failure) integ_->setStopTime(track.t_known);
 }
 
 void HybridEngine::replayInstant() {
@@ -850,8 +852,15 @@ void HybridEngine::replayInstant() {
   while (std::next(last) != samples.end() && std::next(last)->t == t_ &&
          std::next(last)->kind != SampleKind::Grid)
     ++last;
-  if (first->kind != SampleKind::BeforeEvent || last->kind != SampleKind::AfterEvent)
+  if (first->kind != SampleKind::BeforeEvent || last->kind != SampleKind::AfterEvent) {
+    // The master failed while resolving this instant: its sample before the instant, as in
+    // simulateMaster's output, and its failure.
+    if (setup_.track->failure) {
+      if (first->kind == SampleKind::BeforeEvent) emitReplay(*first);
+      std::rethrow_exception(setup_.track->failure);
+    }
     throw std::logic_error("observer: incomplete master event at " + at());
+  }
   const MasterSample before = *first;
   const MasterSample after = *last;
   samples.erase(first, std::next(last));
@@ -1041,7 +1050,14 @@ SimulationResult simulateObserver(const LinearLagrangianSystem& system, const In
     track.t_known = s.t;
   };
   track.extend = [&](double t) {
-    while (!track.finished && track.t_known < t) track.finished = !master_engine.step();
+    while (!track.finished && track.t_known < t) {
+      try {
+        track.finished = !master_engine.step();
+      } catch (...) {
+        track.failure = std::current_exception();
+        track.finished = true;
+      }
+    }
   };
   master_engine.begin(t_end, master_hooks);
 

@@ -14,6 +14,7 @@
 // clutch is on and free, lambda_s,i when stuck).
 
 #include <deque>
+#include <exception>
 #include <functional>
 #include <map>
 #include <memory>
@@ -48,6 +49,9 @@ struct MasterTrack {
   const EventLog* log = nullptr;
   double t_known = 0.0;  // time of the latest master sample
   bool finished = false;
+  /// The master's failure (thrown by extend's run of it): the replay goes on up to t_known, the
+  /// last master sample, and then throws it, so that the output keeps what the master had.
+  std::exception_ptr failure;
   std::function<void(double t)> extend;
 };
 

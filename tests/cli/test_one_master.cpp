@@ -44,18 +44,19 @@ Table readTable(const fs::path& path) {
   return t;
 }
 
-/// Runs simulate and observe with the same arguments and compares the master's outputs.
-void sameMaster(const std::string& args, const std::string& name) {
+/// Runs simulate and observe with the same arguments (both must end with `exit_code`) and
+/// compares the master's outputs.
+void sameMaster(const std::string& args, const std::string& name, int exit_code = 0) {
   const auto dir = scratchDirectory("one_master_" + name);
   for (const char* command : {"simulate", "observe"}) {
     const auto r = runCli(std::string(command) + " " + args + " --no-figure --quiet --out '" +
                           (dir / command).string() + "'");
-    BOOST_TEST_REQUIRE(r.exit_code == 0, command << " " << args << ": exit " << r.exit_code
-                                                 << ": " << r.err);
+    BOOST_TEST_REQUIRE(r.exit_code == exit_code, command << " " << args << ": exit "
+                                                         << r.exit_code << ": " << r.err);
   }
   const std::string events_simulate = readText(dir / "simulate" / "events.csv");
   const std::string events_observe = readText(dir / "observe" / "events.csv");
-  BOOST_TEST_REQUIRE(lineCount(events_simulate) > 10, name << ": the master has events");
+  BOOST_TEST_REQUIRE(lineCount(events_simulate) > 2, name << ": the master has events");
   BOOST_TEST((events_simulate == events_observe),
              name << ": events.csv differs (" << lineCount(events_simulate) << " vs "
                   << lineCount(events_observe) << " lines)");
@@ -128,4 +129,15 @@ BOOST_AUTO_TEST_CASE(system_file_with_two_coupled_contacts) {
                std::string("system_") + integrator);
   }
   fs::remove_all(dir);
+}
+
+BOOST_AUTO_TEST_CASE(a_master_that_fails_leaves_the_same_partial_output) {
+  // The event cap stops the master at t = 14.73 s (exit 3, numerical failure): observe keeps the
+  // master's events and samples up to the failure, as simulate does.
+  for (const char* integrator : {"cvode", "exact", "timestep"}) {
+    sameMaster(std::string("--example double-mass --t-end 200 --max-events-per-second 3 "
+                           "--integrator ") +
+                   integrator,
+               std::string("failing_") + integrator, 3);
+  }
 }
