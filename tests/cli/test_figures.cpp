@@ -189,7 +189,7 @@ BOOST_AUTO_TEST_CASE(hostile_names_and_paths_run_nothing) {
            " --trials 3 --threads 1 --t-end 3 --quiet --out " + shq((out / "montecarlo").string()),
        {"sync_times.png", "envelope.png"}},
       {"accuracy --system " + shq(coupled.string()) +
-           " --t-end 2 --rtols 1e-6 --steps none --events 3 --quiet --out " +
+           " --t-end 2 --rtols 1e-6 --steps none --compare-events 3 --quiet --out " +
            shq((out / "accuracy").string()),
        {"accuracy.png"}},
   };
