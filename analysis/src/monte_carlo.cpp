@@ -25,7 +25,8 @@
 #include "impactkit/core/linear_lagrangian_system.hpp"
 #include "impactkit/core/master_simulation.hpp"
 #include "impactkit/core/system_file.hpp"
-#include "impactkit/version.hpp"
+#include "monte_carlo_report.hpp"
+#include "trial_store.hpp"
 
 namespace impactkit::analysis {
 
@@ -42,9 +43,6 @@ constexpr std::uint64_t kMasterStream = 1, kTrialStream = 2, kPairStream = 3;
 // Below this fraction of V0 a V formed as a difference of two integrated states is dominated by
 // their integration error, so the decay-rate fit ignores it.
 constexpr double kRateFloor = 1e-14;
-constexpr int kEnvelopePoints = 101;
-// log10(V / V0) histogram for the envelope: bins of 0.05 decades on [-40, 2].
-constexpr double kHistLo = -40.0, kHistHi = 2.0, kHistBin = 0.05;
 // How long the thread that talks to the other ranks sleeps between polls when nothing happens:
 // short against a trial (~ms), long enough that polling takes no measurable CPU from the workers.
 constexpr std::chrono::milliseconds kPollInterval{2};
@@ -173,69 +171,6 @@ class EnergyTrack {
   std::vector<double> envelope_;
   Fit late_, all_;
 };
-
-/// What the aggregate needs of the finished lines of trials.jsonl, kept instead of the lines
-/// themselves (each carries a V envelope of kEnvelopePoints values): per (kind, index) a few
-/// numbers, and the envelope histograms summed as lines arrive. Integer counts and the sorted
-/// per-trial values make `results` independent of the order of arrival; memory is ~50 bytes per
-/// trial (the sync times and rates the exact quantiles need) plus the fixed histograms.
-class FinishedTrials {
- public:
-  struct Digest {
-    bool ok = false;
-    double sync_time = NAN, rate = NAN;  // NaN: null in the line
-    double max_increase = 0.0;           // max_V_increase_relative
-    double V0 = 0.0, V_end = 0.0;        // pairs
-    long inadmissible = 0;
-    std::string message;  // failed trials only
-  };
-
-  FinishedTrials()
-      : hist_(kEnvelopePoints,
-              std::vector<int>(static_cast<std::size_t>((kHistHi - kHistLo) / kHistBin) + 1, 0)),
-        hist_count_(kEnvelopePoints, 0) {}
-
-  [[nodiscard]] bool contains(const std::pair<int, int>& key) const { return done_.contains(key); }
-  /// Keeps the digest of one line (kind 0 trial, 1 pair); false if (kind, index) is there.
-  bool add(const std::pair<int, int>& key, const json& j) {
-    if (done_.contains(key)) return false;
-    Digest d;
-    d.ok = j.value("status", "") == "ok";
-    if (!d.ok) {
-      d.message = j.value("message", "");
-    } else {
-      d.max_increase = j["max_V_increase_relative"].get<double>();
-      if (!j["sync_time"].is_null()) d.sync_time = j["sync_time"].get<double>();
-      if (key.first == 1) {
-        d.V0 = j["V0"];
-        d.V_end = j["V_end"];
-      } else {
-        if (!j["rate"].is_null()) d.rate = j["rate"].get<double>();
-        d.inadmissible = j.value("inadmissible_impacts", 0L);
-        const auto& env = j["V_envelope"];
-        for (std::size_t k = 0; k < env.size() && k < static_cast<std::size_t>(kEnvelopePoints);
-             ++k) {
-          const double r = env[k];
-          const double l = std::clamp(r > 0 ? std::log10(r) : kHistLo, kHistLo, kHistHi);
-          ++hist_[k][static_cast<std::size_t>((l - kHistLo) / kHistBin)];
-          ++hist_count_[k];
-        }
-      }
-    }
-    done_.emplace(key, std::move(d));
-    return true;
-  }
-  /// Ordered by (kind, index).
-  [[nodiscard]] const std::map<std::pair<int, int>, Digest>& digests() const { return done_; }
-  [[nodiscard]] const std::vector<std::vector<int>>& histograms() const { return hist_; }
-  [[nodiscard]] const std::vector<int>& histogramCounts() const { return hist_count_; }
-
- private:
-  std::map<std::pair<int, int>, Digest> done_;
-  std::vector<std::vector<int>> hist_;  // per envelope point: counts of log10(V/V0) bins
-  std::vector<int> hist_count_;
-};
-
 class Study {
  public:
   Study(const core::SystemDescription& base, const MonteCarloOptions& o) : base_(base), o_(o) {
@@ -277,7 +212,7 @@ class Study {
         }
         const fs::path study_path = o_.out / "study.json";
         if (o_.resume && (fs::exists(trials_path) || fs::exists(study_path)))
-          checkFingerprint(study_path, trials_path);
+          checkFingerprint(studyFingerprint(base_, o_, tpm_), o_.out, study_path, trials_path);
         // The study owns its directory: every file it writes goes (trials.jsonl and study.json
         // stay on --resume: they are the study being continued).
         std::vector<std::string> files = monteCarloFiles();
@@ -285,8 +220,9 @@ class Study {
           std::erase_if(
               files, [](const std::string& f) { return f == "trials.jsonl" || f == "study.json"; });
         prepareOutputDirectory(o_.out, files);
-        if (!fs::exists(study_path)) writeFileAtomically(study_path, fingerprint().dump(2) + "\n");
-        if (o_.resume) readTrials(trials_path, done);
+        if (!fs::exists(study_path))
+          writeFileAtomically(study_path, studyFingerprint(base_, o_, tpm_).dump(2) + "\n");
+        if (o_.resume) readTrials(trials_path, o_, done);
         out.open(trials_path, std::ios::app);
         if (!out) throw core::IoError(trials_path.string() + ": cannot open for appending");
         json keys = json::array();
@@ -424,7 +360,7 @@ class Study {
       try {
         if (!out) throw core::IoError(trials_path.string() + ": write failed");
         out.close();
-        outcome = aggregate(done);
+        outcome = writeStudyReport(base_, o_, done, {wall_time_, threads_, ranks_});
         end_message = {{"trials_done", outcome.trials_done},
                        {"trials_failed", outcome.trials_failed},
                        {"complete", outcome.complete},
@@ -452,97 +388,6 @@ class Study {
   }
 
  private:
-  /// Everything that changes the study's results: the system (its canonical text, hashed) and
-  /// every option, under the names of the CLI flags. Stored as study.json; --resume refuses a
-  /// directory whose study.json differs.
-  [[nodiscard]] nlohmann::ordered_json fingerprint() const {
-    nlohmann::ordered_json f;
-    const std::string text = core::formatSystemFile(base_);
-    std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a 64
-    for (unsigned char c : text) {
-      h ^= c;
-      h *= 0x100000001b3ULL;
-    }
-    f["system"] = base_.name;
-    f["system-content-hash"] = fmt::format("fnv1a64:{:016x}", h);
-    f["trials"] = o_.trials;
-    f["pairs"] = o_.pairs;
-    f["t-end"] = o_.t_end;
-    f["seed"] = o_.seed;
-    nlohmann::ordered_json box = nlohmann::ordered_json::array();
-    for (const auto& [lo, hi] : o_.box) box.push_back({lo, hi});
-    f["slave-box"] = box;
-    f["slave-gauss"] = o_.sigma;
-    f["center"] = o_.center_on_master ? "master" : "slave";
-    nlohmann::ordered_json vary = nlohmann::ordered_json::array();
-    for (const auto& v : o_.vary) vary.push_back({v.key, v.lo, v.hi});
-    f["vary"] = vary;
-    f["trials-per-master"] = tpm_;
-    f["sync-tol"] = o_.sync_tolerance;
-    f["control"] = o_.control == NegativeControl::None          ? "none"
-                   : o_.control == NegativeControl::NewtonSlave ? "newton-slave"
-                                                                : "hold-closed";
-    if (o_.control == NegativeControl::HoldClosed) {
-      f["control-contact"] = o_.hold_contact;
-      f["control-time"] = o_.hold_from;
-    }
-    const auto& s = o_.simulation;
-    f["integrator"] = core::toString(s.integrator.kind);
-    f["method"] = core::toString(s.integrator.method);
-    f["rtol"] = s.integrator.rtol;
-    f["atol"] = s.integrator.atol;
-    f["max-step"] = s.integrator.max_step;
-    f["max-internal-steps"] = s.integrator.max_internal_steps;
-    f["scheme"] = core::toString(s.integrator.time_stepping.scheme);
-    f["step"] = s.integrator.time_stepping.step;
-    f["theta"] = s.integrator.time_stepping.theta;
-    f["dt-output"] = s.dt_output;
-    f["gap-tol"] = s.gap_tolerance;
-    f["root-offset"] = s.root_offset;
-    f["grazing-guard"] = s.grazing_guard;
-    f["contact-velocity-tol"] = s.contact_velocity_tolerance;
-    f["zeno-velocity-tol"] = s.zeno_velocity_tolerance;
-    f["force-tol"] = s.force_tolerance;
-    f["max-events-per-second"] = s.max_events_per_second;
-    return f;
-  }
-
-  /// --resume: the directory's study.json must be this study's fingerprint; throws
-  /// std::invalid_argument naming the first field that differs, with both values.
-  void checkFingerprint(const std::filesystem::path& study_path,
-                        const std::filesystem::path& trials_path) const {
-    std::ifstream in(study_path);
-    if (!in) {
-      throw std::invalid_argument(fmt::format(
-          "--resume: {} has no {}: cannot tell which study {} belongs to (start a new study in "
-          "another directory)",
-          o_.out.string(), study_path.filename().string(), trials_path.filename().string()));
-    }
-    nlohmann::ordered_json stored;
-    try {
-      stored = nlohmann::ordered_json::parse(in);
-    } catch (const nlohmann::json::exception&) {
-      throw std::invalid_argument(
-          fmt::format("--resume: {}: not a JSON study fingerprint", study_path.string()));
-    }
-    const auto current = fingerprint();
-    auto text = [](const nlohmann::ordered_json* v) { return v ? v->dump() : "(absent)"; };
-    auto differs = [&](const std::string& key, const nlohmann::ordered_json* there,
-                       const nlohmann::ordered_json* here) {
-      return std::invalid_argument(
-          fmt::format("--resume: {} holds another study: {} is {} there, {} here (see {})",
-                      o_.out.string(), key, text(there), text(here), study_path.string()));
-    };
-    for (const auto& [key, value] : current.items()) {
-      const auto it = stored.find(key);
-      if (it == stored.end()) throw differs(key, nullptr, &value);
-      if (*it != value) throw differs(key, &*it, &value);
-    }
-    for (const auto& [key, value] : stored.items()) {
-      if (!current.contains(key)) throw differs(key, &value, nullptr);
-    }
-  }
-
   void validate() const {
     if (o_.trials < 1)
       throw std::invalid_argument(fmt::format("--trials: {} (must be >= 1)", o_.trials));
@@ -745,53 +590,6 @@ class Study {
     });
   }
 
-  void readTrials(const std::filesystem::path& path, FinishedTrials& done) const {
-    std::ifstream in(path);
-    if (!in) return;  // nothing yet
-    std::string line;
-    int number = 0;
-    std::uintmax_t line_start = 0;  // byte offset of the current line
-    bool unterminated = false;      // the last line has no newline (cut just before it)
-    while (std::getline(in, line)) {
-      ++number;
-      const std::uintmax_t start = line_start;
-      unterminated = in.eof();
-      line_start += line.size() + 1;
-      if (line.empty()) continue;
-      json j;
-      try {
-        j = json::parse(line);
-      } catch (const json::exception&) {
-        // Lines are written whole and flushed, so only a kill during the write itself can leave
-        // a torn last line: drop it (its trial is simply run again), and cut it from the file,
-        // or the next line appended would continue it.
-        if (in.peek() == std::char_traits<char>::eof()) {
-          in.close();
-          std::filesystem::resize_file(path, start);
-          return;
-        }
-        throw std::invalid_argument(
-            fmt::format("--resume: {}:{}: not a JSON line", path.string(), number));
-      }
-      if (!j.contains("kind") || !j.contains("index")) {
-        throw std::invalid_argument(
-            fmt::format("--resume: {}:{}: missing kind/index", path.string(), number));
-      }
-      const int kind = j["kind"] == "pair" ? 1 : 0;
-      const int index = j["index"];
-      if (index < 0 || (kind == 0 && index >= o_.trials) || (kind == 1 && index >= o_.pairs)) {
-        throw std::invalid_argument(
-            fmt::format("--resume: {}:{}: {} {} is outside this study (--trials/--pairs differ?)",
-                        path.string(), number, kind ? "pair" : "trial", index));
-      }
-      done.add({kind, index}, j);
-    }
-    if (unterminated) {  // a whole last line without its newline: complete it before appending
-      in.close();
-      std::ofstream(path, std::ios::app) << "\n";
-    }
-  }
-
   void reportProgress(const std::atomic<int>& finished, std::size_t total,
                       std::chrono::steady_clock::time_point start,
                       const std::atomic<bool>& all_done) const {
@@ -820,8 +618,6 @@ class Study {
     if (tty) std::cerr << "\n";
   }
 
-  MonteCarloOutcome aggregate(const FinishedTrials& done) const;
-
   core::SystemDescription base_;
   MonteCarloOptions o_;
   int tpm_ = 1, groups_ = 1;
@@ -834,213 +630,6 @@ class Study {
   int threads_ = 1;  // per rank
   int ranks_ = 1;
 };
-
-double quantile(std::vector<double> v, double p) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const double pos = p * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const auto hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
-
-json quantilesJson(const std::vector<double>& v) {
-  if (v.empty()) return nullptr;
-  json q;
-  for (double p : {0.05, 0.25, 0.5, 0.75, 0.95}) q[fmt::format("{}", p)] = quantile(v, p);
-  return q;
-}
-
-MonteCarloOutcome Study::aggregate(const FinishedTrials& done) const {
-  // Everything in `results` follows from the sorted trials alone (the digests are ordered by
-  // (kind, index); the histograms are sums of counts), never from timing or completion order.
-  int n = 0, ok = 0, synced = 0, failed = 0;
-  std::vector<double> sync_times, rates;
-  double worst_increase = 0.0;
-  const auto& hist = done.histograms();
-  const auto& hist_count = done.histogramCounts();
-  json pairs = {{"count", 0},
-                {"ok", 0},
-                {"worst_max_V_increase_relative", 0.0},
-                {"max_V_end_over_V0", 0.0},
-                {"synchronized", 0}};
-  long inadmissible = 0;
-  json errors = json::array();
-  for (const auto& [key, d] : done.digests()) {
-    if (key.first == 1) {
-      pairs["count"] = pairs["count"].get<int>() + 1;
-      if (!d.ok) continue;
-      pairs["ok"] = pairs["ok"].get<int>() + 1;
-      pairs["worst_max_V_increase_relative"] =
-          std::max(pairs["worst_max_V_increase_relative"].get<double>(), d.max_increase);
-      pairs["max_V_end_over_V0"] =
-          std::max(pairs["max_V_end_over_V0"].get<double>(), d.V0 > 0 ? d.V_end / d.V0 : 0.0);
-      if (!std::isnan(d.sync_time)) pairs["synchronized"] = pairs["synchronized"].get<int>() + 1;
-      continue;
-    }
-    ++n;
-    if (!d.ok) {
-      ++failed;
-      if (errors.size() < 5) errors.push_back({{"index", key.second}, {"message", d.message}});
-      continue;
-    }
-    ++ok;
-    inadmissible += d.inadmissible;
-    worst_increase = std::max(worst_increase, d.max_increase);
-    if (!std::isnan(d.sync_time)) {
-      ++synced;
-      sync_times.push_back(d.sync_time);
-    }
-    if (!std::isnan(d.rate)) rates.push_back(d.rate);
-  }
-  const auto [ci_lo, ci_hi] = wilsonInterval(synced, n);
-  json results;
-  results["trials"] = n;
-  results["trials_ok"] = ok;
-  results["trials_failed"] = failed;
-  results["fraction_synchronized"] = n ? static_cast<double>(synced) / n : 0.0;
-  results["fraction_synchronized_ci"] = {ci_lo, ci_hi};
-  results["sync_tolerance"] = o_.sync_tolerance;
-  results["sync_time_quantiles"] = quantilesJson(sync_times);
-  results["rate_quantiles"] = quantilesJson(rates);
-  results["worst_max_V_increase"] = worst_increase;  // relative to each trial's V0
-  results["pairs"] = pairs;
-  results["inadmissible_impacts"] = inadmissible;
-  results["first_errors"] = errors;
-  results["control"] =
-      o_.control == NegativeControl::None
-          ? "none"
-          : (o_.control == NegativeControl::NewtonSlave ? "newton-slave" : "hold-closed");
-  results["seed"] = o_.seed;
-  results["t_end"] = o_.t_end;
-  // Envelope: quantiles of V/V0 from the histograms (bin centres, 0.05-decade resolution).
-  json envelope = json::array();
-  for (int k = 0; k < kEnvelopePoints; ++k) {
-    if (hist_count[static_cast<std::size_t>(k)] == 0) continue;
-    auto q = [&](double p) {
-      const int target = static_cast<int>(std::ceil(p * hist_count[static_cast<std::size_t>(k)]));
-      int acc = 0;
-      for (std::size_t b = 0; b < hist[static_cast<std::size_t>(k)].size(); ++b) {
-        acc += hist[static_cast<std::size_t>(k)][b];
-        if (acc >= std::max(target, 1))
-          return std::pow(10.0, kHistLo + (static_cast<double>(b) + 0.5) * kHistBin);
-      }
-      return std::pow(10.0, kHistHi);
-    };
-    envelope.push_back({o_.t_end * k / (kEnvelopePoints - 1), q(0.05), q(0.5), q(0.95)});
-  }
-  results["V_envelope"] = envelope;
-
-  const bool complete = n == o_.trials && pairs["count"].get<int>() == o_.pairs;
-  json run;
-  run["complete"] = complete;
-  run["wall_time_s"] = wall_time_;
-  run["threads"] = threads_;
-  run["ranks"] = ranks_;
-  run["command_line"] = o_.command_line;
-  char host[256] = {0};
-  ::gethostname(host, sizeof(host) - 1);
-  run["host"] = host;
-  run["version"] = kVersion;
-  const json summary = {{"results", results}, {"run", run}};
-  writeFileAtomically(o_.out / "summary.json", summary.dump(2) + "\n");
-
-  // Pictures: histogram of sync times, V envelope on a log axis.
-  std::string hist_data, env_data;
-  for (double t : sync_times) hist_data += fmt::format("{}\n", t);
-  for (const auto& e : envelope)
-    env_data += fmt::format("{} {} {} {}\n", e[0].get<double>(), e[1].get<double>(),
-                            e[2].get<double>(), e[3].get<double>());
-  writeFileAtomically(o_.out / "sync_times.dat", hist_data);
-  writeFileAtomically(o_.out / "envelope.dat", env_data);
-  const double bin = std::max(o_.t_end / 50.0, 1e-9);
-  // Titles carry the system's name (user text): single-quoted literals, noenhanced.
-  const std::string sync_title = gnuplotString(
-      fmt::format("{}: synchronisation times ({} of {} trials)", base_.name, synced, n));
-  const std::string env_title = gnuplotString(
-      fmt::format("{}: V(t) / V(0) over {} trials, median and 5-95 % band", base_.name, n));
-  std::string script = "set encoding utf8\n";
-  for (const char* term : {"pngcairo size 900,500", "svg size 900,500"}) {
-    const std::string ext = std::string(term).rfind("png", 0) == 0 ? "png" : "svg";
-    script += fmt::format("set terminal {}\n", term);
-    script += fmt::format("set output 'sync_times.{}'\nset title {} noenhanced\n", ext, sync_title);
-    script +=
-        "set xlabel 't_{sync} [s]'\nset ylabel 'trials'\nset style fill solid 0.6\nunset "
-        "logscale\n";
-    // Every bar one bin wide (smooth freq alone draws a box as wide as the gap to its neighbour).
-    script +=
-        fmt::format("bin = {}\nset boxwidth bin absolute\nset xrange [0:{}]\n", bin, o_.t_end);
-    script += sync_times.empty() ? "set label 1 'no trial synchronised' at graph 0.4, 0.5\nplot 0 "
-                                   "notitle\nunset label 1\n"
-                                 : "plot 'sync_times.dat' using (bin*floor($1/bin)+bin/2):(1.0) "
-                                   "smooth freq with boxes notitle\n";
-    script += fmt::format("set output 'envelope.{}'\nset title {} noenhanced\n", ext, env_title);
-    script +=
-        "set xlabel 't [s]'\nset ylabel 'V / V(0)'\nset logscale y\nset format y '10^{%L}'\nset "
-        "autoscale\n";
-    script += env_data.empty()
-                  ? "plot 1 notitle\n"
-                  : "plot 'envelope.dat' using 1:2:4 with filledcurves lc rgb '#b0c4de' title "
-                    "'5-95 %', '' using 1:3 with lines lw 2 lc rgb '#00008b' title 'median'\n";
-  }
-
-  // report.md
-  std::string md = "# Monte-Carlo study of attractive incremental stability\n\n";
-  md += fmt::format("System `{}`, {} trials over {} s, seed {}, control `{}`. Command: `{}`\n\n",
-                    base_.name, n, o_.t_end, o_.seed, results["control"].get<std::string>(),
-                    o_.command_line);
-  md += fmt::format(
-      "- Synchronised (V <= {:g} V0 from some time to the end): **{} of {}** = {:.4f}, 95 % Wilson "
-      "interval [{:.4f}, {:.4f}].\n",
-      o_.sync_tolerance, synced, n, results["fraction_synchronized"].get<double>(), ci_lo, ci_hi);
-  auto qline = [&](const char* name, const std::vector<double>& v, const char* unit) {
-    if (v.empty()) return fmt::format("- {}: none\n", name);
-    return fmt::format(
-        "- {} quantiles (5/25/50/75/95 %): {:.4g} / {:.4g} / {:.4g} / {:.4g} / {:.4g} {}\n", name,
-        quantile(v, 0.05), quantile(v, 0.25), quantile(v, 0.5), quantile(v, 0.75),
-        quantile(v, 0.95), unit);
-  };
-  md += qline("Sync time", sync_times, "s");
-  md += qline("Decay rate of V (fit of log V over the second half)", rates, "1/s");
-  md += fmt::format(
-      "- Worst largest increase of V on the output grid, relative to V0: {:.3g} (Theorem 1: <= 0 "
-      "up to integration error).\n",
-      worst_increase);
-  if (failed) md += fmt::format("- **{} trials failed**; first: {}\n", failed, errors.dump());
-  if (o_.pairs > 0) {
-    md += fmt::format(
-        "- Pairs of slaves under the same chi: {} (ok {}), synchronised {}, worst relative V "
-        "increase {:.3g}, largest V_end/V0 {:.3g}.\n",
-        pairs["count"].get<int>(), pairs["ok"].get<int>(), pairs["synchronized"].get<int>(),
-        pairs["worst_max_V_increase_relative"].get<double>(),
-        pairs["max_V_end_over_V0"].get<double>());
-  }
-  if (o_.control == NegativeControl::NewtonSlave) {
-    md += fmt::format(
-        "- Negative control, Newton-law slave: {} inadmissible post-impact velocities (gamma+ < 0 "
-        "on a closed contact) over all trials; "
-        "Theorem 1 does not cover this slave.\n",
-        inadmissible);
-  } else if (o_.control == NegativeControl::HoldClosed) {
-    md += fmt::format(
-        "- Negative control, chi breaking Assumption A1: contact {} held closed from t = {} s on. "
-        "Theorem 1 does not apply; "
-        "V can stall at a positive level (eq. 40: K c = W lambda).\n",
-        o_.hold_contact, o_.hold_from);
-  }
-  md += "\n![sync times](sync_times.svg)\n\n![V envelope](envelope.svg)\n";
-  if (!complete) md += "\n**Incomplete**: the run was interrupted; `--resume` completes it.\n";
-  writeFileAtomically(o_.out / "report.md", md);
-  // The pictures last: a gnuplot failure (one line, GnuplotError) leaves every data file complete.
-  if (o_.figure) runGnuplot(o_.out, "figures", script);
-
-  MonteCarloOutcome outcome;
-  outcome.trials_done = n;
-  outcome.trials_failed = failed;
-  outcome.complete = complete;
-  outcome.fraction_synchronized = results["fraction_synchronized"];
-  return outcome;
-}
 
 }  // namespace
 
