@@ -1,7 +1,6 @@
 #include "impactkit/analysis/accuracy_study.hpp"
 
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -16,7 +15,7 @@
 #include "impactkit/analysis/gnuplot.hpp"
 #include "impactkit/core/master_simulation.hpp"
 #include "impactkit/core/slave_simulation.hpp"
-#include "impactkit/version.hpp"
+#include "provenance.hpp"
 
 namespace impactkit::analysis {
 namespace {
@@ -462,13 +461,9 @@ void writeAccuracyStudy(const std::filesystem::path& dir,
   for (const auto& r : result.rows) rows.push_back(rowJson(r));
   results["configurations"] = rows;
   json run;
-  run["command_line"] = command_line;
   run["wall_time_s"] = wall_time_s;
   run["repeats"] = rq.repeats;
-  char host[256] = {0};
-  ::gethostname(host, sizeof(host) - 1);
-  run["host"] = host;
-  run["version"] = kVersion;
+  addProvenance(run, command_line);
   writeFileAtomically(dir / "summary.json",
                       json{{"results", results}, {"run", run}}.dump(2) + "\n");
 

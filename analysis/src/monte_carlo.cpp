@@ -26,6 +26,7 @@
 #include "impactkit/core/master_simulation.hpp"
 #include "impactkit/core/system_file.hpp"
 #include "monte_carlo_report.hpp"
+#include "provenance.hpp"
 #include "trial_store.hpp"
 
 namespace impactkit::analysis {
@@ -50,10 +51,6 @@ const std::vector<double> kCheckpoints = {1, 2, 5, 10, 20, 50, 100, 200, 500, 10
 
 std::string timeKey(double t) {
   return fmt::format("{}", t);
-}
-
-json vectorJson(const Eigen::VectorXd& v) {
-  return std::vector<double>(v.data(), v.data() + v.size());
 }
 
 // A reference's (q, u) at one grid index, or two nullptrs past its end.

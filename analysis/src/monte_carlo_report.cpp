@@ -1,7 +1,6 @@
 #include "monte_carlo_report.hpp"
 
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +8,7 @@
 
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
-#include "impactkit/version.hpp"
+#include "provenance.hpp"
 
 namespace impactkit::analysis {
 
@@ -122,11 +121,7 @@ MonteCarloOutcome writeStudyReport(const core::SystemDescription& base, const Mo
   run["wall_time_s"] = run_info.wall_time_s;
   run["threads"] = run_info.threads;
   run["ranks"] = run_info.ranks;
-  run["command_line"] = o.command_line;
-  char host[256] = {0};
-  ::gethostname(host, sizeof(host) - 1);
-  run["host"] = host;
-  run["version"] = kVersion;
+  addProvenance(run, o.command_line);
   const json summary = {{"results", results}, {"run", run}};
   writeFileAtomically(o.out / "summary.json", summary.dump(2) + "\n");
 

@@ -13,6 +13,7 @@
 #include "impactkit/analysis/run_report.hpp"
 #include "impactkit/core/master_simulation.hpp"
 #include "impactkit/laws/impact_law.hpp"
+#include "run_report_json.hpp"
 
 namespace impactkit::analysis {
 
@@ -59,7 +60,7 @@ std::string stoppedSummaryJson(const core::LinearLagrangianSystem& system,
   partial.t_end = samples > 0 ? last_good.t : 0.0;
   partial.log = core::EventLog(system.contacts());
   partial.final_state = last_good;
-  auto j = nlohmann::json::parse(summaryJson(system, partial, summary, options, report));
+  auto j = summaryValue(system, partial, summary, options, report);
   for (const char* lost :
        {"impacts_per_contact", "closures_per_contact", "accumulations", "first_impacts", "cvode",
         "events", "max_position_projection", "max_velocity_projection"}) {
@@ -225,8 +226,7 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   // streamed copy.
   events_csv.close();
   writeFileAtomically(events_path, out.result.log.toCsv());
-  auto summary_json =
-      nlohmann::json::parse(summaryJson(system, out.result, out.summary, effective, report));
+  auto summary_json = summaryValue(system, out.result, out.summary, effective, report);
   summary_json["status"] = "complete";
   writeFileAtomically(rq.out_dir / "summary.json", summary_json.dump(2) + "\n");
   if (rq.figure) {

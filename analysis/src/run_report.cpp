@@ -6,14 +6,12 @@
 #include <nlohmann/json.hpp>
 
 #include "impactkit/analysis/atomic_file.hpp"
+#include "provenance.hpp"
+#include "run_report_json.hpp"
 
 namespace impactkit::analysis {
 
 namespace {
-
-nlohmann::json vec(const Eigen::VectorXd& v) {
-  return nlohmann::json(std::vector<double>(v.data(), v.data() + v.size()));
-}
 
 std::string key(double t) {
   return fmt::format("{:g}", t);
@@ -25,9 +23,9 @@ nlohmann::json finiteOrNull(double x) {
 
 }  // namespace
 
-std::string summaryJson(const core::LinearLagrangianSystem& system,
-                        const core::SimulationResult& result, const ObserverSummary& summary,
-                        const core::SimulationOptions& options, const RunReport& report) {
+nlohmann::json summaryValue(const core::LinearLagrangianSystem& system,
+                            const core::SimulationResult& result, const ObserverSummary& summary,
+                            const core::SimulationOptions& options, const RunReport& report) {
   nlohmann::json j;
   j["command"] = report.command;
   j["system"] = report.system;
@@ -38,7 +36,7 @@ std::string summaryJson(const core::LinearLagrangianSystem& system,
     nlohmann::json Vat = nlohmann::json::object();
     for (const auto& [t, V] : summary.V_at) Vat[key(t)] = V;
     j["V_at"] = Vat;
-    j["V_i_end"] = vec(summary.Vi_end);
+    j["V_i_end"] = vectorJson(summary.Vi_end);
     j["max_V_increase"] = summary.max_V_increase;
     j["max_V_increase_relative"] = summary.V0 > 0.0 ? summary.max_V_increase / summary.V0 : 0.0;
     j["max_V_increase_t"] =
@@ -62,18 +60,18 @@ std::string summaryJson(const core::LinearLagrangianSystem& system,
   j["accumulations"] = acc;
   auto states = [&](const char* name, const std::map<double, Eigen::VectorXd>& m) {
     nlohmann::json o = nlohmann::json::object();
-    for (const auto& [t, x] : m) o[key(t)] = vec(x);
+    for (const auto& [t, x] : m) o[key(t)] = vectorJson(x);
     j[name] = o;
   };
   if (summary.has_master) {
-    j["q_m_end"] = vec(result.final_state.q_m);
-    j["u_m_end"] = vec(result.final_state.u_m);
+    j["q_m_end"] = vectorJson(result.final_state.q_m);
+    j["u_m_end"] = vectorJson(result.final_state.u_m);
     states("q_m_at", summary.q_m_at);
     states("u_m_at", summary.u_m_at);
   }
   if (summary.has_slave) {
-    j["q_s_end"] = vec(result.final_state.q_s);
-    j["u_s_end"] = vec(result.final_state.u_s);
+    j["q_s_end"] = vectorJson(result.final_state.q_s);
+    j["u_s_end"] = vectorJson(result.final_state.u_s);
     states("q_s_at", summary.q_s_at);
     states("u_s_at", summary.u_s_at);
     nlohmann::json s;
@@ -120,7 +118,13 @@ std::string summaryJson(const core::LinearLagrangianSystem& system,
   j["simulated_seconds_per_wall_second"] =
       report.wall_time_s > 0.0 ? finiteOrNull(result.t_end / report.wall_time_s) : nlohmann::json();
   (void)system;
-  return j.dump(2) + "\n";
+  return j;
+}
+
+std::string summaryJson(const core::LinearLagrangianSystem& system,
+                        const core::SimulationResult& result, const ObserverSummary& summary,
+                        const core::SimulationOptions& options, const RunReport& report) {
+  return summaryValue(system, result, summary, options, report).dump(2) + "\n";
 }
 
 void writeRunReport(const std::filesystem::path& dir, const core::LinearLagrangianSystem& system,
