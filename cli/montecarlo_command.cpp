@@ -14,6 +14,7 @@
 #include "impactkit/core/validation.hpp"
 #include "interrupt.hpp"
 #include "montecarlo_mpi.hpp"
+#include "progress.hpp"
 #include "run_options.hpp"
 
 namespace impactkit::cli {
@@ -71,7 +72,6 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   mc.pairs = o.pairs;
   mc.trials_per_master = o.trials_per_master;
   mc.sync_tolerance = o.sync_tolerance;
-  mc.progress = !o.run.quiet;
   mc.figure = !o.run.no_figure;
   mc.command_line = o.command_line;
   mc.distributor = mpi.distributor();
@@ -115,6 +115,8 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   analysis::MonteCarloOutcome outcome;
   setPhase("running the study");
   try {
+    Progress progress("montecarlo", "trials", o.run.quiet || mpi.rank() != 0);
+    mc.on_progress = progress.sink();
     outcome = analysis::runMonteCarlo(system, mc);
   } catch (const std::invalid_argument& e) {
     throw BadInput(e.what());

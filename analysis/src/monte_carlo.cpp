@@ -1,7 +1,6 @@
 #include "impactkit/analysis/monte_carlo.hpp"
 
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -9,7 +8,6 @@
 #include <condition_variable>
 #include <deque>
 #include <fstream>
-#include <iostream>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -259,6 +257,8 @@ class Study {
       ++remaining_[static_cast<std::size_t>(groupOf(kind, index))];
 
     std::mutex write_mutex;
+    std::size_t written = 0;  // lines appended in this run (under write_mutex)
+    if (root && o_.on_progress && !all_todo.empty()) o_.on_progress(0, all_todo.size());
     // Appends one finished line to trials.jsonl (the root) and keeps it for the aggregate.
     auto write = [&](std::string text, json line) {
       text += "\n";
@@ -271,12 +271,14 @@ class Study {
       out << text;
       out.flush();  // a whole line, or nothing
       done.add({kind, index}, line);
+      ++written;
+      if (o_.on_progress) o_.on_progress(written, all_todo.size());
     };
     // Not the root: finished lines wait here until the calling thread sends them.
     std::deque<std::string> outbox;
     std::condition_variable outbox_cv;
     std::atomic<std::size_t> cursor{0};
-    std::atomic<int> finished{0}, active{0};
+    std::atomic<int> active{0};
     const auto start = std::chrono::steady_clock::now();
     const int threads = o_.threads > 0 ? o_.threads : maxMonteCarloThreads() / 4;
     auto worker = [&] {
@@ -289,7 +291,6 @@ class Study {
         if (root) {
           std::string text = line.dump();  // before `line` is moved from
           write(std::move(text), std::move(line));
-          ++finished;
         } else {
           const std::lock_guard<std::mutex> lock(write_mutex);
           outbox.push_back(line.dump());
@@ -304,11 +305,6 @@ class Study {
     active = threads;
     std::vector<std::thread> pool;
     for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-    std::thread progress;
-    std::atomic<bool> all_done{false};
-    if (root && o_.progress && !all_todo.empty()) {
-      progress = std::thread([&] { reportProgress(finished, all_todo.size(), start, all_done); });
-    }
     if (dist) {
       // This thread talks to the other ranks while the workers compute. It waits on the outbox
       // with a short timeout instead of spinning, so that it takes no core from the workers.
@@ -332,7 +328,6 @@ class Study {
           while (auto line = dist->receive()) {
             json j = json::parse(*line);
             write(std::move(*line), std::move(j));
-            ++finished;
           }
         }
         if (workers_done) {
@@ -345,8 +340,6 @@ class Study {
       }
     }
     for (auto& t : pool) t.join();
-    all_done = true;
-    if (progress.joinable()) progress.join();
     wall_time_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     threads_ = threads;
     ranks_ = ranks;
@@ -585,34 +578,6 @@ class Study {
       });
       track.write(j);
     });
-  }
-
-  void reportProgress(const std::atomic<int>& finished, std::size_t total,
-                      std::chrono::steady_clock::time_point start,
-                      const std::atomic<bool>& all_done) const {
-    const bool tty = ::isatty(STDERR_FILENO) != 0;
-    auto last_line = std::chrono::steady_clock::now();
-    while (!all_done.load()) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(tty ? 200 : 500));
-      const double elapsed =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      const int n = finished.load();
-      const double rate = elapsed > 0 ? n / elapsed : 0.0;
-      const double eta = rate > 0 ? (static_cast<double>(total) - n) / rate : 0.0;
-      if (tty) {
-        const int width = 30, filled = static_cast<int>(width * n / static_cast<double>(total));
-        std::cerr << fmt::format("\r[{}{}] {}/{} trials, {:.1f}/s, ETA {:.0f} s ",
-                                 std::string(static_cast<std::size_t>(filled), '#'),
-                                 std::string(static_cast<std::size_t>(width - filled), '.'), n,
-                                 total, rate, eta)
-                  << std::flush;
-      } else if (std::chrono::steady_clock::now() - last_line > std::chrono::seconds(10)) {
-        std::cerr << fmt::format("montecarlo: {}/{} trials, {:.1f}/s, ETA {:.0f} s\n", n, total,
-                                 rate, eta);
-        last_line = std::chrono::steady_clock::now();
-      }
-    }
-    if (tty) std::cerr << "\n";
   }
 
   core::SystemDescription base_;

@@ -49,7 +49,6 @@ analysis::MonteCarloOptions baseOptions(const fs::path& out) {
   o.seed = 42;
   o.box.assign(4, {-0.5, 0.5});
   o.out = out;
-  o.progress = false;
   return o;
 }
 

@@ -13,6 +13,7 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -98,8 +99,12 @@ struct MonteCarloOptions {
   double hold_from = 0.0;
   core::SimulationOptions simulation;
   bool resume = false;
-  bool figure = true;    ///< run gnuplot for sync_times.png/svg and envelope.png/svg
-  bool progress = true;  ///< progress on stderr (a bar on a terminal, periodic lines otherwise)
+  bool figure = true;  ///< run gnuplot for sync_times.png/svg and envelope.png/svg
+  /// Progress (the root only): (lines appended to trials.jsonl in this run, trials and pairs
+  /// this run has to do), once with 0 at the start and after every finished trial. Calls are
+  /// serialised (made under the lock that writes trials.jsonl, from a worker thread or the
+  /// calling one) and must be quick; the library draws nothing (cli/progress.hpp does).
+  std::function<void(std::size_t done, std::size_t total)> on_progress;
   std::filesystem::path out;
   std::string command_line;
   /// Set from outside (e.g. a signal handler) to stop taking new trials; finished ones are kept.
