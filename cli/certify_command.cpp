@@ -16,6 +16,7 @@
 #include "impactkit/proofs_checks/certification_report.hpp"
 #include "impactkit/proofs_checks/restitution_sweep.hpp"
 #include "impactkit/proofs_checks/robustness_margin.hpp"
+#include "progress.hpp"
 
 namespace impactkit::cli {
 namespace {
@@ -41,6 +42,7 @@ struct CertifyOptions {
   std::uint64_t seed = 1;
   bool margin = false;
   bool sweep = false;
+  bool quiet = false;
   int sweep_resolution = 101;
   int margin_starts = 4;
   double monotonicity_tolerance = 1e-9;
@@ -121,6 +123,8 @@ int runCertify(const CertifyOptions& o) {
     sopt.resolution = o.sweep_resolution;
     sopt.exact = copt.exact;
     setPhase(fmt::format("sweeping the restitution square ({0} x {0} points)", o.sweep_resolution));
+    Progress progress("certify --sweep", "columns", o.quiet);
+    sopt.on_progress = progress.sink();
     sweep = pc::sweepRestitution(problem, sopt);
   }
   pc::CertificationReport report;
@@ -171,6 +175,7 @@ Runner addCertifyCommand(CLI::App& app) {
   cmd->add_option("--sweep-resolution", o->sweep_resolution,
                   "Grid points per axis of --sweep, in [2, 501]")
       ->capture_default_str();
+  cmd->add_flag("--quiet", o->quiet, "No progress on stderr (--sweep)");
   cmd->add_option("--monotonicity-tolerance", o->monotonicity_tolerance,
                   "Monotone iff L_S <= 1 + tol, tol in [0, 1e-6]")
       ->capture_default_str();

@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/proofs_checks/check_suite.hpp"
+#include "progress.hpp"
 
 namespace impactkit::cli {
 namespace {
@@ -20,6 +21,7 @@ struct CheckOptions {
   proofs_checks::CheckSuiteOptions suite;
   std::string only;
   std::string out;
+  bool quiet = false;
 };
 
 int runCheck(CheckOptions& o) {
@@ -38,6 +40,8 @@ int runCheck(CheckOptions& o) {
   analysis::prepareOutputDirectory(o.suite.out, proofs_checks::checkSuiteFiles());
   std::vector<proofs_checks::CheckResult> results;
   try {
+    Progress progress("check", "checks", o.quiet);
+    o.suite.on_progress = progress.sink();
     results = proofs_checks::runCheckSuite(system, o.suite);
   } catch (const std::invalid_argument& e) {
     throw BadInput(e.what());
@@ -68,6 +72,7 @@ Runner addCheckCommand(CLI::App& app) {
   cmd->add_option("--only", o->only, "Run only these checks (comma-separated names)");
   cmd->add_option("--out", o->out, "Output directory (report.md, report.json, pictures)")
       ->required();
+  cmd->add_flag("--quiet", o->quiet, "No progress on stderr");
   return [o] { return runCheck(*o); };
 }
 

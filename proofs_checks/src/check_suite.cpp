@@ -206,15 +206,23 @@ std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& s,
   auto wanted = [&](const std::string& n) {
     return o.only.empty() || std::find(o.only.begin(), o.only.end(), n) != o.only.end();
   };
+  const auto total =
+      static_cast<std::size_t>(std::count_if(checkNames().begin(), checkNames().end(), wanted));
+  // One CheckResult per wanted name: out.size() is the number of checks done.
   std::vector<CheckResult> out;
-  if (wanted("energy_identity")) out.push_back(energyCheck(s, o, false));
-  if (wanted("dissipativity")) out.push_back(energyCheck(s, o, true));
+  auto add = [&](CheckResult r) {
+    out.push_back(std::move(r));
+    if (o.on_progress) o.on_progress(out.size(), total);
+  };
+  if (o.on_progress) o.on_progress(0, total);
+  if (wanted("energy_identity")) add(energyCheck(s, o, false));
+  if (wanted("dissipativity")) add(energyCheck(s, o, true));
   bool a3 = false;
   if (wanted("maximal_monotonicity") || wanted("assumptions") || wanted("theorem1_ais")) {
     CheckResult mm = monotonicityCheck(s, o, a3);
-    if (wanted("maximal_monotonicity")) out.push_back(std::move(mm));
+    if (wanted("maximal_monotonicity")) add(std::move(mm));
   }
-  if (wanted("assumptions")) out.push_back(assumptionsCheck(s, o, a3));
+  if (wanted("assumptions")) add(assumptionsCheck(s, o, a3));
   if (wanted("theorem1_ais")) {
     Theorem1Options t;
     t.t_end = o.t_end;
@@ -231,21 +239,21 @@ std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& s,
           !a3 ? "(A3) (the impact law is not maximal monotone)" : "(A2) (unbounded forcing)",
           !a3 && !a2 ? " (and (A2))" : "", r.message);
     }
-    out.push_back(std::move(r));
+    add(std::move(r));
   }
   if (wanted("corollary1_continuity")) {
     Corollary1Options c;
     c.t_end = std::min(o.t_end, 50.0);
     c.seed = o.seed;
-    out.push_back(checkCorollary1(s, c));
+    add(checkCorollary1(s, c));
   }
   if (wanted("proposition2_bounds")) {
     Proposition2Options p;
     p.t_end = std::min(o.t_end, 100.0);
     p.seed = o.seed;
-    out.push_back(checkProposition2(s, p));
+    add(checkProposition2(s, p));
   }
-  if (wanted("observer")) out.push_back(observerCheck(s, o));
+  if (wanted("observer")) add(observerCheck(s, o));
   return out;
 }
 

@@ -33,6 +33,9 @@ RestitutionSweep sweepRestitution(const CertificationProblem& problem,
       sweep.L_S(j, i) = cert.L_S;
       if (cert.monotone) ++sweep.monotone_points;
     }
+    if (options.on_progress)
+      options.on_progress(static_cast<std::size_t>(i) + 1,
+                          static_cast<std::size_t>(options.resolution));
   }
   return sweep;
 }

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,9 @@ struct CheckSuiteOptions {
   std::uint64_t seed = 1;
   std::vector<std::string> only;  ///< empty: every check
   std::filesystem::path out;      ///< report.md, report.json, and one folder of pictures per run
+  /// Progress: (checks done, checks to run), once with 0 and after every check, from the
+  /// calling thread; the library draws nothing (cli/progress.hpp does).
+  std::function<void(std::size_t done, std::size_t total)> on_progress;
 };
 
 /// Runs the checks; throws std::invalid_argument for an unknown name in `only`.

@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "impactkit/proofs_checks/certification_problem.hpp"
@@ -19,6 +20,9 @@ namespace impactkit::proofs_checks {
 struct SweepOptions {
   int resolution = 101;  ///< grid points per axis, eps_i = k / (resolution - 1)
   ExactCertificateOptions exact;
+  /// Progress: (eps1 columns done, resolution), after every column, from the calling thread;
+  /// the library draws nothing (cli/progress.hpp does).
+  std::function<void(std::size_t done, std::size_t total)> on_progress;
 };
 
 struct RestitutionSweep {
