@@ -388,12 +388,7 @@ void HybridEngine::countEvent() {
 
 void HybridEngine::publishEvents() {
   if (replay_) return;  // the master's engine publishes its own events
-  const std::size_t upto = has_master_ ? result_.log.size() : log_cursor_;
-  if (hooks_.on_event) {
-    const auto& ev = result_.log.events();
-    for (std::size_t k = published_; k < upto; ++k) hooks_.on_event(ev[k]);
-  }
-  published_ = upto;
+  events_.publish(result_.log, has_master_ ? result_.log.size() : log_cursor_, hooks_.on_event);
 }
 
 void HybridEngine::emit(SampleKind kind) {
@@ -894,19 +889,6 @@ SimulationResult HybridEngine::run(double t_end, const RunHooks& hooks) {
   return finish();
 }
 
-// Output instants: the grid k dt, the extra output times, and t_end, merged.
-double HybridEngine::nextTarget() {
-  const double grid = std::min(t_end_, static_cast<double>(k_grid_) * opt_.dt_output);
-  while (k_extra_ < extra_.size() && extra_[k_extra_] <= last_target_) ++k_extra_;
-  if (k_extra_ < extra_.size() && extra_[k_extra_] < grid) return extra_[k_extra_];
-  return grid;
-}
-
-void HybridEngine::advanceTarget(double target) {
-  last_target_ = target;
-  if (target >= std::min(t_end_, static_cast<double>(k_grid_) * opt_.dt_output)) ++k_grid_;
-}
-
 void HybridEngine::progress() {
   if (hooks_.on_progress) hooks_.on_progress(t_, eventLog().size());
 }
@@ -916,7 +898,7 @@ void HybridEngine::begin(double t_end, const RunHooks& hooks) {
     throw std::invalid_argument("t_end: must be finite and > 0");
   hooks_ = hooks;
   result_.t_end = t_end;
-  t_end_ = t_end;
+  schedule_ = OutputSchedule(t_end, opt_.dt_output, opt_.extra_output_times);
   t_ = 0.0;
   const auto& ev = result_.log.events();
   if (replay_) {
@@ -935,21 +917,13 @@ void HybridEngine::begin(double t_end, const RunHooks& hooks) {
   }
   publishEvents();
   startPhase();
-  k_grid_ = 0;
-  extra_.clear();
-  for (double te : opt_.extra_output_times) {
-    if (te > 0.0 && te < t_end) extra_.push_back(te);
-  }
-  std::sort(extra_.begin(), extra_.end());
-  k_extra_ = 0;
-  last_target_ = 0.0;
-  emit(SampleKind::Grid);
+  emit(SampleKind::Grid);  // the schedule's first instant, t = 0
   progress();
-  ++k_grid_;
+  schedule_.advance();
 }
 
 bool HybridEngine::step() {
-  const double target = nextTarget();
+  const double target = schedule_.next();
   if (target - t_ <= 1e-13 * (1.0 + std::abs(t_))) {
     // The output instant coincides with an event instant: the state there is the right limit.
     const double keep = t_;
@@ -957,8 +931,8 @@ bool HybridEngine::step() {
     emit(SampleKind::Grid);
     t_ = keep;
     progress();
-    if (target >= t_end_) return false;
-    advanceTarget(target);
+    if (schedule_.isEnd(target)) return false;
+    schedule_.advance();
     return true;
   }
   if (replay_) replayStopTime(target);
@@ -968,8 +942,8 @@ bool HybridEngine::step() {
     t_ = target;
     emit(SampleKind::Grid);
     progress();
-    if (target >= t_end_) return false;
-    advanceTarget(target);
+    if (schedule_.isEnd(target)) return false;
+    schedule_.advance();
   } else if (status == CvodeIntegrator::Status::Root) {
     t_ = tret;
     if (handleRoots()) {

@@ -30,6 +30,7 @@
 #include "impactkit/core/simulation_result.hpp"
 #include "impactkit/core/slave_simulation.hpp"
 #include "impactkit/laws/impact_law.hpp"
+#include "output_schedule.hpp"
 #include "smooth_integrator.hpp"
 
 namespace impactkit::core::detail {
@@ -149,9 +150,9 @@ class HybridEngine {
   double s_v_scale_ = 0.0;
   double s_root_offset_ = 0.0;
   std::size_t log_cursor_ = 0;
-  // Log entries already passed to hooks_.on_event, and the call that passes the new ones (the
-  // master's log as it grows; for a slave-only run, the given log up to log_cursor_).
-  std::size_t published_ = 0;
+  // Passes the new log entries to hooks_.on_event (the master's log as it grows; for a
+  // slave-only run, the given log up to log_cursor_).
+  EventPublisher events_;
   void publishEvents();
 
   // work vectors of the right-hand side (no allocation in the hot path)
@@ -163,13 +164,7 @@ class HybridEngine {
   std::deque<double> recent_events_;
   Sample sample_;
   // the run loop (begin/step/finish)
-  double t_end_ = 0.0;
-  long k_grid_ = 0;
-  std::vector<double> extra_;
-  std::size_t k_extra_ = 0;
-  double last_target_ = 0.0;
-  double nextTarget();
-  void advanceTarget(double target);
+  OutputSchedule schedule_;
   void progress();
 };
 

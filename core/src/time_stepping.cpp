@@ -13,6 +13,7 @@
 
 #include "impactkit/laws/impact_law.hpp"
 #include "impactkit/laws/lcp.hpp"
+#include "output_schedule.hpp"
 
 namespace impactkit::core {
 
@@ -170,15 +171,11 @@ class TimeStepper {
   SimulationResult result_;
   RunHooks hooks_;
   Sample sample_;
-  // Log entries passed to hooks_.on_event so far (the master's log as it grows; slave-only: the
+  // Passes the new log entries to hooks_.on_event (the master's log as it grows; slave-only: the
   // given log up to log_cursor_).
-  std::size_t published_ = 0;
+  detail::EventPublisher events_;
   void publishEvents() {
-    const std::size_t upto = has_master_ ? result_.log.size() : log_cursor_;
-    if (hooks_.on_event) {
-      for (std::size_t k = published_; k < upto; ++k) hooks_.on_event(result_.log.events()[k]);
-    }
-    published_ = upto;
+    events_.publish(result_.log, has_master_ ? result_.log.size() : log_cursor_, hooks_.on_event);
   }
 };
 
@@ -612,33 +609,18 @@ SimulationResult TimeStepper::run(double t_end, const RunHooks& hooks) {
   buildSchemes(h_last);
   const long steps = full + (h_last > 0.0 ? 1 : 0);
 
-  // Output instants: the grid j dt_output, the extra output times and t_end. Each is served by
+  // Output instants (detail::OutputSchedule, as the event-driven engine's). Each is served by
   // the sample at the step time nearest to it (ties: the earlier step); a step serving several
   // is sampled once. Sample::t is the step time (the time of the state).
-  std::vector<double> extra;
-  for (double te : opt_.extra_output_times) {
-    if (te > 0.0 && te < t_end) extra.push_back(te);
-  }
-  std::sort(extra.begin(), extra.end());
-  std::size_t k_extra = 0;
-  long k_grid = 0;
-  auto nextTarget = [&]() {
-    const double grid = std::min(t_end, static_cast<double>(k_grid) * opt_.dt_output);
-    if (k_extra < extra.size() && extra[k_extra] < grid) return extra[k_extra];
-    return grid;
-  };
+  detail::OutputSchedule schedule(t_end, opt_.dt_output, opt_.extra_output_times);
   // t_end itself is served only by the last step (a shorter last step may end within h/2).
   auto serve = [&](double t, double limit, bool final) {
     bool any = false;
-    for (double target = nextTarget(); target <= limit && (final || target < t_end);
-         target = nextTarget()) {
+    for (double target = schedule.next(); target <= limit && (final || !schedule.isEnd(target));
+         target = schedule.next()) {
       any = true;
-      if (k_extra < extra.size() && extra[k_extra] == target) {
-        ++k_extra;
-      } else {
-        ++k_grid;
-      }
-      if (target >= t_end) break;
+      schedule.advance();
+      if (schedule.isEnd(target)) break;
     }
     if (any) {
       emit(t, SampleKind::Grid);
