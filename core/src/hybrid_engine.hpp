@@ -104,15 +104,16 @@ class HybridEngine {
   };
   const ExactPhaseModel& exactPhase();
 
-  // --- events -------------------------------------------------------------------------------
+  // --- event resolution (event_resolution.cpp) -----------------------------------------------
+  /// The roots the integrator stopped at: true if something changed (then a new phase starts).
   bool handleRoots();
-  void refineGapCrossing(
-      const std::vector<int>& contacts);  // true if something changed (then a new phase starts)
+  void refineGapCrossing(const std::vector<int>& contacts);
   void resolveMaster(const std::vector<int>& gap_roots, const std::vector<int>& lambda_roots);
   void applyLogEntries(std::size_t first, std::size_t last, const std::vector<int>& released);
   void resolveSlaveClutches(const std::vector<int>& released);
   [[nodiscard]] Eigen::VectorXd freeAcceleration(const Eigen::VectorXd& q,
                                                  const Eigen::VectorXd& u) const;
+  // --- events: counting and output ----------------------------------------------------------
   void countEvent();
   void emit(SampleKind kind);
   // --- replay of a recorded master (observer) -------------------------------------------------
