@@ -71,8 +71,9 @@ bool HybridEngine::handleRoots() {
     double t_cross = std::numeric_limits<double>::infinity();
     int i_cross = -1;
     Eigen::VectorXd yy(y_.size());
-    for (int i = 0; i < m_; ++i) {
-      if (m_stuck_[static_cast<std::size_t>(i)] || rf[static_cast<std::size_t>(2 * i + 1)] == 0)
+    for (int i = 0; i < contacts_; ++i) {
+      if (master_stuck_[static_cast<std::size_t>(i)] ||
+          rf[static_cast<std::size_t>(2 * i + 1)] == 0)
         continue;
       auto h = [&](double tt) {
         integ_->dky(tt, 0, yy);
@@ -103,9 +104,9 @@ bool HybridEngine::handleRoots() {
       integ_->dky(t_, 0, y_);
       gap_roots.push_back(i_cross);
     } else {
-      for (int i = 0; i < m_; ++i) {
+      for (int i = 0; i < contacts_; ++i) {
         if (rf[static_cast<std::size_t>(2 * i)] == 0) continue;
-        (m_stuck_[static_cast<std::size_t>(i)] ? lambda_roots : gap_roots).push_back(i);
+        (master_stuck_[static_cast<std::size_t>(i)] ? lambda_roots : gap_roots).push_back(i);
       }
       if (!gap_roots.empty()) refineGapCrossing(gap_roots);
     }
@@ -113,11 +114,11 @@ bool HybridEngine::handleRoots() {
   // Slave roots belong to the returned instant; after a grazing recovery the state went back
   // to an earlier crossing, and they are found again after the restart.
   if (has_slave_ && !recovered) {
-    for (int i = 0; i < m_; ++i) {
+    for (int i = 0; i < contacts_; ++i) {
       if (rf[static_cast<std::size_t>(slave_root0_ + i)] == 0) continue;
-      if (s_stuck_[static_cast<std::size_t>(i)]) {
+      if (slave_stuck_[static_cast<std::size_t>(i)]) {
         slave_released.push_back(i);
-      } else if (s_clutch_[static_cast<std::size_t>(i)]) {
+      } else if (slave_clutch_[static_cast<std::size_t>(i)]) {
         slave_hits.push_back(i);
       }
     }
@@ -150,14 +151,14 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
   };
 
   std::vector<int> J, I;
-  for (int i = 0; i < m_; ++i) {
-    const bool stuck = m_stuck_[static_cast<std::size_t>(i)];
+  for (int i = 0; i < contacts_; ++i) {
+    const bool stuck = master_stuck_[static_cast<std::size_t>(i)];
     if (stuck || isIn(gap_roots, i) || g(i) <= opt_.gap_tolerance) J.push_back(i);
   }
   if (J.empty()) return;
-  const double v_unit = v_scale_ > 0.0 ? v_scale_ : 1.0;
+  const double v_unit = master_v_scale_ > 0.0 ? master_v_scale_ : 1.0;
   for (int i : J) {
-    if (!m_stuck_[static_cast<std::size_t>(i)] &&
+    if (!master_stuck_[static_cast<std::size_t>(i)] &&
         gamma(i) < -opt_.contact_velocity_tolerance * v_unit) {
       I.push_back(i);
     }
@@ -166,12 +167,12 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
   if (!I.empty()) {
     double fastest = 0.0;
     for (int i : I) fastest = std::max(fastest, -gamma(i));
-    if (v_scale_ == 0.0) v_scale_ = fastest;
+    if (master_v_scale_ == 0.0) master_v_scale_ = fastest;
     std::vector<int> cut;
     for (int i : I) {
-      if (-gamma(i) < opt_.zeno_velocity_tolerance * v_scale_) cut.push_back(i);
+      if (-gamma(i) < opt_.zeno_velocity_tolerance * master_v_scale_) cut.push_back(i);
     }
-    v_scale_ = std::max(v_scale_, fastest);
+    master_v_scale_ = std::max(master_v_scale_, fastest);
     const laws::ImpactOutcome full =
         laws::applyImpactLaw(sys_.impactLaw(), sys_.delassus(), gamma, Jset, opt_.lcp);
     {
@@ -231,8 +232,8 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
     }
     // Impacting contacts are at g = 0 (up to the root offset): put them there exactly.
     std::vector<int> on_surface = I;
-    for (int i = 0; i < m_; ++i) {
-      if (m_stuck_[static_cast<std::size_t>(i)]) on_surface.push_back(i);
+    for (int i = 0; i < contacts_; ++i) {
+      if (master_stuck_[static_cast<std::size_t>(i)]) on_surface.push_back(i);
     }
     std::sort(on_surface.begin(), on_surface.end());
     const Eigen::VectorXd dq = projectPositions(sys_, laws::ContactSet(on_surface), t_, q);
@@ -244,12 +245,12 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
   std::vector<int> P;
   for (int i : J) {
     if (isIn(lambda_roots, i)) continue;
-    if (m_stuck_[static_cast<std::size_t>(i)] ||
+    if (master_stuck_[static_cast<std::size_t>(i)] ||
         std::abs(gamma(i)) <= opt_.contact_velocity_tolerance * v_unit) {
       P.push_back(i);
     }
   }
-  std::vector<bool> stuck(static_cast<std::size_t>(m_), false);
+  std::vector<bool> stuck(static_cast<std::size_t>(contacts_), false);
   const laws::ContactSet Pset(P);
   if (!P.empty()) {
     const Eigen::VectorXd dq = projectPositions(sys_, Pset, t_, q);
@@ -265,7 +266,7 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
   // Contacts released at their lambda root: g = 0 and gamma = 0 exactly at the opening.
   if (!lambda_roots.empty()) {
     std::vector<int> opened = lambda_roots;
-    for (int i = 0; i < m_; ++i) {
+    for (int i = 0; i < contacts_; ++i) {
       if (stuck[static_cast<std::size_t>(i)]) opened.push_back(i);
     }
     std::sort(opened.begin(), opened.end());
@@ -275,22 +276,22 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
     changeMasterVelocity(projectVelocities(sys_, O, t_, u));
   }
   gamma = sys_.constraintVelocity(u, t_);
-  for (int i = 0; i < m_; ++i) {
+  for (int i = 0; i < contacts_; ++i) {
     const auto ii = static_cast<std::size_t>(i);
-    if (m_stuck_[ii] && !stuck[ii])
+    if (master_stuck_[ii] && !stuck[ii])
       result_.log.append({t_, i, EventKind::Open, gamma(i), gamma(i)});
-    if (!m_stuck_[ii] && stuck[ii]) {
+    if (!master_stuck_[ii] && stuck[ii]) {
       result_.log.append({t_, i, EventKind::Close, gamma(i), gamma(i)});
       sequences_.reset(i);
     }
   }
-  m_stuck_ = stuck;
+  master_stuck_ = stuck;
 }
 
 void HybridEngine::applyLogEntries(std::size_t first, std::size_t last,
                                    const std::vector<int>& released) {
   const auto& ev = eventLog().events();
-  std::vector<bool> chi = s_clutch_;  // chi_i(t) = 1 on closed intervals ...
+  std::vector<bool> chi = slave_clutch_;  // chi_i(t) = 1 on closed intervals ...
   bool impact = false;
   std::vector<int> closes;
   // The master replaced the unresolved rest of an accumulating impact sequence by one
@@ -313,12 +314,12 @@ void HybridEngine::applyLogEntries(std::size_t first, std::size_t last,
   if (impact && !Js.empty()) {
     double fastest = 0.0;
     for (int j : Js) fastest = std::max(fastest, std::abs(gamma_s(j)));
-    s_v_scale_ = std::max(s_v_scale_, fastest);
+    slave_v_scale_ = std::max(slave_v_scale_, fastest);
     const laws::ImpactOutcome out =
         laws::applyImpactLaw(law, sys_.delassus(), gamma_s, Js, opt_.lcp);
     changeSlaveVelocity(sys_.massInverseW() * out.Lambda);
     ++result_.slave.impacts;
-    const double scale = s_v_scale_ > 0.0 ? s_v_scale_ : 1.0;
+    const double scale = slave_v_scale_ > 0.0 ? slave_v_scale_ : 1.0;
     for (int j : Js) {
       if (out.gamma_plus(j) < -setup_.slave_options.inadmissible_tolerance * scale) {
         if (result_.slave.inadmissible_impacts == 0) result_.slave.first_inadmissible_t = t_;
@@ -330,10 +331,10 @@ void HybridEngine::applyLogEntries(std::size_t first, std::size_t last,
   }
   for (std::size_t k = first; k < last; ++k) {
     const auto c = static_cast<std::size_t>(ev[k].contact);
-    if (ev[k].kind == EventKind::Close) s_clutch_[c] = true;
+    if (ev[k].kind == EventKind::Close) slave_clutch_[c] = true;
     if (ev[k].kind == EventKind::Open) {
-      s_clutch_[c] = false;
-      s_stuck_[c] = false;
+      slave_clutch_[c] = false;
+      slave_stuck_[c] = false;
     }
   }
   resolveSlaveClutches(released);
@@ -344,16 +345,16 @@ void HybridEngine::resolveSlaveClutches(const std::vector<int>& released) {
   Eigen::VectorXd q_s = q_s_;
   Eigen::VectorXd u_s = u_s_;
   const Eigen::VectorXd gamma_s = sys_.constraintVelocity(u_s, t_);
-  const double scale = s_v_scale_ > 0.0 ? s_v_scale_ : 1.0;
+  const double scale = slave_v_scale_ > 0.0 ? slave_v_scale_ : 1.0;
   std::vector<int> P;
-  for (int i = 0; i < m_; ++i) {
+  for (int i = 0; i < contacts_; ++i) {
     const auto ii = static_cast<std::size_t>(i);
-    if (!s_clutch_[ii]) continue;
+    if (!slave_clutch_[ii]) continue;
     if (std::find(released.begin(), released.end(), i) != released.end()) continue;
-    if (s_stuck_[ii] || std::abs(gamma_s(i)) <= opt_.contact_velocity_tolerance * scale)
+    if (slave_stuck_[ii] || std::abs(gamma_s(i)) <= opt_.contact_velocity_tolerance * scale)
       P.push_back(i);
   }
-  std::vector<bool> stuck(static_cast<std::size_t>(m_), false);
+  std::vector<bool> stuck(static_cast<std::size_t>(contacts_), false);
   if (!P.empty()) {
     const laws::ContactSet Pset(P);
     const Eigen::VectorXd du = projectVelocities(sys_, Pset, t_, u_s);
@@ -363,23 +364,23 @@ void HybridEngine::resolveSlaveClutches(const std::vector<int>& released) {
     for (int i : d.stuck) {
       const auto ii = static_cast<std::size_t>(i);
       stuck[ii] = true;
-      if (!s_stuck_[ii]) ++result_.slave.clutch_sticks;
+      if (!slave_stuck_[ii]) ++result_.slave.clutch_sticks;
     }
   }
   // A released clutch starts with gamma_s,i = 0 exactly.
   if (!released.empty()) {
     std::vector<int> R;
     for (int i : released) {
-      if (s_clutch_[static_cast<std::size_t>(i)]) R.push_back(i);
+      if (slave_clutch_[static_cast<std::size_t>(i)]) R.push_back(i);
     }
-    for (int i = 0; i < m_; ++i) {
+    for (int i = 0; i < contacts_; ++i) {
       if (stuck[static_cast<std::size_t>(i)]) R.push_back(i);
     }
     std::sort(R.begin(), R.end());
     R.erase(std::unique(R.begin(), R.end()), R.end());
     if (!R.empty()) changeSlaveVelocity(projectVelocities(sys_, laws::ContactSet(R), t_, u_s));
   }
-  s_stuck_ = stuck;
+  slave_stuck_ = stuck;
 }
 
 }  // namespace impactkit::core::detail

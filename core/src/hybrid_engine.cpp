@@ -36,7 +36,7 @@ HybridEngine::HybridEngine(const LinearLagrangianSystem& system, const Simulatio
     : sys_(system), opt_(options), setup_(std::move(setup)) {
   validateSimulationOptions(opt_);
   f_ = sys_.dofs();
-  m_ = sys_.contacts();
+  contacts_ = sys_.contacts();
   has_master_ = setup_.master.has_value();
   has_slave_ = setup_.slave.has_value();
   replay_ = setup_.track != nullptr;
@@ -60,9 +60,9 @@ HybridEngine::HybridEngine(const LinearLagrangianSystem& system, const Simulatio
   slave_law_ = sys_.impactLaw();
   if (setup_.slave_options.law) slave_law_.kind = *setup_.slave_options.law;
 
-  master_roots_ = has_master_ ? 2 * m_ : 0;
+  master_roots_ = has_master_ ? 2 * contacts_ : 0;
   slave_root0_ = master_roots_;
-  nroots_ = master_roots_ + (has_slave_ ? m_ : 0);
+  nroots_ = master_roots_ + (has_slave_ ? contacts_ : 0);
   const int n = joint() ? 4 * f_ : 2 * f_;
   y_.setZero(n);
   if (has_master_) {
@@ -72,37 +72,37 @@ HybridEngine::HybridEngine(const LinearLagrangianSystem& system, const Simulatio
       y_.segment(2 * f_, f_) = setup_.master->q0 - setup_.slave->q0;
       y_.segment(3 * f_, f_) = setup_.master->u0 - setup_.slave->u0;
     }
-    v_scale_ = sys_.constraintVelocity(setup_.master->u0, 0.0).cwiseAbs().maxCoeff();
+    master_v_scale_ = sys_.constraintVelocity(setup_.master->u0, 0.0).cwiseAbs().maxCoeff();
   } else {
     y_.head(f_) = setup_.slave->q0;
     y_.segment(f_, f_) = setup_.slave->u0;
   }
   if (has_slave_) {
-    s_v_scale_ = sys_.constraintVelocity(setup_.slave->u0, 0.0).cwiseAbs().maxCoeff();
+    slave_v_scale_ = sys_.constraintVelocity(setup_.slave->u0, 0.0).cwiseAbs().maxCoeff();
   }
-  m_stuck_.assign(static_cast<std::size_t>(m_), false);
-  s_clutch_.assign(static_cast<std::size_t>(m_), false);
-  s_stuck_.assign(static_cast<std::size_t>(m_), false);
-  sequences_ = ImpactSequenceTracker(m_);
+  master_stuck_.assign(static_cast<std::size_t>(contacts_), false);
+  slave_clutch_.assign(static_cast<std::size_t>(contacts_), false);
+  slave_stuck_.assign(static_cast<std::size_t>(contacts_), false);
+  sequences_ = ImpactSequenceTracker(contacts_);
   F_.setZero(f_);
   root_work_.setZero(nroots_);
   a_m_.setZero(f_);
-  lambda_m_.setZero(m_);
+  lambda_m_.setZero(contacts_);
   q_s_.setZero(f_);
   u_s_.setZero(f_);
   a_s_.setZero(f_);
-  lambda_s_.setZero(m_);
-  r0_.setZero(m_);
-  r1_.setZero(m_);
-  dl_.setZero(m_);
+  lambda_s_.setZero(contacts_);
+  r0_.setZero(contacts_);
+  r1_.setZero(contacts_);
+  dl_.setZero(contacts_);
   fv_.setZero(f_);
   ev_.setZero(f_);
-  m_forces_.reset(sys_, {});
-  s_forces_.reset(sys_, {});
-  result_.log = setup_.external_log != nullptr ? *setup_.external_log : EventLog(m_);
-  if (result_.log.contacts() != m_) {
+  master_forces_.reset(sys_, {});
+  slave_forces_.reset(sys_, {});
+  result_.log = setup_.external_log != nullptr ? *setup_.external_log : EventLog(contacts_);
+  if (result_.log.contacts() != contacts_) {
     throw std::invalid_argument("event log: written for " + std::to_string(result_.log.contacts()) +
-                                " contacts, the system has " + std::to_string(m_));
+                                " contacts, the system has " + std::to_string(contacts_));
   }
 
   if (opt_.integrator.kind == IntegratorKind::TimeStep) {
@@ -180,7 +180,7 @@ void HybridEngine::evaluate(double t, const Eigen::Ref<const Eigen::VectorXd>& y
     F_.noalias() -= sys_.K() * q;
     a_m_ = F_;
     sys_.massFactor().solveInPlace(a_m_);
-    m_forces_.apply(t, a_m_, lambda_m_);
+    master_forces_.apply(t, a_m_, lambda_m_);
   }
   if (has_slave_) {
     slaveState(y, q_s_, u_s_);
@@ -189,7 +189,7 @@ void HybridEngine::evaluate(double t, const Eigen::Ref<const Eigen::VectorXd>& y
     F_.noalias() -= sys_.K() * q_s_;
     a_s_ = F_;
     sys_.massFactor().solveInPlace(a_s_);
-    s_forces_.apply(t, a_s_, lambda_s_);
+    slave_forces_.apply(t, a_s_, lambda_s_);
   }
 }
 
@@ -227,8 +227,8 @@ void HybridEngine::roots(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
     const auto q = y.head(f_);
     const auto u = y.segment(f_, f_);
     sys_.gapOffset().value(t, r0_);
-    for (int i = 0; i < m_; ++i) {
-      if (m_stuck_[static_cast<std::size_t>(i)]) {
+    for (int i = 0; i < contacts_; ++i) {
+      if (master_stuck_[static_cast<std::size_t>(i)]) {
         r(2 * i) = lambda_m_(i);
         r(2 * i + 1) = 1.0;
       } else {
@@ -238,13 +238,13 @@ void HybridEngine::roots(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
     }
   }
   if (has_slave_) {
-    for (int i = 0; i < m_; ++i) {
+    for (int i = 0; i < contacts_; ++i) {
       const auto ii = static_cast<std::size_t>(i);
       double value = 1.0;
-      if (s_stuck_[ii]) {
+      if (slave_stuck_[ii]) {
         value = lambda_s_(i);
-      } else if (s_clutch_[ii]) {
-        value = sys_.W().col(i).dot(u_s_) + r1_(i) + s_root_offset_;
+      } else if (slave_clutch_[ii]) {
+        value = sys_.W().col(i).dot(u_s_) + r1_(i) + slave_root_offset_;
       }
       r(slave_root0_ + i) = value;
     }
@@ -257,16 +257,16 @@ bool HybridEngine::anyRootExactlyZero() {
 }
 
 const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
-  std::vector<bool> key = m_stuck_;
-  key.insert(key.end(), s_stuck_.begin(), s_stuck_.end());
-  key.insert(key.end(), s_clutch_.begin(), s_clutch_.end());
+  std::vector<bool> key = master_stuck_;
+  key.insert(key.end(), slave_stuck_.begin(), slave_stuck_.end());
+  key.insert(key.end(), slave_clutch_.begin(), slave_clutch_.end());
   if (const auto it = exact_modes_.find(key); it != exact_modes_.end()) return it->second;
 
   // Master and slave modes over their own z = (x, h), x = (q, u): x' = A_xx x + A_xh h,
   // h' = A_hh h (the harmonics are the same for both).
   std::optional<ModeFlow> master_flow, slave_flow;
-  if (has_master_) master_flow.emplace(sys_, setOf(m_stuck_));
-  if (has_slave_) slave_flow.emplace(sys_, setOf(s_stuck_));
+  if (has_master_) master_flow.emplace(sys_, setOf(master_stuck_));
+  if (has_slave_) slave_flow.emplace(sys_, setOf(slave_stuck_));
   const ModeFlow& any = master_flow ? *master_flow : *slave_flow;
   const int x = 2 * f_;
   const int n = static_cast<int>(y_.size());
@@ -301,12 +301,12 @@ const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
     }
     throw std::logic_error("exact integrator: contact missing from its stuck set");
   };
-  for (int i = 0; replay_ && i < m_; ++i) {
+  for (int i = 0; replay_ && i < contacts_; ++i) {
     R(2 * i, one) = 1.0;
     R(2 * i + 1, one) = 1.0;
   }
-  for (int i = 0; has_master_ && !replay_ && i < m_; ++i) {
-    if (m_stuck_[static_cast<std::size_t>(i)]) {
+  for (int i = 0; has_master_ && !replay_ && i < contacts_; ++i) {
+    if (master_stuck_[static_cast<std::size_t>(i)]) {
       put(2 * i, master_flow->forceRows().row(indexIn(master_flow->stuck(), i)), false);
       R(2 * i + 1, one) = 1.0;
     } else {
@@ -319,13 +319,13 @@ const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
       }
     }
   }
-  for (int i = 0; has_slave_ && i < m_; ++i) {
+  for (int i = 0; has_slave_ && i < contacts_; ++i) {
     const auto ii = static_cast<std::size_t>(i);
     const int r = slave_root0_ + i;
-    if (s_stuck_[ii]) {
+    if (slave_stuck_[ii]) {
       put(r, slave_flow->forceRows().row(indexIn(slave_flow->stuck(), i)), joint());
-    } else if (s_clutch_[ii]) {
-      put(r, slave_flow->velocityRows().row(i), joint());  // + s_root_offset_ per phase
+    } else if (slave_clutch_[ii]) {
+      put(r, slave_flow->velocityRows().row(i), joint());  // + slave_root_offset_ per phase
     } else {
       R(r, one) = 1.0;
     }
@@ -335,17 +335,17 @@ const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
 }
 
 void HybridEngine::startPhase() {
-  m_forces_.reset(sys_, setOf(m_stuck_));
-  s_forces_.reset(sys_, setOf(s_stuck_));
-  const double s_scale = s_v_scale_ > 0.0 ? s_v_scale_ : 1.0;
-  s_root_offset_ = 0.01 * opt_.contact_velocity_tolerance * s_scale;
+  master_forces_.reset(sys_, setOf(master_stuck_));
+  slave_forces_.reset(sys_, setOf(slave_stuck_));
+  const double s_scale = slave_v_scale_ > 0.0 ? slave_v_scale_ : 1.0;
+  slave_root_offset_ = 0.01 * opt_.contact_velocity_tolerance * s_scale;
   if (exact_ != nullptr) {
     const ExactPhaseModel& model = exactPhase();
     Eigen::MatrixXd R = model.roots;
     const auto one = static_cast<Eigen::Index>(y_.size());
-    for (int i = 0; has_slave_ && i < m_; ++i) {
+    for (int i = 0; has_slave_ && i < contacts_; ++i) {
       const auto ii = static_cast<std::size_t>(i);
-      if (s_clutch_[ii] && !s_stuck_[ii]) R(slave_root0_ + i, one) += s_root_offset_;
+      if (slave_clutch_[ii] && !slave_stuck_[ii]) R(slave_root0_ + i, one) += slave_root_offset_;
     }
     exact_->setPhase(model.mode, std::move(R));
   }
@@ -353,7 +353,7 @@ void HybridEngine::startPhase() {
   phase_start_ = t_;
   std::vector<int> dirs(static_cast<std::size_t>(nroots_), -1);
   for (int i = 0; i < master_roots_ / 2; ++i) {
-    dirs[static_cast<std::size_t>(2 * i + 1)] = m_stuck_[static_cast<std::size_t>(i)] ? 0 : +1;
+    dirs[static_cast<std::size_t>(2 * i + 1)] = master_stuck_[static_cast<std::size_t>(i)] ? 0 : +1;
   }
   integ_->setRootDirections(dirs);
   if (!has_master_) {
@@ -444,8 +444,10 @@ void HybridEngine::replayStart() {
   const auto& ev = eventLog().events();
   std::size_t k = 0;
   for (; k < ev.size() && ev[k].t <= 0.0; ++k) {
-    if (ev[k].kind == EventKind::Close) m_stuck_[static_cast<std::size_t>(ev[k].contact)] = true;
-    if (ev[k].kind == EventKind::Open) m_stuck_[static_cast<std::size_t>(ev[k].contact)] = false;
+    if (ev[k].kind == EventKind::Close)
+      master_stuck_[static_cast<std::size_t>(ev[k].contact)] = true;
+    if (ev[k].kind == EventKind::Open)
+      master_stuck_[static_cast<std::size_t>(ev[k].contact)] = false;
   }
   applyLogEntries(0, k, {});
   log_cursor_ = k;
@@ -502,8 +504,10 @@ void HybridEngine::replayInstant() {
   const auto& ev = eventLog().events();
   std::size_t k = log_cursor_;
   for (; k < ev.size() && ev[k].t <= t_; ++k) {
-    if (ev[k].kind == EventKind::Close) m_stuck_[static_cast<std::size_t>(ev[k].contact)] = true;
-    if (ev[k].kind == EventKind::Open) m_stuck_[static_cast<std::size_t>(ev[k].contact)] = false;
+    if (ev[k].kind == EventKind::Close)
+      master_stuck_[static_cast<std::size_t>(ev[k].contact)] = true;
+    if (ev[k].kind == EventKind::Open)
+      master_stuck_[static_cast<std::size_t>(ev[k].contact)] = false;
   }
   applyLogEntries(log_cursor_, k, {});
   log_cursor_ = k;

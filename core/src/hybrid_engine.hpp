@@ -126,7 +126,7 @@ class HybridEngine {
   const LinearLagrangianSystem& sys_;
   SimulationOptions opt_;
   EngineSetup setup_;
-  int f_ = 0, m_ = 0;
+  int f_ = 0, contacts_ = 0;  // degrees of freedom f, contacts (m in the paper)
   bool has_master_ = false, has_slave_ = false;
   bool replay_ = false;  // the master is replayed from setup_.track (no master roots)
   int master_roots_ = 0, slave_root0_ = 0, nroots_ = 0;
@@ -141,15 +141,15 @@ class HybridEngine {
   std::map<std::vector<bool>, ExactPhaseModel> exact_modes_;
 
   // master contact state
-  std::vector<bool> m_stuck_;
-  StuckContactForces m_forces_;
-  double v_scale_ = 0.0;  // velocity scale of the run (Zeno threshold)
+  std::vector<bool> master_stuck_;
+  StuckContactForces master_forces_;
+  double master_v_scale_ = 0.0;  // velocity scale of the run (Zeno threshold)
   ImpactSequenceTracker sequences_;
   // slave contact state
-  std::vector<bool> s_clutch_, s_stuck_;
-  StuckContactForces s_forces_;
-  double s_v_scale_ = 0.0;
-  double s_root_offset_ = 0.0;
+  std::vector<bool> slave_clutch_, slave_stuck_;
+  StuckContactForces slave_forces_;
+  double slave_v_scale_ = 0.0;
+  double slave_root_offset_ = 0.0;
   std::size_t log_cursor_ = 0;
   // Passes the new log entries to hooks_.on_event (the master's log as it grows; for a
   // slave-only run, the given log up to log_cursor_).
