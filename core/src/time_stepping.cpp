@@ -139,11 +139,11 @@ class TimeStepper {
   const EventLog* ext_log_ = nullptr;
   SlaveOptions slave_options_;
   laws::ImpactLaw slave_law_;
-  int f_ = 0, m_ = 0;
+  int f_ = 0, contacts_ = 0;  // degrees of freedom f, contacts (m in the paper)
 
   // State: (q, u) = the master, or the slave in a slave-only run; (e, v) = master - slave.
   Eigen::VectorXd q_, u_, e_, v_;
-  double v_scale_ = 0.0, s_v_scale_ = 0.0;
+  double master_v_scale_ = 0.0, slave_v_scale_ = 0.0;
 
   std::optional<TrapezoidalStep> half_, half_last_;
   std::optional<MoreauJeanStep> mj_, mj_last_;
@@ -160,7 +160,7 @@ class TimeStepper {
   std::uint64_t dyn_mask_ = ~std::uint64_t{0};
   std::vector<int> index_;
   std::uint64_t prev_mask_ = 0;
-  std::uint64_t s_prev_mask_ = 0;  // the slave's closed set of the previous step
+  std::uint64_t slave_prev_mask_ = 0;  // the slave's closed set of the previous step
   // slave-only: log replay
   std::size_t log_cursor_ = 0;
   std::uint64_t log_closed_ = 0;
@@ -191,8 +191,9 @@ TimeStepper::TimeStepper(const LinearLagrangianSystem& system, const SimulationO
       slave_options_(slave_options) {
   validateSimulationOptions(opt_);
   f_ = sys_.dofs();
-  m_ = sys_.contacts();
-  if (m_ > 64) throw std::invalid_argument("time stepping: at most 64 contacts are supported");
+  contacts_ = sys_.contacts();
+  if (contacts_ > 64)
+    throw std::invalid_argument("time stepping: at most 64 contacts are supported");
   auto checkState = [&](const InitialState& s, const std::string& who) {
     if (s.q0.size() != f_ || s.u0.size() != f_) {
       throw std::invalid_argument(who + ".q0/u0: expected " + std::to_string(f_) + " entries each");
@@ -207,11 +208,11 @@ TimeStepper::TimeStepper(const LinearLagrangianSystem& system, const SimulationO
   slave_law_ = sys_.impactLaw();
   if (slave_options_.law) slave_law_.kind = *slave_options_.law;
 
-  result_.log = EventLog(m_);
+  result_.log = EventLog(contacts_);
   if (ext_log_ != nullptr) {
-    if (ext_log_->contacts() != m_) {
+    if (ext_log_->contacts() != contacts_) {
       throw std::invalid_argument("event log: written for " + std::to_string(ext_log_->contacts()) +
-                                  " contacts, the system has " + std::to_string(m_));
+                                  " contacts, the system has " + std::to_string(contacts_));
     }
     result_.log = *ext_log_;
   }
@@ -225,41 +226,41 @@ TimeStepper::TimeStepper(const LinearLagrangianSystem& system, const SimulationO
     e_.setZero(f_);
     v_.setZero(f_);
   }
-  if (has_master_) v_scale_ = sys_.constraintVelocity(master->u0, 0.0).cwiseAbs().maxCoeff();
-  if (has_slave_) s_v_scale_ = sys_.constraintVelocity(slave->u0, 0.0).cwiseAbs().maxCoeff();
+  if (has_master_) master_v_scale_ = sys_.constraintVelocity(master->u0, 0.0).cwiseAbs().maxCoeff();
+  if (has_slave_) slave_v_scale_ = sys_.constraintVelocity(slave->u0, 0.0).cwiseAbs().maxCoeff();
 
   for (Eigen::VectorXd* x : {&f0_, &fm_, &f1_, &F_, &w_, &wv_, &ws_, &us_, &du_}) x->setZero(f_);
   for (Eigen::VectorXd* x :
        {&g_, &r_, &rd_, &rd1_, &gm_, &gs_, &gfm_, &gfs_, &Pm_, &Ps_, &dL_, &qlcp_})
-    x->setZero(m_);
-  Glcp_.setZero(m_, m_);
-  lcp_.resize(static_cast<std::size_t>(m_) + 1);
-  for (int k = 0; k <= m_; ++k) {
+    x->setZero(contacts_);
+  Glcp_.setZero(contacts_, contacts_);
+  lcp_.resize(static_cast<std::size_t>(contacts_) + 1);
+  for (int k = 0; k <= contacts_; ++k) {
     lcp_[static_cast<std::size_t>(k)].z.setZero(k);
     lcp_[static_cast<std::size_t>(k)].w.setZero(k);
   }
   // Sized as the laws size them, so that the first impact does not allocate either.
   const auto presize = [&](laws::ImpactOutcome& o, const laws::ImpactLaw& law) {
-    const int n = law.kind == laws::ImpactLawKind::Poisson ? m_ : 0;
-    o.Lambda.setZero(m_);
-    o.gamma_plus.setZero(m_);
+    const int n = law.kind == laws::ImpactLawKind::Poisson ? contacts_ : 0;
+    o.Lambda.setZero(contacts_);
+    o.gamma_plus.setZero(contacts_);
     o.Lambda_C.setZero(n);
     o.Lambda_E.setZero(n);
     o.gamma_C.setZero(n);
   };
   presize(out_m_, sys_.impactLaw());
   presize(out_s_, slave_law_);
-  if (m_ <= kCachedSetContacts) {
-    sets_.reserve(std::size_t{1} << m_);
-    for (std::uint64_t mask = 0; mask < (std::uint64_t{1} << m_); ++mask) {
+  if (contacts_ <= kCachedSetContacts) {
+    sets_.reserve(std::size_t{1} << contacts_);
+    for (std::uint64_t mask = 0; mask < (std::uint64_t{1} << contacts_); ++mask) {
       std::vector<int> idx;
-      for (int i = 0; i < m_; ++i) {
+      for (int i = 0; i < contacts_; ++i) {
         if ((mask >> i) & 1U) idx.push_back(i);
       }
       sets_.emplace_back(std::move(idx));
     }
   }
-  index_.reserve(static_cast<std::size_t>(m_));
+  index_.reserve(static_cast<std::size_t>(contacts_));
   ring_.assign(static_cast<std::size_t>(opt_.max_events_per_second) + 1, 0.0);
   sample_.q_m.setZero(has_master_ ? f_ : 0);
   sample_.u_m.setZero(has_master_ ? f_ : 0);
@@ -280,7 +281,7 @@ const laws::ContactSet& TimeStepper::contactSet(std::uint64_t mask) {
   if (!sets_.empty()) return sets_[mask];
   if (mask != dyn_mask_) {  // m > kCachedSetContacts: allocates only when the set changes
     std::vector<int> idx;
-    for (int i = 0; i < m_; ++i) {
+    for (int i = 0; i < contacts_; ++i) {
       if ((mask >> i) & 1U) idx.push_back(i);
     }
     dyn_set_ = laws::ContactSet(std::move(idx));
@@ -294,8 +295,8 @@ std::uint64_t TimeStepper::masterSet(const Eigen::VectorXd& q, double t) {
   sys_.gapOffset().value(t, r_);
   g_.noalias() = sys_.W().transpose() * q;
   std::uint64_t mask = 0;
-  for (int i = 0; i < m_; ++i) {
-    const double r = r_.size() == m_ ? r_(i) : 0.0;
+  for (int i = 0; i < contacts_; ++i) {
+    const double r = r_.size() == contacts_ ? r_(i) : 0.0;
     if (g_(i) + sys_.g_r()(i) + r <= 0.0) mask |= std::uint64_t{1} << i;
   }
   return mask;
@@ -349,9 +350,9 @@ bool TimeStepper::logStep(double tau, std::uint64_t mask, const Eigen::VectorXd&
                           const Eigen::VectorXd& gamma_minus, const Eigen::VectorXd& gamma_plus) {
   const std::uint64_t changed = mask ^ prev_mask_;
   bool any = false;
-  const double v_unit = v_scale_ > 0.0 ? v_scale_ : 1.0;
+  const double v_unit = master_v_scale_ > 0.0 ? master_v_scale_ : 1.0;
   double fastest = 0.0;
-  for (int i = 0; i < m_; ++i) {
+  for (int i = 0; i < contacts_; ++i) {
     const std::uint64_t bit = std::uint64_t{1} << i;
     if ((changed & bit) == 0) continue;
     any = true;
@@ -365,7 +366,7 @@ bool TimeStepper::logStep(double tau, std::uint64_t mask, const Eigen::VectorXd&
       result_.log.append({tau, i, EventKind::Open, gamma_plus(i), gamma_plus(i)});
     }
   }
-  v_scale_ = std::max(v_scale_, fastest);
+  master_v_scale_ = std::max(master_v_scale_, fastest);
   prev_mask_ = mask;
   return any;
 }
@@ -373,13 +374,13 @@ bool TimeStepper::logStep(double tau, std::uint64_t mask, const Eigen::VectorXd&
 void TimeStepper::slaveBookkeeping(std::uint64_t mask, const Eigen::VectorXd& impulse,
                                    const Eigen::VectorXd& gamma_minus,
                                    const Eigen::VectorXd& gamma_plus, double t) {
-  const double scale = s_v_scale_ > 0.0 ? s_v_scale_ : 1.0;
+  const double scale = slave_v_scale_ > 0.0 ? slave_v_scale_ : 1.0;
   bool impact = false;
   double fastest = 0.0;
   // Counted like the master's impact entries: a contact entering the set with an impulse (the
   // law acting at every step of a persistent contact is not a new impact).
-  const std::uint64_t entering = mask & ~s_prev_mask_;
-  for (int i = 0; i < m_; ++i) {
+  const std::uint64_t entering = mask & ~slave_prev_mask_;
+  for (int i = 0; i < contacts_; ++i) {
     if (((entering >> i) & 1U) == 0) continue;
     if (impulse(i) > 0.0 && gamma_minus(i) < -opt_.contact_velocity_tolerance * scale) {
       impact = true;
@@ -388,10 +389,10 @@ void TimeStepper::slaveBookkeeping(std::uint64_t mask, const Eigen::VectorXd& im
   }
   if (!impact) return;
   ++result_.slave.impacts;
-  s_v_scale_ = std::max(s_v_scale_, fastest);
-  for (int i = 0; i < m_; ++i) {
+  slave_v_scale_ = std::max(slave_v_scale_, fastest);
+  for (int i = 0; i < contacts_; ++i) {
     if (((mask >> i) & 1U) == 0) continue;
-    if (gamma_plus(i) < -slave_options_.inadmissible_tolerance * s_v_scale_) {
+    if (gamma_plus(i) < -slave_options_.inadmissible_tolerance * slave_v_scale_) {
       if (result_.slave.inadmissible_impacts == 0) result_.slave.first_inadmissible_t = t;
       ++result_.slave.inadmissible_impacts;
       result_.slave.worst_inadmissible_gamma =
@@ -414,7 +415,7 @@ void TimeStepper::stepVPreserving(double t0, double h, const TrapezoidalStep& ha
   if (mask != 0 || (has_master_ && mask != prev_mask_)) {
     const laws::ContactSet& I = contactSet(mask);
     sys_.gapOffset().derivative(tm, rd_);
-    const bool rheonomic = rd_.size() == m_;
+    const bool rheonomic = rd_.size() == contacts_;
     // Master: the system's law on I with gamma- = W^T u_mid + r'(t_mid).
     if (has_master_) {
       gm_.noalias() = sys_.W().transpose() * u_;
@@ -464,7 +465,7 @@ void TimeStepper::stepVPreserving(double t0, double h, const TrapezoidalStep& ha
   F_ = fm_ + f1_;
   half.apply(q_, u_, &F_, w_);
   if (joint()) half.apply(e_, v_, nullptr, w_);
-  s_prev_mask_ = mask;
+  slave_prev_mask_ = mask;
   f0_.swap(f1_);  // f(t1) is the next step's f(t0) (swap: no copy, no allocation)
 }
 
@@ -473,7 +474,7 @@ void TimeStepper::moreauJeanImpulse(const MoreauJeanStep& mj, std::uint64_t mask
                                     const Eigen::VectorXd& gfree, Eigen::VectorXd& P) {
   P.setZero();
   index_.clear();  // capacity m reserved: no allocation
-  for (int i = 0; i < m_; ++i) {
+  for (int i = 0; i < contacts_; ++i) {
     if ((mask >> i) & 1U) index_.push_back(i);
   }
   const auto k = static_cast<Eigen::Index>(index_.size());
@@ -507,7 +508,7 @@ void TimeStepper::stepMoreauJean(double t0, double h, const MoreauJeanStep& mj) 
   if (mask != 0 || (has_master_ && mask != prev_mask_)) {
     sys_.gapOffset().derivative(t0, rd_);
     sys_.gapOffset().derivative(t1, rd1_);
-    const bool rheonomic = rd_.size() == m_;
+    const bool rheonomic = rd_.size() == contacts_;
     auto gammas = [&](const Eigen::VectorXd& u0, const Eigen::VectorXd& ufree, Eigen::VectorXd& gk,
                       Eigen::VectorXd& gfree) {
       gk.noalias() = sys_.W().transpose() * u0;
@@ -554,7 +555,7 @@ void TimeStepper::stepMoreauJean(double t0, double h, const MoreauJeanStep& mj) 
   }
   mj.finish(q_, u_, w_);
   if (joint()) mj.finish(e_, v_, wv_);
-  s_prev_mask_ = mask;
+  slave_prev_mask_ = mask;
   f0_.swap(f1_);
 }
 
