@@ -9,7 +9,6 @@
 
 #include "impactkit/core/master_simulation.hpp"
 #include "impactkit/core/time_stepping.hpp"
-#include "impactkit/laws/impact_map.hpp"
 
 namespace impactkit::core {
 
@@ -37,7 +36,7 @@ HybridEngine::HybridEngine(const LinearLagrangianSystem& system, const Simulatio
     : sys_(system), opt_(options), setup_(std::move(setup)) {
   validateSimulationOptions(opt_);
   f_ = sys_.dofs();
-  m_ = sys_.contacts();
+  contacts_ = sys_.contacts();
   has_master_ = setup_.master.has_value();
   has_slave_ = setup_.slave.has_value();
   replay_ = setup_.track != nullptr;
@@ -61,9 +60,9 @@ HybridEngine::HybridEngine(const LinearLagrangianSystem& system, const Simulatio
   slave_law_ = sys_.impactLaw();
   if (setup_.slave_options.law) slave_law_.kind = *setup_.slave_options.law;
 
-  master_roots_ = has_master_ ? 2 * m_ : 0;
+  master_roots_ = has_master_ ? 2 * contacts_ : 0;
   slave_root0_ = master_roots_;
-  nroots_ = master_roots_ + (has_slave_ ? m_ : 0);
+  nroots_ = master_roots_ + (has_slave_ ? contacts_ : 0);
   const int n = joint() ? 4 * f_ : 2 * f_;
   y_.setZero(n);
   if (has_master_) {
@@ -73,37 +72,37 @@ HybridEngine::HybridEngine(const LinearLagrangianSystem& system, const Simulatio
       y_.segment(2 * f_, f_) = setup_.master->q0 - setup_.slave->q0;
       y_.segment(3 * f_, f_) = setup_.master->u0 - setup_.slave->u0;
     }
-    v_scale_ = sys_.constraintVelocity(setup_.master->u0, 0.0).cwiseAbs().maxCoeff();
+    master_v_scale_ = sys_.constraintVelocity(setup_.master->u0, 0.0).cwiseAbs().maxCoeff();
   } else {
     y_.head(f_) = setup_.slave->q0;
     y_.segment(f_, f_) = setup_.slave->u0;
   }
   if (has_slave_) {
-    s_v_scale_ = sys_.constraintVelocity(setup_.slave->u0, 0.0).cwiseAbs().maxCoeff();
+    slave_v_scale_ = sys_.constraintVelocity(setup_.slave->u0, 0.0).cwiseAbs().maxCoeff();
   }
-  m_stuck_.assign(static_cast<std::size_t>(m_), false);
-  s_clutch_.assign(static_cast<std::size_t>(m_), false);
-  s_stuck_.assign(static_cast<std::size_t>(m_), false);
-  sequences_ = ImpactSequenceTracker(m_);
+  master_stuck_.assign(static_cast<std::size_t>(contacts_), false);
+  slave_clutch_.assign(static_cast<std::size_t>(contacts_), false);
+  slave_stuck_.assign(static_cast<std::size_t>(contacts_), false);
+  sequences_ = ImpactSequenceTracker(contacts_);
   F_.setZero(f_);
   root_work_.setZero(nroots_);
   a_m_.setZero(f_);
-  lambda_m_.setZero(m_);
+  lambda_m_.setZero(contacts_);
   q_s_.setZero(f_);
   u_s_.setZero(f_);
   a_s_.setZero(f_);
-  lambda_s_.setZero(m_);
-  r0_.setZero(m_);
-  r1_.setZero(m_);
-  dl_.setZero(m_);
+  lambda_s_.setZero(contacts_);
+  r0_.setZero(contacts_);
+  r1_.setZero(contacts_);
+  dl_.setZero(contacts_);
   fv_.setZero(f_);
   ev_.setZero(f_);
-  m_forces_.reset(sys_, {});
-  s_forces_.reset(sys_, {});
-  result_.log = setup_.external_log != nullptr ? *setup_.external_log : EventLog(m_);
-  if (result_.log.contacts() != m_) {
+  master_forces_.reset(sys_, {});
+  slave_forces_.reset(sys_, {});
+  result_.log = setup_.external_log != nullptr ? *setup_.external_log : EventLog(contacts_);
+  if (result_.log.contacts() != contacts_) {
     throw std::invalid_argument("event log: written for " + std::to_string(result_.log.contacts()) +
-                                " contacts, the system has " + std::to_string(m_));
+                                " contacts, the system has " + std::to_string(contacts_));
   }
 
   if (opt_.integrator.kind == IntegratorKind::TimeStep) {
@@ -168,12 +167,6 @@ void HybridEngine::changeSlaveVelocity(const Eigen::VectorXd& du) {
   }
 }
 
-Eigen::VectorXd HybridEngine::freeAcceleration(const Eigen::VectorXd& q,
-                                               const Eigen::VectorXd& u) const {
-  Eigen::VectorXd F = sys_.forcing().value(t_) - sys_.C() * u - sys_.K() * q;
-  return sys_.massFactor().solve(F);
-}
-
 // ---------------------------------------------------------------------------------------------
 // Smooth phase
 
@@ -187,7 +180,7 @@ void HybridEngine::evaluate(double t, const Eigen::Ref<const Eigen::VectorXd>& y
     F_.noalias() -= sys_.K() * q;
     a_m_ = F_;
     sys_.massFactor().solveInPlace(a_m_);
-    m_forces_.apply(t, a_m_, lambda_m_);
+    master_forces_.apply(t, a_m_, lambda_m_);
   }
   if (has_slave_) {
     slaveState(y, q_s_, u_s_);
@@ -196,7 +189,7 @@ void HybridEngine::evaluate(double t, const Eigen::Ref<const Eigen::VectorXd>& y
     F_.noalias() -= sys_.K() * q_s_;
     a_s_ = F_;
     sys_.massFactor().solveInPlace(a_s_);
-    s_forces_.apply(t, a_s_, lambda_s_);
+    slave_forces_.apply(t, a_s_, lambda_s_);
   }
 }
 
@@ -234,8 +227,8 @@ void HybridEngine::roots(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
     const auto q = y.head(f_);
     const auto u = y.segment(f_, f_);
     sys_.gapOffset().value(t, r0_);
-    for (int i = 0; i < m_; ++i) {
-      if (m_stuck_[static_cast<std::size_t>(i)]) {
+    for (int i = 0; i < contacts_; ++i) {
+      if (master_stuck_[static_cast<std::size_t>(i)]) {
         r(2 * i) = lambda_m_(i);
         r(2 * i + 1) = 1.0;
       } else {
@@ -245,13 +238,13 @@ void HybridEngine::roots(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
     }
   }
   if (has_slave_) {
-    for (int i = 0; i < m_; ++i) {
+    for (int i = 0; i < contacts_; ++i) {
       const auto ii = static_cast<std::size_t>(i);
       double value = 1.0;
-      if (s_stuck_[ii]) {
+      if (slave_stuck_[ii]) {
         value = lambda_s_(i);
-      } else if (s_clutch_[ii]) {
-        value = sys_.W().col(i).dot(u_s_) + r1_(i) + s_root_offset_;
+      } else if (slave_clutch_[ii]) {
+        value = sys_.W().col(i).dot(u_s_) + r1_(i) + slave_root_offset_;
       }
       r(slave_root0_ + i) = value;
     }
@@ -264,16 +257,16 @@ bool HybridEngine::anyRootExactlyZero() {
 }
 
 const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
-  std::vector<bool> key = m_stuck_;
-  key.insert(key.end(), s_stuck_.begin(), s_stuck_.end());
-  key.insert(key.end(), s_clutch_.begin(), s_clutch_.end());
+  std::vector<bool> key = master_stuck_;
+  key.insert(key.end(), slave_stuck_.begin(), slave_stuck_.end());
+  key.insert(key.end(), slave_clutch_.begin(), slave_clutch_.end());
   if (const auto it = exact_modes_.find(key); it != exact_modes_.end()) return it->second;
 
   // Master and slave modes over their own z = (x, h), x = (q, u): x' = A_xx x + A_xh h,
   // h' = A_hh h (the harmonics are the same for both).
   std::optional<ModeFlow> master_flow, slave_flow;
-  if (has_master_) master_flow.emplace(sys_, setOf(m_stuck_));
-  if (has_slave_) slave_flow.emplace(sys_, setOf(s_stuck_));
+  if (has_master_) master_flow.emplace(sys_, setOf(master_stuck_));
+  if (has_slave_) slave_flow.emplace(sys_, setOf(slave_stuck_));
   const ModeFlow& any = master_flow ? *master_flow : *slave_flow;
   const int x = 2 * f_;
   const int n = static_cast<int>(y_.size());
@@ -308,12 +301,12 @@ const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
     }
     throw std::logic_error("exact integrator: contact missing from its stuck set");
   };
-  for (int i = 0; replay_ && i < m_; ++i) {
+  for (int i = 0; replay_ && i < contacts_; ++i) {
     R(2 * i, one) = 1.0;
     R(2 * i + 1, one) = 1.0;
   }
-  for (int i = 0; has_master_ && !replay_ && i < m_; ++i) {
-    if (m_stuck_[static_cast<std::size_t>(i)]) {
+  for (int i = 0; has_master_ && !replay_ && i < contacts_; ++i) {
+    if (master_stuck_[static_cast<std::size_t>(i)]) {
       put(2 * i, master_flow->forceRows().row(indexIn(master_flow->stuck(), i)), false);
       R(2 * i + 1, one) = 1.0;
     } else {
@@ -326,13 +319,13 @@ const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
       }
     }
   }
-  for (int i = 0; has_slave_ && i < m_; ++i) {
+  for (int i = 0; has_slave_ && i < contacts_; ++i) {
     const auto ii = static_cast<std::size_t>(i);
     const int r = slave_root0_ + i;
-    if (s_stuck_[ii]) {
+    if (slave_stuck_[ii]) {
       put(r, slave_flow->forceRows().row(indexIn(slave_flow->stuck(), i)), joint());
-    } else if (s_clutch_[ii]) {
-      put(r, slave_flow->velocityRows().row(i), joint());  // + s_root_offset_ per phase
+    } else if (slave_clutch_[ii]) {
+      put(r, slave_flow->velocityRows().row(i), joint());  // + slave_root_offset_ per phase
     } else {
       R(r, one) = 1.0;
     }
@@ -342,17 +335,17 @@ const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
 }
 
 void HybridEngine::startPhase() {
-  m_forces_.reset(sys_, setOf(m_stuck_));
-  s_forces_.reset(sys_, setOf(s_stuck_));
-  const double s_scale = s_v_scale_ > 0.0 ? s_v_scale_ : 1.0;
-  s_root_offset_ = 0.01 * opt_.contact_velocity_tolerance * s_scale;
+  master_forces_.reset(sys_, setOf(master_stuck_));
+  slave_forces_.reset(sys_, setOf(slave_stuck_));
+  const double s_scale = slave_v_scale_ > 0.0 ? slave_v_scale_ : 1.0;
+  slave_root_offset_ = 0.01 * opt_.contact_velocity_tolerance * s_scale;
   if (exact_ != nullptr) {
     const ExactPhaseModel& model = exactPhase();
     Eigen::MatrixXd R = model.roots;
     const auto one = static_cast<Eigen::Index>(y_.size());
-    for (int i = 0; has_slave_ && i < m_; ++i) {
+    for (int i = 0; has_slave_ && i < contacts_; ++i) {
       const auto ii = static_cast<std::size_t>(i);
-      if (s_clutch_[ii] && !s_stuck_[ii]) R(slave_root0_ + i, one) += s_root_offset_;
+      if (slave_clutch_[ii] && !slave_stuck_[ii]) R(slave_root0_ + i, one) += slave_root_offset_;
     }
     exact_->setPhase(model.mode, std::move(R));
   }
@@ -360,7 +353,7 @@ void HybridEngine::startPhase() {
   phase_start_ = t_;
   std::vector<int> dirs(static_cast<std::size_t>(nroots_), -1);
   for (int i = 0; i < master_roots_ / 2; ++i) {
-    dirs[static_cast<std::size_t>(2 * i + 1)] = m_stuck_[static_cast<std::size_t>(i)] ? 0 : +1;
+    dirs[static_cast<std::size_t>(2 * i + 1)] = master_stuck_[static_cast<std::size_t>(i)] ? 0 : +1;
   }
   integ_->setRootDirections(dirs);
   if (!has_master_) {
@@ -371,7 +364,7 @@ void HybridEngine::startPhase() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Events
+// Events: counting and output (their resolution is in event_resolution.cpp)
 
 void HybridEngine::countEvent() {
   recent_events_.push_back(t_);
@@ -388,12 +381,7 @@ void HybridEngine::countEvent() {
 
 void HybridEngine::publishEvents() {
   if (replay_) return;  // the master's engine publishes its own events
-  const std::size_t upto = has_master_ ? result_.log.size() : log_cursor_;
-  if (hooks_.on_event) {
-    const auto& ev = result_.log.events();
-    for (std::size_t k = published_; k < upto; ++k) hooks_.on_event(ev[k]);
-  }
-  published_ = upto;
+  events_.publish(result_.log, has_master_ ? result_.log.size() : log_cursor_, hooks_.on_event);
 }
 
 void HybridEngine::emit(SampleKind kind) {
@@ -426,366 +414,6 @@ void HybridEngine::emit(SampleKind kind) {
   hooks_.on_sample(sample_);
 }
 
-void HybridEngine::refineGapCrossing(const std::vector<int>& contacts) {
-  // CVODE located the zero of g_i + root_offset; the impact belongs where g_i = 0, which is
-  // root_offset / |gamma_i| earlier (1e-7 s for a slow impact of 1e-5 m/s at the default
-  // offset). Bisection on CVODE's interpolant over [max(t_n - h_u, phase start), t]; the exact
-  // integrator bisects each gap's closed form itself (the root row is g_i + root_offset).
-  if (exact_ != nullptr) {
-    double first = std::numeric_limits<double>::infinity();
-    for (int i : contacts) {
-      const double tc = exact_->levelCrossing(2 * i, opt_.root_offset);
-      if (tc < first) first = tc;  // NaN (no crossing: round-off) never wins
-    }
-    if (std::isfinite(first) && first < t_) {
-      t_ = first;
-      integ_->dky(t_, 0, y_);
-    }
-    return;
-  }
-  Eigen::VectorXd yy(y_.size());
-  auto g = [&](double tt) {
-    integ_->dky(tt, 0, yy);
-    const Eigen::VectorXd gap = sys_.gap(yy.head(f_), tt);
-    double lowest = std::numeric_limits<double>::infinity();
-    for (int i : contacts) lowest = std::min(lowest, gap(i));
-    return lowest;  // the first of the contacts to reach zero decides
-  };
-  double lo = std::max(integ_->internalTime() - integ_->lastStepSize(), phase_start_);
-  double hi = t_;
-  if (!(lo < hi) || g(lo) < 0.0 || g(hi) > 0.0) return;  // nothing to refine (round-off)
-  for (int it = 0;
-       it < 200 && hi - lo > 2.0 * std::numeric_limits<double>::epsilon() * (1.0 + std::abs(hi));
-       ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (g(mid) > 0.0 ? lo : hi) = mid;
-  }
-  t_ = hi;
-  integ_->dky(t_, 0, y_);
-}
-
-bool HybridEngine::handleRoots() {
-  const auto& rf = integ_->rootsFound();
-  std::vector<int> gap_roots, lambda_roots, slave_hits, slave_released;
-  bool recovered = false;
-  if (has_master_ && !replay_) {
-    // Guard: a gamma_i root (a minimum of g_i) with g_i below zero means the gap dipped below
-    // zero and came back within one step, so CVODE saw no sign change of g_i: find the
-    // crossing by bisection on CVODE's interpolant over the last step.
-    double t_cross = std::numeric_limits<double>::infinity();
-    int i_cross = -1;
-    Eigen::VectorXd yy(y_.size());
-    for (int i = 0; i < m_; ++i) {
-      if (m_stuck_[static_cast<std::size_t>(i)] || rf[static_cast<std::size_t>(2 * i + 1)] == 0)
-        continue;
-      auto h = [&](double tt) {
-        integ_->dky(tt, 0, yy);
-        return sys_.gap(yy.head(f_), tt)(i) + opt_.root_offset;
-      };
-      if (h(t_) >= 0.0) continue;
-      double lo = std::max(integ_->internalTime() - integ_->lastStepSize(), phase_start_);
-      double hi = t_;
-      if (h(lo) < 0.0) {
-        throw SimulationError("contact " + std::to_string(i) + ": penetration found at " + at() +
-                              " that began before the last step (lower max_step)");
-      }
-      for (int it = 0; it < 200 && hi - lo > 4.0 * std::numeric_limits<double>::epsilon() *
-                                                 (1.0 + std::abs(hi));
-           ++it) {
-        const double mid = 0.5 * (lo + hi);
-        (h(mid) >= 0.0 ? lo : hi) = mid;
-      }
-      if (hi < t_cross) {
-        t_cross = hi;
-        i_cross = i;
-      }
-    }
-    if (i_cross >= 0) {
-      ++result_.grazing_recoveries;
-      recovered = true;
-      t_ = t_cross;
-      integ_->dky(t_, 0, y_);
-      gap_roots.push_back(i_cross);
-    } else {
-      for (int i = 0; i < m_; ++i) {
-        if (rf[static_cast<std::size_t>(2 * i)] == 0) continue;
-        (m_stuck_[static_cast<std::size_t>(i)] ? lambda_roots : gap_roots).push_back(i);
-      }
-      if (!gap_roots.empty()) refineGapCrossing(gap_roots);
-    }
-  }
-  // Slave roots belong to the returned instant; after a grazing recovery the state went back
-  // to an earlier crossing, and they are found again after the restart.
-  if (has_slave_ && !recovered) {
-    for (int i = 0; i < m_; ++i) {
-      if (rf[static_cast<std::size_t>(slave_root0_ + i)] == 0) continue;
-      if (s_stuck_[static_cast<std::size_t>(i)]) {
-        slave_released.push_back(i);
-      } else if (s_clutch_[static_cast<std::size_t>(i)]) {
-        slave_hits.push_back(i);
-      }
-    }
-  }
-  if (gap_roots.empty() && lambda_roots.empty() && slave_hits.empty() && slave_released.empty()) {
-    return false;
-  }
-  emit(SampleKind::BeforeEvent);
-  if (!gap_roots.empty() || !lambda_roots.empty()) {
-    const std::size_t before = result_.log.size();
-    resolveMaster(gap_roots, lambda_roots);
-    if (has_slave_) applyLogEntries(before, result_.log.size(), slave_released);
-    publishEvents();
-  } else {
-    resolveSlaveClutches(slave_released);
-  }
-  countEvent();
-  emit(SampleKind::AfterEvent);
-  return true;
-}
-
-void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
-                                 const std::vector<int>& lambda_roots) {
-  Eigen::VectorXd q = y_.head(f_);
-  Eigen::VectorXd u = y_.segment(f_, f_);
-  const Eigen::VectorXd g = sys_.gap(q, t_);
-  Eigen::VectorXd gamma = sys_.constraintVelocity(u, t_);
-  auto isIn = [](const std::vector<int>& v, int i) {
-    return std::find(v.begin(), v.end(), i) != v.end();
-  };
-
-  std::vector<int> J, I;
-  for (int i = 0; i < m_; ++i) {
-    const bool stuck = m_stuck_[static_cast<std::size_t>(i)];
-    if (stuck || isIn(gap_roots, i) || g(i) <= opt_.gap_tolerance) J.push_back(i);
-  }
-  if (J.empty()) return;
-  const double v_unit = v_scale_ > 0.0 ? v_scale_ : 1.0;
-  for (int i : J) {
-    if (!m_stuck_[static_cast<std::size_t>(i)] &&
-        gamma(i) < -opt_.contact_velocity_tolerance * v_unit) {
-      I.push_back(i);
-    }
-  }
-  const laws::ContactSet Jset(J);
-  if (!I.empty()) {
-    double fastest = 0.0;
-    for (int i : I) fastest = std::max(fastest, -gamma(i));
-    if (v_scale_ == 0.0) v_scale_ = fastest;
-    std::vector<int> cut;
-    for (int i : I) {
-      if (-gamma(i) < opt_.zeno_velocity_tolerance * v_scale_) cut.push_back(i);
-    }
-    v_scale_ = std::max(v_scale_, fastest);
-    const laws::ImpactOutcome full =
-        laws::applyImpactLaw(sys_.impactLaw(), sys_.delassus(), gamma, Jset, opt_.lcp);
-    {
-      // A rebound too small to follow also ends the sequence: with the constraint acceleration
-      // a_i < 0 after the impact, contact i flies back to g_i = 0 within 2 gamma_i+ / |a_i|, and
-      // its apex gamma_i+^2 / (2 |a_i|) lies inside the closed band g_i <= gap_tolerance. The
-      // root search cannot resolve such a flight (with a small restitution its apex is of the
-      // order of the root offset, and CVODE's interpolant may put the gap below zero while
-      // gamma_i > 0, after which the contact's root never fires again): the sequence on i is
-      // cut here as at the Zeno threshold.
-      Eigen::VectorXd r2;
-      sys_.gapOffset().secondDerivative(t_, r2);
-      const Eigen::VectorXd a =
-          sys_.W().transpose() * freeAcceleration(q, u + sys_.massInverseW() * full.Lambda) + r2;
-      for (int i : I) {
-        const double gp = full.gamma_plus(i);
-        if (a(i) < 0.0 && gp * gp <= 2.0 * opt_.gap_tolerance * -a(i) &&
-            std::find(cut.begin(), cut.end(), i) == cut.end())
-          cut.push_back(i);
-      }
-      std::sort(cut.begin(), cut.end());
-    }
-    laws::ImpactLaw law = sys_.impactLaw();
-    for (int i : cut) law.restitution(i) = 0.0;
-    laws::ImpactOutcome cut_outcome;  // solved only if some contact is cut
-    if (!cut.empty())
-      cut_outcome = laws::applyImpactLaw(law, sys_.delassus(), gamma, Jset, opt_.lcp);
-    const laws::ImpactOutcome& out = cut.empty() ? full : cut_outcome;
-    const Eigen::VectorXd du = sys_.massInverseW() * out.Lambda;
-    double discarded = 0.0;
-    if (!cut.empty()) {
-      // Constraint-space kinetic energy 1/2 gamma^T G^-1 gamma: the energy of the motion
-      // relative to the (possibly moving, r(t)) constraints, which the rest of the sequence
-      // would have dissipated.
-      discarded = laws::constraintKineticEnergy(sys_.delassusFactor(), full.gamma_plus) -
-                  laws::constraintKineticEnergy(sys_.delassusFactor(), out.gamma_plus);
-    }
-    changeMasterVelocity(du);
-    u += du;
-    for (int i : I) {
-      sequences_.recordImpact(i, t_, -gamma(i));
-      result_.log.append({t_, i, EventKind::Impact, gamma(i), out.gamma_plus(i)});
-    }
-    bool first_cut = true;
-    for (int i : cut) {
-      AccumulationRecord rec;
-      rec.t_cut = t_;
-      rec.t_limit = std::max(t_, sequences_.extrapolatedLimit(i));
-      rec.contact = i;
-      rec.impacts = sequences_.length(i);
-      rec.gamma_minus = gamma(i);
-      rec.discarded_energy = first_cut ? discarded : 0.0;  // one cut impact, one energy
-      first_cut = false;
-      result_.accumulations.push_back(rec);
-      result_.log.append({t_, i, EventKind::Accumulation, gamma(i), out.gamma_plus(i)});
-      sequences_.reset(i);
-    }
-    // Impacting contacts are at g = 0 (up to the root offset): put them there exactly.
-    std::vector<int> on_surface = I;
-    for (int i = 0; i < m_; ++i) {
-      if (m_stuck_[static_cast<std::size_t>(i)]) on_surface.push_back(i);
-    }
-    std::sort(on_surface.begin(), on_surface.end());
-    const Eigen::VectorXd dq = projectPositions(sys_, laws::ContactSet(on_surface), t_, q);
-    changeMasterPosition(dq);
-    gamma = sys_.constraintVelocity(u, t_);
-  }
-  // Candidates for persistent contact: closed contacts with gamma = 0 (stuck ones, and those an
-  // impact left at rest), except the ones whose contact force just reached zero.
-  std::vector<int> P;
-  for (int i : J) {
-    if (isIn(lambda_roots, i)) continue;
-    if (m_stuck_[static_cast<std::size_t>(i)] ||
-        std::abs(gamma(i)) <= opt_.contact_velocity_tolerance * v_unit) {
-      P.push_back(i);
-    }
-  }
-  std::vector<bool> stuck(static_cast<std::size_t>(m_), false);
-  const laws::ContactSet Pset(P);
-  if (!P.empty()) {
-    const Eigen::VectorXd dq = projectPositions(sys_, Pset, t_, q);
-    changeMasterPosition(dq);
-    const Eigen::VectorXd du = projectVelocities(sys_, Pset, t_, u);
-    changeMasterVelocity(du);
-    result_.max_velocity_projection =
-        std::max(result_.max_velocity_projection, du.cwiseAbs().maxCoeff());
-    const ContactForceDecision d = decideClosedContacts(sys_, Pset, freeAcceleration(q, u), t_,
-                                                        opt_.force_tolerance, opt_.lcp);
-    for (int i : d.stuck) stuck[static_cast<std::size_t>(i)] = true;
-  }
-  // Contacts released at their lambda root: g = 0 and gamma = 0 exactly at the opening.
-  if (!lambda_roots.empty()) {
-    std::vector<int> opened = lambda_roots;
-    for (int i = 0; i < m_; ++i) {
-      if (stuck[static_cast<std::size_t>(i)]) opened.push_back(i);
-    }
-    std::sort(opened.begin(), opened.end());
-    opened.erase(std::unique(opened.begin(), opened.end()), opened.end());
-    const laws::ContactSet O(opened);
-    changeMasterPosition(projectPositions(sys_, O, t_, q));
-    changeMasterVelocity(projectVelocities(sys_, O, t_, u));
-  }
-  gamma = sys_.constraintVelocity(u, t_);
-  for (int i = 0; i < m_; ++i) {
-    const auto ii = static_cast<std::size_t>(i);
-    if (m_stuck_[ii] && !stuck[ii])
-      result_.log.append({t_, i, EventKind::Open, gamma(i), gamma(i)});
-    if (!m_stuck_[ii] && stuck[ii]) {
-      result_.log.append({t_, i, EventKind::Close, gamma(i), gamma(i)});
-      sequences_.reset(i);
-    }
-  }
-  m_stuck_ = stuck;
-}
-
-void HybridEngine::applyLogEntries(std::size_t first, std::size_t last,
-                                   const std::vector<int>& released) {
-  const auto& ev = eventLog().events();
-  std::vector<bool> chi = s_clutch_;  // chi_i(t) = 1 on closed intervals ...
-  bool impact = false;
-  std::vector<int> closes;
-  // The master replaced the unresolved rest of an accumulating impact sequence by one
-  // completely inelastic impact (the Zeno cut): the slave's impacts of that sequence are
-  // replaced the same way, so that a synchronised slave stays synchronised through the cut.
-  laws::ImpactLaw law = slave_law_;
-  for (std::size_t k = first; k < last; ++k) {
-    const auto c = static_cast<std::size_t>(ev[k].contact);
-    chi[c] = true;  // ... and at every instant with an event of contact i (g_i = 0)
-    if (ev[k].kind == EventKind::Impact) impact = true;
-    if (ev[k].kind == EventKind::Close) closes.push_back(ev[k].contact);
-    if (ev[k].kind == EventKind::Accumulation) law.restitution(ev[k].contact) = 0.0;
-  }
-  slaveState(y_, q_s_, u_s_);
-  const Eigen::VectorXd gamma_s = sys_.constraintVelocity(u_s_, t_);
-  for (int i : closes) {
-    if (gamma_s(i) < 0.0) impact = true;  // gamma_s,i < 0 when chi_i switches on: impact now
-  }
-  const laws::ContactSet Js = laws::ContactSet::fromMask(chi);
-  if (impact && !Js.empty()) {
-    double fastest = 0.0;
-    for (int j : Js) fastest = std::max(fastest, std::abs(gamma_s(j)));
-    s_v_scale_ = std::max(s_v_scale_, fastest);
-    const laws::ImpactOutcome out =
-        laws::applyImpactLaw(law, sys_.delassus(), gamma_s, Js, opt_.lcp);
-    changeSlaveVelocity(sys_.massInverseW() * out.Lambda);
-    ++result_.slave.impacts;
-    const double scale = s_v_scale_ > 0.0 ? s_v_scale_ : 1.0;
-    for (int j : Js) {
-      if (out.gamma_plus(j) < -setup_.slave_options.inadmissible_tolerance * scale) {
-        if (result_.slave.inadmissible_impacts == 0) result_.slave.first_inadmissible_t = t_;
-        ++result_.slave.inadmissible_impacts;
-        result_.slave.worst_inadmissible_gamma =
-            std::min(result_.slave.worst_inadmissible_gamma, out.gamma_plus(j));
-      }
-    }
-  }
-  for (std::size_t k = first; k < last; ++k) {
-    const auto c = static_cast<std::size_t>(ev[k].contact);
-    if (ev[k].kind == EventKind::Close) s_clutch_[c] = true;
-    if (ev[k].kind == EventKind::Open) {
-      s_clutch_[c] = false;
-      s_stuck_[c] = false;
-    }
-  }
-  resolveSlaveClutches(released);
-}
-
-void HybridEngine::resolveSlaveClutches(const std::vector<int>& released) {
-  slaveState(y_, q_s_, u_s_);
-  Eigen::VectorXd q_s = q_s_;
-  Eigen::VectorXd u_s = u_s_;
-  const Eigen::VectorXd gamma_s = sys_.constraintVelocity(u_s, t_);
-  const double scale = s_v_scale_ > 0.0 ? s_v_scale_ : 1.0;
-  std::vector<int> P;
-  for (int i = 0; i < m_; ++i) {
-    const auto ii = static_cast<std::size_t>(i);
-    if (!s_clutch_[ii]) continue;
-    if (std::find(released.begin(), released.end(), i) != released.end()) continue;
-    if (s_stuck_[ii] || std::abs(gamma_s(i)) <= opt_.contact_velocity_tolerance * scale)
-      P.push_back(i);
-  }
-  std::vector<bool> stuck(static_cast<std::size_t>(m_), false);
-  if (!P.empty()) {
-    const laws::ContactSet Pset(P);
-    const Eigen::VectorXd du = projectVelocities(sys_, Pset, t_, u_s);
-    changeSlaveVelocity(du);
-    const ContactForceDecision d = decideClosedContacts(sys_, Pset, freeAcceleration(q_s, u_s), t_,
-                                                        opt_.force_tolerance, opt_.lcp);
-    for (int i : d.stuck) {
-      const auto ii = static_cast<std::size_t>(i);
-      stuck[ii] = true;
-      if (!s_stuck_[ii]) ++result_.slave.clutch_sticks;
-    }
-  }
-  // A released clutch starts with gamma_s,i = 0 exactly.
-  if (!released.empty()) {
-    std::vector<int> R;
-    for (int i : released) {
-      if (s_clutch_[static_cast<std::size_t>(i)]) R.push_back(i);
-    }
-    for (int i = 0; i < m_; ++i) {
-      if (stuck[static_cast<std::size_t>(i)]) R.push_back(i);
-    }
-    std::sort(R.begin(), R.end());
-    R.erase(std::unique(R.begin(), R.end()), R.end());
-    if (!R.empty()) changeSlaveVelocity(projectVelocities(sys_, laws::ContactSet(R), t_, u_s));
-  }
-  s_stuck_ = stuck;
-}
-
 // ---------------------------------------------------------------------------------------------
 // Replay of a recorded master (observer)
 
@@ -816,8 +444,10 @@ void HybridEngine::replayStart() {
   const auto& ev = eventLog().events();
   std::size_t k = 0;
   for (; k < ev.size() && ev[k].t <= 0.0; ++k) {
-    if (ev[k].kind == EventKind::Close) m_stuck_[static_cast<std::size_t>(ev[k].contact)] = true;
-    if (ev[k].kind == EventKind::Open) m_stuck_[static_cast<std::size_t>(ev[k].contact)] = false;
+    if (ev[k].kind == EventKind::Close)
+      master_stuck_[static_cast<std::size_t>(ev[k].contact)] = true;
+    if (ev[k].kind == EventKind::Open)
+      master_stuck_[static_cast<std::size_t>(ev[k].contact)] = false;
   }
   applyLogEntries(0, k, {});
   log_cursor_ = k;
@@ -874,8 +504,10 @@ void HybridEngine::replayInstant() {
   const auto& ev = eventLog().events();
   std::size_t k = log_cursor_;
   for (; k < ev.size() && ev[k].t <= t_; ++k) {
-    if (ev[k].kind == EventKind::Close) m_stuck_[static_cast<std::size_t>(ev[k].contact)] = true;
-    if (ev[k].kind == EventKind::Open) m_stuck_[static_cast<std::size_t>(ev[k].contact)] = false;
+    if (ev[k].kind == EventKind::Close)
+      master_stuck_[static_cast<std::size_t>(ev[k].contact)] = true;
+    if (ev[k].kind == EventKind::Open)
+      master_stuck_[static_cast<std::size_t>(ev[k].contact)] = false;
   }
   applyLogEntries(log_cursor_, k, {});
   log_cursor_ = k;
@@ -894,19 +526,6 @@ SimulationResult HybridEngine::run(double t_end, const RunHooks& hooks) {
   return finish();
 }
 
-// Output instants: the grid k dt, the extra output times, and t_end, merged.
-double HybridEngine::nextTarget() {
-  const double grid = std::min(t_end_, static_cast<double>(k_grid_) * opt_.dt_output);
-  while (k_extra_ < extra_.size() && extra_[k_extra_] <= last_target_) ++k_extra_;
-  if (k_extra_ < extra_.size() && extra_[k_extra_] < grid) return extra_[k_extra_];
-  return grid;
-}
-
-void HybridEngine::advanceTarget(double target) {
-  last_target_ = target;
-  if (target >= std::min(t_end_, static_cast<double>(k_grid_) * opt_.dt_output)) ++k_grid_;
-}
-
 void HybridEngine::progress() {
   if (hooks_.on_progress) hooks_.on_progress(t_, eventLog().size());
 }
@@ -916,7 +535,7 @@ void HybridEngine::begin(double t_end, const RunHooks& hooks) {
     throw std::invalid_argument("t_end: must be finite and > 0");
   hooks_ = hooks;
   result_.t_end = t_end;
-  t_end_ = t_end;
+  schedule_ = OutputSchedule(t_end, opt_.dt_output, opt_.extra_output_times);
   t_ = 0.0;
   const auto& ev = result_.log.events();
   if (replay_) {
@@ -935,21 +554,13 @@ void HybridEngine::begin(double t_end, const RunHooks& hooks) {
   }
   publishEvents();
   startPhase();
-  k_grid_ = 0;
-  extra_.clear();
-  for (double te : opt_.extra_output_times) {
-    if (te > 0.0 && te < t_end) extra_.push_back(te);
-  }
-  std::sort(extra_.begin(), extra_.end());
-  k_extra_ = 0;
-  last_target_ = 0.0;
-  emit(SampleKind::Grid);
+  emit(SampleKind::Grid);  // the schedule's first instant, t = 0
   progress();
-  ++k_grid_;
+  schedule_.advance();
 }
 
 bool HybridEngine::step() {
-  const double target = nextTarget();
+  const double target = schedule_.next();
   if (target - t_ <= 1e-13 * (1.0 + std::abs(t_))) {
     // The output instant coincides with an event instant: the state there is the right limit.
     const double keep = t_;
@@ -957,8 +568,8 @@ bool HybridEngine::step() {
     emit(SampleKind::Grid);
     t_ = keep;
     progress();
-    if (target >= t_end_) return false;
-    advanceTarget(target);
+    if (schedule_.isEnd(target)) return false;
+    schedule_.advance();
     return true;
   }
   if (replay_) replayStopTime(target);
@@ -968,8 +579,8 @@ bool HybridEngine::step() {
     t_ = target;
     emit(SampleKind::Grid);
     progress();
-    if (target >= t_end_) return false;
-    advanceTarget(target);
+    if (schedule_.isEnd(target)) return false;
+    schedule_.advance();
   } else if (status == CvodeIntegrator::Status::Root) {
     t_ = tret;
     if (handleRoots()) {

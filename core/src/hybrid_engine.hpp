@@ -30,6 +30,7 @@
 #include "impactkit/core/simulation_result.hpp"
 #include "impactkit/core/slave_simulation.hpp"
 #include "impactkit/laws/impact_law.hpp"
+#include "output_schedule.hpp"
 #include "smooth_integrator.hpp"
 
 namespace impactkit::core::detail {
@@ -103,15 +104,16 @@ class HybridEngine {
   };
   const ExactPhaseModel& exactPhase();
 
-  // --- events -------------------------------------------------------------------------------
+  // --- event resolution (event_resolution.cpp) -----------------------------------------------
+  /// The roots the integrator stopped at: true if something changed (then a new phase starts).
   bool handleRoots();
-  void refineGapCrossing(
-      const std::vector<int>& contacts);  // true if something changed (then a new phase starts)
+  void refineGapCrossing(const std::vector<int>& contacts);
   void resolveMaster(const std::vector<int>& gap_roots, const std::vector<int>& lambda_roots);
   void applyLogEntries(std::size_t first, std::size_t last, const std::vector<int>& released);
   void resolveSlaveClutches(const std::vector<int>& released);
   [[nodiscard]] Eigen::VectorXd freeAcceleration(const Eigen::VectorXd& q,
                                                  const Eigen::VectorXd& u) const;
+  // --- events: counting and output ----------------------------------------------------------
   void countEvent();
   void emit(SampleKind kind);
   // --- replay of a recorded master (observer) -------------------------------------------------
@@ -124,7 +126,7 @@ class HybridEngine {
   const LinearLagrangianSystem& sys_;
   SimulationOptions opt_;
   EngineSetup setup_;
-  int f_ = 0, m_ = 0;
+  int f_ = 0, contacts_ = 0;  // degrees of freedom f, contacts (m in the paper)
   bool has_master_ = false, has_slave_ = false;
   bool replay_ = false;  // the master is replayed from setup_.track (no master roots)
   int master_roots_ = 0, slave_root0_ = 0, nroots_ = 0;
@@ -139,19 +141,19 @@ class HybridEngine {
   std::map<std::vector<bool>, ExactPhaseModel> exact_modes_;
 
   // master contact state
-  std::vector<bool> m_stuck_;
-  StuckContactForces m_forces_;
-  double v_scale_ = 0.0;  // velocity scale of the run (Zeno threshold)
+  std::vector<bool> master_stuck_;
+  StuckContactForces master_forces_;
+  double master_v_scale_ = 0.0;  // velocity scale of the run (Zeno threshold)
   ImpactSequenceTracker sequences_;
   // slave contact state
-  std::vector<bool> s_clutch_, s_stuck_;
-  StuckContactForces s_forces_;
-  double s_v_scale_ = 0.0;
-  double s_root_offset_ = 0.0;
+  std::vector<bool> slave_clutch_, slave_stuck_;
+  StuckContactForces slave_forces_;
+  double slave_v_scale_ = 0.0;
+  double slave_root_offset_ = 0.0;
   std::size_t log_cursor_ = 0;
-  // Log entries already passed to hooks_.on_event, and the call that passes the new ones (the
-  // master's log as it grows; for a slave-only run, the given log up to log_cursor_).
-  std::size_t published_ = 0;
+  // Passes the new log entries to hooks_.on_event (the master's log as it grows; for a
+  // slave-only run, the given log up to log_cursor_).
+  EventPublisher events_;
   void publishEvents();
 
   // work vectors of the right-hand side (no allocation in the hot path)
@@ -163,13 +165,7 @@ class HybridEngine {
   std::deque<double> recent_events_;
   Sample sample_;
   // the run loop (begin/step/finish)
-  double t_end_ = 0.0;
-  long k_grid_ = 0;
-  std::vector<double> extra_;
-  std::size_t k_extra_ = 0;
-  double last_target_ = 0.0;
-  double nextTarget();
-  void advanceTarget(double target);
+  OutputSchedule schedule_;
   void progress();
 };
 
