@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "text_file.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
 
 // gnuplotString against gnuplot itself: a script that prints the literal reproduces the text
@@ -31,12 +32,7 @@ fs::path scratch(const std::string& name) {
   return p;
 }
 
-std::string readText(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using impactkit::test::readText;
 
 // Texts that would run commands if gnuplot evaluated them (each would create a file named
 // MARK*), and gnuplot's enhanced-text and format characters.

@@ -10,14 +10,10 @@
 #include <sstream>
 #include <string>
 
+#include "text_file.hpp"
+
 namespace impactkit::test {
 
-inline std::string readText(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 /// Number of comma-separated fields of a line.
 inline std::size_t fieldCount(const std::string& line) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "text_file.hpp"
 #include "cli_runner.hpp"
 
 using impactkit::test::lineCount;
@@ -21,12 +22,7 @@ fs::path scratch(const std::string& name) {
   fs::remove_all(p);
   return p;
 }
-std::string readText(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using impactkit::test::readText;
 std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> out;
   std::stringstream s(text);

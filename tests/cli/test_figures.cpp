@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "text_file.hpp"
 #include "cli_runner.hpp"
 
 // The figures of every command, end to end through the real executable:
@@ -38,12 +39,7 @@ fs::path scratch(const std::string& name) {
   return p;
 }
 
-std::string readText(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using impactkit::test::readText;
 
 void writeText(const fs::path& p, const std::string& text) {
   std::ofstream out(p, std::ios::binary);

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "text_file.hpp"
 #include "cli_runner.hpp"
 
 using impactkit::test::runCli;
@@ -22,12 +23,7 @@ nlohmann::json readJson(const fs::path& p) {
   std::ifstream in(p);
   return nlohmann::json::parse(in);
 }
-std::string readText(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using impactkit::test::readText;
 }  // namespace
 
 BOOST_AUTO_TEST_CASE(observe_double_mass_writes_every_output) {
