@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "text_file.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
+#include "text_file.hpp"
 
 // gnuplotString against gnuplot itself: a script that prints the literal reproduces the text
 // (control characters as spaces) and runs nothing; runGnuplot without a shell, in a directory

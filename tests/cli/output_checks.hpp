@@ -14,7 +14,6 @@
 
 namespace impactkit::test {
 
-
 /// Number of comma-separated fields of a line.
 inline std::size_t fieldCount(const std::string& line) {
   std::size_t n = 1;

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "text_file.hpp"
 #include "cli_runner.hpp"
+#include "text_file.hpp"
 
 using impactkit::test::lineCount;
 using impactkit::test::runCli;

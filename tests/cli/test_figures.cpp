@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "text_file.hpp"
 #include "cli_runner.hpp"
+#include "text_file.hpp"
 
 // The figures of every command, end to end through the real executable:
 //  - a system whose name and whose file path are shell and gnuplot code (quotes, backticks,

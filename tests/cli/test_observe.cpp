@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "text_file.hpp"
 #include "cli_runner.hpp"
+#include "text_file.hpp"
 
 using impactkit::test::runCli;
 namespace fs = std::filesystem;
