@@ -1,12 +1,17 @@
-# Every proofs_checks/src/*.cpp is part of impactkit::proofs_checks.
-# GLPK (Debian libglpk-dev): the small LPs deciding full-dimensionality of linear pieces.
-find_path(GLPK_INCLUDE_DIR glpk.h)
-find_library(GLPK_LIBRARY glpk)
-if(NOT GLPK_INCLUDE_DIR OR NOT GLPK_LIBRARY)
-  message(FATAL_ERROR "GLPK not found (glpk.h / libglpk): install it with apt-get install -y libglpk-dev")
-endif()
-file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-impactkit_add_library(proofs_checks SOURCES ${sources}
-  PUBLIC_DEPS impactkit::analysis impactkit::core impactkit::laws
-  PRIVATE_DEPS PkgConfig::IPOPT nlohmann_json::nlohmann_json fmt::fmt ${GLPK_LIBRARY})
-target_include_directories(impactkit_proofs_checks PRIVATE ${GLPK_INCLUDE_DIR})
+# proofs_checks/ holds two libraries, each linking only what it uses:
+#   certification/  impactkit::certification  certification of impact laws: public API on laws
+#                   (and Eigen) only; privately analysis' atomic_file and gnuplot (report and
+#                   sweep files), Ipopt (robustness_margin), GLPK (region_interior).
+#   checks/         impactkit::checks  one check per claim of the paper: public API on core;
+#                   privately analysis (run_directory, atomic_file) and certification (check_suite).
+# impactkit::proofs_checks (INTERFACE) links both, for users of the whole module (cli, benchmarks).
+# Every <library>/src/*.cpp is part of its library; public headers stay
+# impactkit/proofs_checks/<unit>.hpp in both.
+add_subdirectory(certification)
+add_subdirectory(checks)
+
+add_library(impactkit_proofs_checks INTERFACE)
+add_library(impactkit::proofs_checks ALIAS impactkit_proofs_checks)
+set_target_properties(impactkit_proofs_checks PROPERTIES EXPORT_NAME proofs_checks)
+target_link_libraries(impactkit_proofs_checks INTERFACE impactkit::certification impactkit::checks)
+install(TARGETS impactkit_proofs_checks EXPORT impactkitTargets)

@@ -7,10 +7,15 @@ endif()
 # Each test links only the module it tests (and so, transitively, the modules below it): a test
 # of laws cannot include core, a test of core cannot include analysis. The layering is
 # laws <- core <- analysis <- proofs_checks <- cli; a module not listed here (cli) links all.
+# proofs_checks is two libraries: a test of a claim check (the units listed in
+# impactkit_check_units) links impactkit::checks, every other proofs_checks test links
+# impactkit::certification (laws only), so a certification test cannot include core.
 set(impactkit_test_libs_laws impactkit::laws)
 set(impactkit_test_libs_core impactkit::core)
 set(impactkit_test_libs_analysis impactkit::analysis)
-set(impactkit_test_libs_proofs_checks impactkit::proofs_checks)
+set(impactkit_test_libs_proofs_checks impactkit::certification)
+set(impactkit_check_units check_suite theorem1_ais corollary1_continuity proposition2_bounds
+    energy_identity)
 set(impactkit_test_libs_all impactkit::proofs_checks impactkit::analysis impactkit::core
     impactkit::laws)
 foreach(src IN LISTS test_sources)
@@ -20,7 +25,9 @@ foreach(src IN LISTS test_sources)
   get_filename_component(module ${dir} NAME)
   set(name ${module}.${unit})
   add_executable(test_${name} ${src})
-  if(DEFINED impactkit_test_libs_${module})
+  if(module STREQUAL "proofs_checks" AND unit IN_LIST impactkit_check_units)
+    set(libs impactkit::checks)
+  elseif(DEFINED impactkit_test_libs_${module})
     set(libs ${impactkit_test_libs_${module}})
   else()
     set(libs ${impactkit_test_libs_all})

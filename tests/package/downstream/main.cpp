@@ -1,8 +1,11 @@
-// A downstream program: one Poisson impact on the installed double-mass example. Exits 0 iff the
-// single-contact closed form gamma+ = -eps gamma- holds.
+// A downstream program: one Poisson impact on the installed double-mass example, and a
+// certification of its impact law (impactkit::certification through impactkit::proofs_checks).
+// Exits 0 iff the single-contact closed form gamma+ = -eps gamma- holds and the certification's
+// methods agree.
 #include <impactkit/core/examples.hpp>
 #include <impactkit/core/linear_lagrangian_system.hpp>
 #include <impactkit/laws/impact_law.hpp>
+#include <impactkit/proofs_checks/certification.hpp>
 #include <impactkit/version.hpp>
 
 #include <cmath>
@@ -15,5 +18,13 @@ int main() {
                                                    gamma_minus, impactkit::laws::ContactSet{0});
   std::cout << "impactkit " << impactkit::kVersion << " gamma+ = " << out.gamma_plus.transpose()
             << "\n";
-  return std::abs(out.gamma_plus(0) - 0.8) < 1e-12 ? 0 : 1;
+  using namespace impactkit::proofs_checks;
+  const CertificationProblem problem(
+      system.M(), system.W(), system.impactLaw(), CertificationDomain::Switched,
+      CertificationProblem::allNonemptySubsets(system.contacts()));
+  CertificationOptions options;
+  options.sampled.samples = 200;
+  const auto c = certify(problem, options);
+  std::cout << "L_S = " << c.exact.L_S << ", methods " << (c.agree ? "agree" : "disagree") << "\n";
+  return std::abs(out.gamma_plus(0) - 0.8) < 1e-12 && c.agree ? 0 : 1;
 }
