@@ -2,8 +2,8 @@
 /// \brief Benchmarks of the impact laws (eqs. 12-14) and the exact LCP solvers: Newton and
 /// Poisson impacts for m = 1, 2, 3, 8 on random SPD Delassus matrices, with enumeration and with
 /// principal pivoting forced (the general kernel of lcp.cpp) and with LcpMethod::Automatic (what
-/// the library uses by default: the fixed-size LCP kernel, laws/src/lcp_small_fixed.hpp, for |J| <= 3). Results
-/// and the command are recorded in docs/benchmarks.md.
+/// the library uses by default: the fixed-size LCP kernel, laws/src/lcp_small_fixed.hpp, for |J| <=
+/// 3). Results and the command are recorded in docs/benchmarks.md.
 ///
 /// Each benchmark cycles through a fixed bank of pre-impact velocities (fixed seed) so branch
 /// prediction does not see one input forever; ImpactOutcome and ImpactWorkspace are reused, so

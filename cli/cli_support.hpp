@@ -14,9 +14,9 @@
 
 namespace impactkit::cli {
 
-/// Exit codes of every subcommand (docs/architecture.md, docs/errors.md): 4 is an I/O or environment
-/// failure (an output directory or file that cannot be created or written, a full disk, a
-/// stdout that cannot be written), thrown by the libraries as core::IoError and mapped in
+/// Exit codes of every subcommand (docs/architecture.md, docs/errors.md): 4 is an I/O or
+/// environment failure (an output directory or file that cannot be created or written, a full disk,
+/// a stdout that cannot be written), thrown by the libraries as core::IoError and mapped in
 /// main.cpp alone. 130/143: interrupted by SIGINT/SIGTERM (cli/interrupt.hpp).
 enum ExitCode : int {
   kOk = 0,

@@ -27,7 +27,8 @@ using namespace impactkit::cli;
 constexpr const char* kExitCodes =
     "Exit codes: 0 ok, 1 a check failed, 2 bad input, 3 numerical failure, 4 I/O or environment "
     "failure (an output directory or file that cannot be created or written, a full disk, an "
-    "unwritable stdout, gnuplot missing or failing), 5 out of memory, 130/143 interrupted by SIGINT/SIGTERM.";
+    "unwritable stdout, gnuplot missing or failing), 5 out of memory, 130/143 interrupted by "
+    "SIGINT/SIGTERM.";
 
 /// What each subcommand's exit code says about its verdict (the --help footer).
 const std::map<std::string, std::string>& verdicts() {

@@ -473,9 +473,8 @@ void HybridEngine::replayStopTime(double target) {
 
 void HybridEngine::replayInstant() {
   auto& samples = setup_.track->samples;
-  const auto first = std::find_if(samples.begin(), samples.end(), [](const MasterSample& m) {
-    return m.kind != SampleKind::Grid;
-  });
+  const auto first = std::find_if(samples.begin(), samples.end(),
+                                  [](const MasterSample& m) { return m.kind != SampleKind::Grid; });
   if (first == samples.end() || first->t != t_) return;  // the end of the known master: go on
   // Every master event of this instant (one or more Before/After pairs at the same t).
   auto last = first;

@@ -51,15 +51,15 @@ void sameMaster(const std::string& args, const std::string& name, int exit_code 
   for (const char* command : {"simulate", "observe"}) {
     const auto r = runCli(std::string(command) + " " + args + " --no-figure --quiet --out '" +
                           (dir / command).string() + "'");
-    BOOST_TEST_REQUIRE(r.exit_code == exit_code, command << " " << args << ": exit "
-                                                         << r.exit_code << ": " << r.err);
+    BOOST_TEST_REQUIRE(r.exit_code == exit_code,
+                       command << " " << args << ": exit " << r.exit_code << ": " << r.err);
   }
   const std::string events_simulate = readText(dir / "simulate" / "events.csv");
   const std::string events_observe = readText(dir / "observe" / "events.csv");
   BOOST_TEST_REQUIRE(lineCount(events_simulate) > 2, name << ": the master has events");
-  BOOST_TEST((events_simulate == events_observe),
-             name << ": events.csv differs (" << lineCount(events_simulate) << " vs "
-                  << lineCount(events_observe) << " lines)");
+  BOOST_TEST((events_simulate == events_observe), name << ": events.csv differs ("
+                                                       << lineCount(events_simulate) << " vs "
+                                                       << lineCount(events_observe) << " lines)");
 
   const Table s = readTable(dir / "simulate" / "trajectory.csv");
   const Table o = readTable(dir / "observe" / "trajectory.csv");

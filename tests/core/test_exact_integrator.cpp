@@ -174,10 +174,9 @@ BOOST_AUTO_TEST_CASE(beam_observer_passes_t_25_and_agrees_with_cvode) {
   cv.integrator.atol = 1e-15;
   const auto [events_cvode, V_cvode] = run(cv);
   const auto [events_exact, V_exact] = run(exactOptions());
-  BOOST_TEST_MESSAGE("beam observer 30 s: events exact " << events_exact << ", cvode "
-                                                         << events_cvode << "; V_end "
-                                                         << std::setprecision(17) << V_exact
-                                                         << " vs " << V_cvode);
+  BOOST_TEST_MESSAGE("beam observer 30 s: events exact "
+                     << events_exact << ", cvode " << events_cvode << "; V_end "
+                     << std::setprecision(17) << V_exact << " vs " << V_cvode);
   BOOST_TEST(events_exact == events_cvode);
   BOOST_TEST(std::abs(V_exact - V_cvode) <= 1e-6 * V_cvode);
 }

@@ -26,13 +26,17 @@ constexpr double kRoundOff = 1e-13;
 
 // M = diag(2, 3); contact 0 is the gap q0 - q1, contact 1 the gap q1: W = [[1, 0], [-1, 1]].
 // G = W^T M^-1 W = [[1/2 + 1/3, -1/3], [-1/3, 1/3]] = [[5/6, -1/3], [-1/3, 1/3]].
-MatrixXd twoMassM() { return (MatrixXd(2, 2) << 2.0, 0.0, 0.0, 3.0).finished(); }
-MatrixXd twoMassW() { return (MatrixXd(2, 2) << 1.0, 0.0, -1.0, 1.0).finished(); }
+MatrixXd twoMassM() {
+  return (MatrixXd(2, 2) << 2.0, 0.0, 0.0, 3.0).finished();
+}
+MatrixXd twoMassW() {
+  return (MatrixXd(2, 2) << 1.0, 0.0, -1.0, 1.0).finished();
+}
 
 pc::CertificationProblem twoMass(std::vector<laws::ContactSet> closed = {
                                      laws::ContactSet::all(2)}) {
-  return {twoMassM(), twoMassW(), laws::ImpactLaw{laws::ImpactLawKind::Poisson,
-                                                  VectorXd::Constant(2, 0.5)},
+  return {twoMassM(), twoMassW(),
+          laws::ImpactLaw{laws::ImpactLawKind::Poisson, VectorXd::Constant(2, 0.5)},
           pc::CertificationDomain::Geometric, std::move(closed)};
 }
 
@@ -60,11 +64,10 @@ BOOST_AUTO_TEST_CASE(delassus_and_norms_by_hand) {
 }
 
 BOOST_AUTO_TEST_CASE(one_contact_has_no_coupling) {
-  const pc::CertificationProblem p(MatrixXd::Identity(2, 2) * 4.0,
-                                   (MatrixXd(2, 1) << 1.0, 1.0).finished(),
-                                   laws::ImpactLaw{laws::ImpactLawKind::Newton,
-                                                   VectorXd::Constant(1, 1.0)},
-                                   pc::CertificationDomain::Switched, {laws::ContactSet{0}});
+  const pc::CertificationProblem p(
+      MatrixXd::Identity(2, 2) * 4.0, (MatrixXd(2, 1) << 1.0, 1.0).finished(),
+      laws::ImpactLaw{laws::ImpactLawKind::Newton, VectorXd::Constant(1, 1.0)},
+      pc::CertificationDomain::Switched, {laws::ContactSet{0}});
   IMPACTKIT_EXPECT_APPROX(p.G(), MatrixXd::Constant(1, 1, 0.5), kRoundOff);
   BOOST_TEST(p.normalisedCoupling() == 0.0);
   BOOST_TEST(p.normGInverse(VectorXd::Constant(1, 3.0)) == 3.0 / std::sqrt(0.5),
@@ -117,18 +120,17 @@ BOOST_AUTO_TEST_CASE(invalid_problems_are_refused) {
   BOOST_CHECK_THROW(make(twoMassM(), (MatrixXd(2, 2) << 1, 1, 1, 1).finished(), law, all),
                     std::invalid_argument);
   // Restitution outside [0, 1] or of the wrong size.
-  BOOST_CHECK_THROW(make(twoMassM(), twoMassW(),
-                         laws::ImpactLaw{laws::ImpactLawKind::Newton, VectorXd::Constant(2, -0.1)},
-                         all),
-                    std::invalid_argument);
-  BOOST_CHECK_THROW(make(twoMassM(), twoMassW(),
-                         laws::ImpactLaw{laws::ImpactLawKind::Newton, VectorXd::Constant(3, 0.5)},
-                         all),
-                    std::invalid_argument);
+  BOOST_CHECK_THROW(
+      make(twoMassM(), twoMassW(),
+           laws::ImpactLaw{laws::ImpactLawKind::Newton, VectorXd::Constant(2, -0.1)}, all),
+      std::invalid_argument);
+  BOOST_CHECK_THROW(
+      make(twoMassM(), twoMassW(),
+           laws::ImpactLaw{laws::ImpactLawKind::Newton, VectorXd::Constant(3, 0.5)}, all),
+      std::invalid_argument);
   // No closed set, an empty one, one naming a missing contact.
   BOOST_CHECK_THROW(make(twoMassM(), twoMassW(), law, {}), std::invalid_argument);
-  BOOST_CHECK_THROW(make(twoMassM(), twoMassW(), law, {laws::ContactSet{}}),
-                    std::invalid_argument);
+  BOOST_CHECK_THROW(make(twoMassM(), twoMassW(), law, {laws::ContactSet{}}), std::invalid_argument);
   BOOST_CHECK_THROW(make(twoMassM(), twoMassW(), law, {laws::ContactSet{0, 2}}),
                     std::invalid_argument);
 }

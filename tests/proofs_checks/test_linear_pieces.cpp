@@ -29,7 +29,9 @@ constexpr double kRoundOff = 1e-12;
 const auto kNewton = laws::ImpactLawKind::Newton;
 const auto kPoisson = laws::ImpactLawKind::Poisson;
 
-MatrixXd scalar(double x) { return MatrixXd::Constant(1, 1, x); }
+MatrixXd scalar(double x) {
+  return MatrixXd::Constant(1, 1, x);
+}
 
 }  // namespace
 
@@ -71,9 +73,9 @@ BOOST_AUTO_TEST_CASE(poisson_one_contact_by_hand) {
   IMPACTKIT_EXPECT_APPROX(piece.K, scalar(-(1.0 + e) / g), kRoundOff);
   IMPACTKIT_EXPECT_APPROX(piece.S, scalar(-e), kRoundOff);
   IMPACTKIT_EXPECT_APPROX(piece.region, (MatrixXd(2, 1) << -1.0, -e).finished(), kRoundOff);
-  IMPACTKIT_EXPECT_APPROX(pc::compressionRegion(scalar(g), pc::CertificationDomain::Switched, J,
-                                                laws::ContactSet{0}),
-                          scalar(-1.0), kRoundOff);
+  IMPACTKIT_EXPECT_APPROX(
+      pc::compressionRegion(scalar(g), pc::CertificationDomain::Switched, J, laws::ContactSet{0}),
+      scalar(-1.0), kRoundOff);
   // No compression: gamma^C = gamma- >= 0, no expansion either, S = 1.
   const auto free = pc::buildPiece(scalar(g), law, pc::CertificationDomain::Switched, {J, {}, {}});
   IMPACTKIT_EXPECT_APPROX(free.S, scalar(1.0), kRoundOff);
@@ -152,9 +154,9 @@ BOOST_AUTO_TEST_CASE(keys_and_subsets_are_enumerated_in_mask_order) {
   BOOST_TEST(pc::enumeratePieceKeys(kNewton, J).size() == 4U);
   const auto poisson = pc::enumeratePieceKeys(kPoisson, J);
   BOOST_TEST(poisson.size() == 16U);
-  BOOST_TEST(poisson[1].label(kPoisson) == "J=" + J.toString() + " C=" +
-                                               laws::ContactSet{}.toString() + " X=" +
-                                               laws::ContactSet{1}.toString());
+  BOOST_TEST(poisson[1].label(kPoisson) == "J=" + J.toString() +
+                                               " C=" + laws::ContactSet{}.toString() +
+                                               " X=" + laws::ContactSet{1}.toString());
   BOOST_TEST(pc::enumeratePieceKeys(kNewton, J)[3].label(kNewton) ==
              "J=" + J.toString() + " A=" + J.toString());
 }
@@ -165,8 +167,8 @@ BOOST_AUTO_TEST_CASE(invalid_pieces_are_refused) {
   BOOST_CHECK_THROW((void)pc::buildPiece(G, law, pc::CertificationDomain::Switched,
                                          {laws::ContactSet{0}, laws::ContactSet{1}, {}}),
                     std::invalid_argument);
-  BOOST_CHECK_THROW((void)pc::buildPiece(G, laws::ImpactLaw{kNewton, VectorXd::Constant(3, 0.5)},
-                                         pc::CertificationDomain::Switched,
-                                         {laws::ContactSet{0}, {}, {}}),
-                    std::invalid_argument);
+  BOOST_CHECK_THROW(
+      (void)pc::buildPiece(G, laws::ImpactLaw{kNewton, VectorXd::Constant(3, 0.5)},
+                           pc::CertificationDomain::Switched, {laws::ContactSet{0}, {}, {}}),
+      std::invalid_argument);
 }
