@@ -38,8 +38,18 @@ void writeChain(const std::filesystem::path& path, int f) {
 
 }  // namespace
 
-BOOST_AUTO_TEST_CASE(out_of_memory_is_one_line_with_its_own_exit_code) {
+// The CLI under test is built like this test: with AddressSanitizer in the sanitized tree. GCC
+// says so with __SANITIZE_ADDRESS__, clang (the sanitized tree's compiler) with __has_feature.
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define IMPACTKIT_TEST_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define IMPACTKIT_TEST_SANITIZED 1
+#endif
+#endif
+
+BOOST_AUTO_TEST_CASE(out_of_memory_is_one_line_with_its_own_exit_code) {
+#if defined(IMPACTKIT_TEST_SANITIZED)
   BOOST_TEST_MESSAGE("skipped: a sanitizer's shadow memory does not run under ulimit -v");
 #else
   const auto dir = std::filesystem::temp_directory_path() / "impactkit_cli_limits";
