@@ -12,27 +12,10 @@
 
 namespace impactkit::core {
 
-std::string toString(EventKind kind) {
-  switch (kind) {
-    case EventKind::Impact:
-      return "impact";
-    case EventKind::Close:
-      return "close";
-    case EventKind::Open:
-      return "open";
-    case EventKind::Accumulation:
-      return "accumulation";
-  }
-  return "?";
-}
+std::string toString(EventKind kind) { return std::string(laws::enumName(kind, "?")); }
 
 EventKind eventKindFromString(const std::string& name) {
-  if (name == "impact") return EventKind::Impact;
-  if (name == "close") return EventKind::Close;
-  if (name == "open") return EventKind::Open;
-  if (name == "accumulation") return EventKind::Accumulation;
-  throw std::invalid_argument("unknown event kind '" + name +
-                              "' (known: impact, close, open, accumulation)");
+  return laws::enumFromName<EventKind>(name, "event kind");
 }
 
 EventLog::EventLog(int contacts)

@@ -8,44 +8,29 @@
 
 namespace impactkit::core {
 
+// The names live in the tables next to the enums (integrator_options.hpp); these wrappers keep
+// the historical fallbacks of toString for a value outside the enum.
+
 std::string toString(IntegrationMethod method) {
-  return method == IntegrationMethod::Adams ? "adams" : "bdf";
+  return std::string(laws::enumName(method, "bdf"));
 }
 
 IntegrationMethod integrationMethodFromString(const std::string& name) {
-  if (name == "adams") return IntegrationMethod::Adams;
-  if (name == "bdf") return IntegrationMethod::Bdf;
-  throw std::invalid_argument("unknown integration method '" + name + "' (known: adams, bdf)");
+  return laws::enumFromName<IntegrationMethod>(name, "integration method");
 }
 
-std::string toString(IntegratorKind kind) {
-  switch (kind) {
-    case IntegratorKind::Cvode:
-      return "cvode";
-    case IntegratorKind::Exact:
-      return "exact";
-    case IntegratorKind::TimeStep:
-      return "timestep";
-  }
-  return "unknown";
-}
+std::string toString(IntegratorKind kind) { return std::string(laws::enumName(kind)); }
 
 IntegratorKind integratorKindFromString(const std::string& name) {
-  if (name == "cvode") return IntegratorKind::Cvode;
-  if (name == "exact") return IntegratorKind::Exact;
-  if (name == "timestep") return IntegratorKind::TimeStep;
-  throw std::invalid_argument("unknown integrator '" + name + "' (known: cvode, exact, timestep)");
+  return laws::enumFromName<IntegratorKind>(name, "integrator");
 }
 
 std::string toString(TimeSteppingScheme scheme) {
-  return scheme == TimeSteppingScheme::VPreserving ? "v-preserving" : "moreau-jean";
+  return std::string(laws::enumName(scheme, "moreau-jean"));
 }
 
 TimeSteppingScheme timeSteppingSchemeFromString(const std::string& name) {
-  if (name == "v-preserving") return TimeSteppingScheme::VPreserving;
-  if (name == "moreau-jean") return TimeSteppingScheme::MoreauJean;
-  throw std::invalid_argument("unknown time-stepping scheme '" + name +
-                              "' (known: v-preserving, moreau-jean)");
+  return laws::enumFromName<TimeSteppingScheme>(name, "time-stepping scheme");
 }
 
 namespace {

@@ -5,17 +5,7 @@
 
 namespace impactkit::laws {
 
-std::string toString(ConstraintKind kind) {
-  switch (kind) {
-    case ConstraintKind::Kinematic:
-      return "kinematic";
-    case ConstraintKind::SwitchedKinematic:
-      return "switched-kinematic";
-    case ConstraintKind::Geometric:
-      return "geometric";
-  }
-  return "unknown";
-}
+std::string toString(ConstraintKind kind) { return std::string(enumName(kind)); }
 
 std::vector<bool> chiGeneratedByGap(const Eigen::Ref<const Eigen::VectorXd>& g,
                                     double gap_tolerance) {

@@ -288,14 +288,12 @@ void impactOnClosedSet(const Eigen::Ref<const Eigen::MatrixXd>& G,
 
 }  // namespace
 
-std::string toString(ImpactLawKind kind) {
-  return kind == ImpactLawKind::Newton ? "newton" : "poisson";
-}
+std::string toString(ImpactLawKind kind) { return std::string(enumName(kind, "poisson")); }
 
 ImpactLawKind impactLawKindFromString(const std::string& name) {
-  if (name == "newton") return ImpactLawKind::Newton;
-  if (name == "poisson") return ImpactLawKind::Poisson;
-  throw std::invalid_argument("unknown impact law '" + name + "' (expected newton or poisson)");
+  if (const auto kind = findEnum<ImpactLawKind>(name)) return *kind;
+  throw std::invalid_argument("unknown impact law '" + name + "' (expected " +
+                              enumNameList<ImpactLawKind>(", ", " or ") + ")");
 }
 
 void validateImpactLaw(const ImpactLaw& law, int contacts) {

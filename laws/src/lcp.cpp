@@ -223,17 +223,7 @@ double solveLcpRaw(int m, const double* A, Eigen::Index lda, const double* q, do
 
 }  // namespace detail
 
-std::string toString(LcpMethod method) {
-  switch (method) {
-    case LcpMethod::Automatic:
-      return "automatic";
-    case LcpMethod::Enumeration:
-      return "enumeration";
-    case LcpMethod::PrincipalPivoting:
-      return "principal-pivoting";
-  }
-  return "unknown";
-}
+std::string toString(LcpMethod method) { return std::string(enumName(method)); }
 
 void solveLcp(const Eigen::Ref<const Eigen::MatrixXd>& A,
               const Eigen::Ref<const Eigen::VectorXd>& q, LcpSolution& out,

@@ -4,12 +4,15 @@
 /// accumulations), the only information passed to the slave (Section 7). The switching
 /// functions chi(t) of Definition 2 are read off it.
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <iosfwd>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "impactkit/laws/enum_names.hpp"
 
 namespace impactkit::core {
 
@@ -20,6 +23,13 @@ enum class EventKind {
   Open,         ///< ... until here (the contact force reached zero)
   Accumulation  ///< an accumulation point of impacts (Zeno) ended here; a Close follows
 };
+
+/// The names of EventKind (laws/enum_names.hpp): the `kind` column of an event log.
+constexpr auto enumNames(EventKind) {
+  using N = laws::EnumName<EventKind>;
+  return std::array{N{EventKind::Impact, "impact"}, N{EventKind::Close, "close"},
+                    N{EventKind::Open, "open"}, N{EventKind::Accumulation, "accumulation"}};
+}
 
 [[nodiscard]] std::string toString(EventKind kind);
 /// "impact" | "close" | "open" | "accumulation"; throws std::invalid_argument otherwise.

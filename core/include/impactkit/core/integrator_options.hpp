@@ -4,9 +4,11 @@
 /// tolerances of event handling (contact detection, persistent contact, accumulation points).
 /// Every default is documented here and in docs/simulation.md.
 
+#include <array>
 #include <string>
 #include <vector>
 
+#include "impactkit/laws/enum_names.hpp"
 #include "impactkit/laws/lcp.hpp"
 
 namespace impactkit::core {
@@ -15,6 +17,12 @@ namespace impactkit::core {
 /// non-stiff phases of the examples at tight tolerances; BDF (orders 1-5) is there for stiff
 /// systems (large stiffness or damping ratios).
 enum class IntegrationMethod { Adams, Bdf };
+
+/// The names of IntegrationMethod (laws/enum_names.hpp).
+constexpr auto enumNames(IntegrationMethod) {
+  using N = laws::EnumName<IntegrationMethod>;
+  return std::array{N{IntegrationMethod::Adams, "adams"}, N{IntegrationMethod::Bdf, "bdf"}};
+}
 
 [[nodiscard]] std::string toString(IntegrationMethod method);
 /// "adams" | "bdf"; throws std::invalid_argument naming the value otherwise.
@@ -31,6 +39,13 @@ enum class IntegrationMethod { Adams, Bdf };
 /// root-finding tolerances do not apply to it.
 enum class IntegratorKind { Cvode, Exact, TimeStep };
 
+/// The names of IntegratorKind (laws/enum_names.hpp).
+constexpr auto enumNames(IntegratorKind) {
+  using N = laws::EnumName<IntegratorKind>;
+  return std::array{N{IntegratorKind::Cvode, "cvode"}, N{IntegratorKind::Exact, "exact"},
+                    N{IntegratorKind::TimeStep, "timestep"}};
+}
+
 [[nodiscard]] std::string toString(IntegratorKind kind);
 /// "cvode" | "exact" | "timestep"; throws std::invalid_argument naming the value otherwise.
 [[nodiscard]] IntegratorKind integratorKindFromString(const std::string& name);
@@ -43,6 +58,13 @@ enum class IntegratorKind { Cvode, Exact, TimeStep };
 ///  - MoreauJean: the field's standard theta-method step with the Newton law at velocity level
 ///    on the predicted active set (theta = 1/2), for comparison with other platforms.
 enum class TimeSteppingScheme { VPreserving, MoreauJean };
+
+/// The names of TimeSteppingScheme (laws/enum_names.hpp).
+constexpr auto enumNames(TimeSteppingScheme) {
+  using N = laws::EnumName<TimeSteppingScheme>;
+  return std::array{N{TimeSteppingScheme::VPreserving, "v-preserving"},
+                    N{TimeSteppingScheme::MoreauJean, "moreau-jean"}};
+}
 
 [[nodiscard]] std::string toString(TimeSteppingScheme scheme);
 /// "v-preserving" | "moreau-jean"; throws std::invalid_argument naming the value otherwise.

@@ -3,10 +3,12 @@
 /// \brief The three kinds of perfect unilateral constraints of Section 3 and Definition 2.
 
 #include <Eigen/Core>
+#include <array>
 #include <string>
 #include <vector>
 
 #include "impactkit/laws/contact_set.hpp"
+#include "impactkit/laws/enum_names.hpp"
 
 namespace impactkit::laws {
 
@@ -16,6 +18,14 @@ enum class ConstraintKind {
   SwitchedKinematic,  ///< gamma_i >= 0 while chi_i(t) = 1, free otherwise, eq. 7 (the slave)
   Geometric           ///< g_i >= 0 (Signorini), eqs. 8-9 (the master)
 };
+
+/// The names of ConstraintKind (enum_names.hpp).
+constexpr auto enumNames(ConstraintKind) {
+  return std::array{EnumName<ConstraintKind>{ConstraintKind::Kinematic, "kinematic"},
+                    EnumName<ConstraintKind>{ConstraintKind::SwitchedKinematic,
+                                             "switched-kinematic"},
+                    EnumName<ConstraintKind>{ConstraintKind::Geometric, "geometric"}};
+}
 
 [[nodiscard]] std::string toString(ConstraintKind kind);
 

@@ -16,14 +16,22 @@
 /// E = diag(restitution). Every LCP is solved exactly (lcp.hpp); a failure throws LcpError.
 
 #include <Eigen/Core>
+#include <array>
 #include <string>
 
 #include "impactkit/laws/contact_set.hpp"
+#include "impactkit/laws/enum_names.hpp"
 #include "impactkit/laws/lcp.hpp"
 
 namespace impactkit::laws {
 
 enum class ImpactLawKind { Newton, Poisson };
+
+/// The names of ImpactLawKind (enum_names.hpp).
+constexpr auto enumNames(ImpactLawKind) {
+  return std::array{EnumName<ImpactLawKind>{ImpactLawKind::Newton, "newton"},
+                    EnumName<ImpactLawKind>{ImpactLawKind::Poisson, "poisson"}};
+}
 
 [[nodiscard]] std::string toString(ImpactLawKind kind);
 /// "newton" | "poisson"; throws std::invalid_argument naming the value otherwise.

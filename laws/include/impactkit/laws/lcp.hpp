@@ -14,8 +14,11 @@
 /// absorbs round-off on degenerate components (z_i = w_i = 0).
 
 #include <Eigen/Core>
+#include <array>
 #include <stdexcept>
 #include <string>
+
+#include "impactkit/laws/enum_names.hpp"
 
 namespace impactkit::laws {
 
@@ -25,6 +28,13 @@ namespace impactkit::laws {
 inline constexpr int kMaxEnumerationSize = 4;
 
 enum class LcpMethod { Automatic, Enumeration, PrincipalPivoting };
+
+/// The names of LcpMethod (enum_names.hpp).
+constexpr auto enumNames(LcpMethod) {
+  return std::array{EnumName<LcpMethod>{LcpMethod::Automatic, "automatic"},
+                    EnumName<LcpMethod>{LcpMethod::Enumeration, "enumeration"},
+                    EnumName<LcpMethod>{LcpMethod::PrincipalPivoting, "principal-pivoting"}};
+}
 
 struct LcpOptions {
   LcpMethod method = LcpMethod::Automatic;
