@@ -6,9 +6,9 @@
 
 #include <benchmark/benchmark.h>
 
-#include "impactkit/core/examples.hpp"
-#include "impactkit/core/master_simulation.hpp"
-#include "impactkit/core/slave_simulation.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
+#include "impactkit/core/engine/slave_simulation.hpp"
+#include "impactkit/core/examples/examples.hpp"
 
 namespace {
 

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <string_view>
 
-#include "impactkit/core/examples.hpp"
-#include "impactkit/core/system_file.hpp"
+#include "impactkit/core/examples/examples.hpp"
+#include "impactkit/core/io/system_file.hpp"
 
 namespace impactkit::cli {
 

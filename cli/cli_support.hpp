@@ -10,7 +10,7 @@
 #include <string_view>
 #include <vector>
 
-#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 
 namespace impactkit::cli {
 

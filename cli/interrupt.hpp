@@ -6,7 +6,7 @@
 #include <atomic>
 
 #include "impactkit/analysis/run_directory.hpp"
-#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 #include "run_options.hpp"
 
 namespace impactkit::cli {

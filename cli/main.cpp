@@ -16,7 +16,7 @@
 #include "commands.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
 #include "impactkit/analysis/run_directory.hpp"
-#include "impactkit/core/io_error.hpp"
+#include "impactkit/core/io/io_error.hpp"
 #include "impactkit/laws/lcp.hpp"
 #include "impactkit/version.hpp"
 

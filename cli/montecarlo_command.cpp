@@ -11,7 +11,7 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
-#include "impactkit/core/validation.hpp"
+#include "impactkit/core/model/validation.hpp"
 #include "interrupt.hpp"
 #include "montecarlo_mpi.hpp"
 #include "progress.hpp"

@@ -4,7 +4,7 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "impactkit/core/validation.hpp"
+#include "impactkit/core/model/validation.hpp"
 #include "interrupt.hpp"
 #include "run_options.hpp"
 

@@ -9,7 +9,7 @@
 
 #include "cli_support.hpp"
 #include "impactkit/analysis/run_directory.hpp"
-#include "impactkit/core/integrator_options.hpp"
+#include "impactkit/core/integrators/integrator_options.hpp"
 
 namespace impactkit::cli {
 

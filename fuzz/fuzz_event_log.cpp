@@ -14,7 +14,7 @@
 #include <sstream>
 #include <string>
 
-#include "impactkit/core/event_log.hpp"
+#include "impactkit/core/io/event_log.hpp"
 
 namespace {
 

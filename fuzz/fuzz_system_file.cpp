@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <string>
 
-#include "impactkit/core/linear_lagrangian_system.hpp"
-#include "impactkit/core/system_file.hpp"
+#include "impactkit/core/io/system_file.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

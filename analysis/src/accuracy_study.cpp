@@ -13,8 +13,8 @@
 
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
-#include "impactkit/core/master_simulation.hpp"
-#include "impactkit/core/slave_simulation.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
+#include "impactkit/core/engine/slave_simulation.hpp"
 #include "provenance.hpp"
 
 namespace impactkit::analysis {

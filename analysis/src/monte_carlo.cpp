@@ -20,9 +20,9 @@
 
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
-#include "impactkit/core/linear_lagrangian_system.hpp"
-#include "impactkit/core/master_simulation.hpp"
-#include "impactkit/core/system_file.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
+#include "impactkit/core/io/system_file.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 #include "monte_carlo_report.hpp"
 #include "provenance.hpp"
 #include "trial_store.hpp"

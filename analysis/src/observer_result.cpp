@@ -1,6 +1,6 @@
 #include "impactkit/analysis/observer_result.hpp"
 
-#include "impactkit/core/io_error.hpp"
+#include "impactkit/core/io/io_error.hpp"
 
 #include <fmt/format.h>
 

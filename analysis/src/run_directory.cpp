@@ -11,7 +11,7 @@
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/figure.hpp"
 #include "impactkit/analysis/run_report.hpp"
-#include "impactkit/core/master_simulation.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
 #include "impactkit/laws/impact_law.hpp"
 #include "run_report_json.hpp"
 

@@ -2,7 +2,7 @@
 
 #include <fmt/format.h>
 
-#include "impactkit/core/master_simulation.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
 
 namespace impactkit::analysis {
 

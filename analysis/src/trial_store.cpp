@@ -6,7 +6,7 @@
 #include <cmath>
 #include <fstream>
 
-#include "impactkit/core/system_file.hpp"
+#include "impactkit/core/io/system_file.hpp"
 
 namespace impactkit::analysis {
 

@@ -11,8 +11,8 @@
 /// The system is written out here instead of taken from impactkit::core::doubleMassExample(): this
 /// executable is C++17 (Boost 1.74's uBLAS in the Siconos headers does not compile as C++20) and
 /// must not depend on the toolkit it is compared with. The numbers are those of
-/// core/src/examples.cpp; the impact-time comparison of benchmarks/peers/README.md is what shows
-/// that both are one system.
+/// core/src/examples/examples.cpp; the impact-time comparison of benchmarks/peers/README.md is what
+/// shows that both are one system.
 
 #include <SiconosKernel.hpp>
 

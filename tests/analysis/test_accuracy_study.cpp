@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "impactkit/analysis/accuracy_study.hpp"
-#include "impactkit/core/examples.hpp"
-#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/examples/examples.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 
 // The study compares every configuration with the exact piecewise-LTI flow, an integrator that
 // shares no code with CVODE's smooth phases (matrix exponentials and closed-form root brackets

@@ -14,7 +14,7 @@
 
 #include "cli/cli_runner.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
-#include "impactkit/core/examples.hpp"
+#include "impactkit/core/examples/examples.hpp"
 
 using namespace impactkit;
 namespace fs = std::filesystem;

@@ -6,8 +6,8 @@
 
 #include "impactkit/analysis/figure.hpp"
 #include "impactkit/analysis/observer_result.hpp"
-#include "impactkit/core/cantilever_modes.hpp"
-#include "impactkit/core/examples.hpp"
+#include "impactkit/core/examples/cantilever_modes.hpp"
+#include "impactkit/core/examples/examples.hpp"
 
 using namespace impactkit;
 

@@ -11,7 +11,7 @@
 
 #include "impactkit/analysis/run_directory.hpp"
 #include "impactkit/analysis/run_estimate.hpp"
-#include "impactkit/core/examples.hpp"
+#include "impactkit/core/examples/examples.hpp"
 
 using namespace impactkit;
 

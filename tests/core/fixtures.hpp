@@ -5,8 +5,8 @@
 
 #include <Eigen/Core>
 
-#include "impactkit/core/harmonic_signal.hpp"
-#include "impactkit/core/system_description.hpp"
+#include "impactkit/core/model/harmonic_signal.hpp"
+#include "impactkit/core/model/system_description.hpp"
 #include "impactkit/laws/impact_law.hpp"
 
 namespace impactkit::test {

@@ -3,8 +3,8 @@
 
 #include <Eigen/LU>
 
-#include "impactkit/core/contact_forces.hpp"
-#include "impactkit/core/examples.hpp"
+#include "impactkit/core/examples/examples.hpp"
+#include "impactkit/core/model/contact_forces.hpp"
 
 using namespace impactkit;
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "impactkit/core/cvode_integrator.hpp"
+#include "impactkit/core/integrators/cvode_integrator.hpp"
 
 using namespace impactkit::core;
 

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "impactkit/core/event_log.hpp"
+#include "impactkit/core/io/event_log.hpp"
 
 using namespace impactkit::core;
 

@@ -9,10 +9,10 @@
 #include <numbers>
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "impactkit/core/exact_integrator.hpp"
-#include "impactkit/core/examples.hpp"
-#include "impactkit/core/master_simulation.hpp"
-#include "impactkit/core/slave_simulation.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
+#include "impactkit/core/engine/slave_simulation.hpp"
+#include "impactkit/core/examples/examples.hpp"
+#include "impactkit/core/integrators/exact_integrator.hpp"
 
 using namespace impactkit;
 

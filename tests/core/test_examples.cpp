@@ -5,9 +5,9 @@
 #include <cmath>
 #include <functional>
 
-#include "impactkit/core/cantilever_modes.hpp"
-#include "impactkit/core/examples.hpp"
-#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/examples/cantilever_modes.hpp"
+#include "impactkit/core/examples/examples.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 
 using namespace impactkit::core;
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "impactkit/core/harmonic_signal.hpp"
+#include "impactkit/core/model/harmonic_signal.hpp"
 
 using impactkit::core::Harmonic;
 using impactkit::core::HarmonicSignal;

@@ -8,8 +8,8 @@
 #include <numbers>
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "impactkit/core/examples.hpp"
-#include "impactkit/core/master_simulation.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
+#include "impactkit/core/examples/examples.hpp"
 #include "impactkit/laws/impact_map.hpp"
 
 using namespace impactkit;

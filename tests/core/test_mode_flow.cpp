@@ -5,8 +5,8 @@
 #include <cmath>
 #include <complex>
 
-#include "impactkit/core/examples.hpp"
-#include "impactkit/core/mode_flow.hpp"
+#include "impactkit/core/examples/examples.hpp"
+#include "impactkit/core/integrators/mode_flow.hpp"
 
 using namespace impactkit::core;
 

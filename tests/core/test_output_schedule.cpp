@@ -4,8 +4,8 @@
 #include <vector>
 
 // core's private schedule of output instants, shared by the event-driven engine and the time
-// stepper (core/src/output_schedule.hpp).
-#include "../../core/src/output_schedule.hpp"
+// stepper (core/src/engine/output_schedule.hpp).
+#include "../../core/src/engine/output_schedule.hpp"
 
 using impactkit::core::detail::EventPublisher;
 using impactkit::core::detail::OutputSchedule;

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <sstream>
 
-#include "impactkit/core/examples.hpp"
-#include "impactkit/core/master_simulation.hpp"
-#include "impactkit/core/slave_simulation.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
+#include "impactkit/core/engine/slave_simulation.hpp"
+#include "impactkit/core/examples/examples.hpp"
 
 #include "fixtures.hpp"
 

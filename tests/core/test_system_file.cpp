@@ -5,8 +5,8 @@
 #include <fstream>
 #include <string>
 
-#include "impactkit/core/examples.hpp"
-#include "impactkit/core/system_file.hpp"
+#include "impactkit/core/examples/examples.hpp"
+#include "impactkit/core/io/system_file.hpp"
 
 using namespace impactkit::core;
 

@@ -5,10 +5,10 @@
 #include <limits>
 #include <vector>
 
-#include "impactkit/core/examples.hpp"
-#include "impactkit/core/master_simulation.hpp"
-#include "impactkit/core/slave_simulation.hpp"
-#include "impactkit/core/time_stepping.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
+#include "impactkit/core/engine/slave_simulation.hpp"
+#include "impactkit/core/examples/examples.hpp"
+#include "impactkit/core/integrators/time_stepping.hpp"
 
 #include "fixtures.hpp"
 

@@ -6,9 +6,9 @@
 #include <limits>
 #include <string>
 
-#include "impactkit/core/examples.hpp"
-#include "impactkit/core/integrator_options.hpp"
-#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/examples/examples.hpp"
+#include "impactkit/core/integrators/integrator_options.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 
 using namespace impactkit::core;
 

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "impactkit/core/examples.hpp"
-#include "impactkit/core/master_simulation.hpp"
-#include "impactkit/core/system_file.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
+#include "impactkit/core/examples/examples.hpp"
+#include "impactkit/core/io/system_file.hpp"
 #include "impactkit/proofs_checks/corollary1_continuity.hpp"
 
 using namespace impactkit;

@@ -4,7 +4,7 @@
 #include <Eigen/Cholesky>
 #include <cmath>
 
-#include "impactkit/core/examples.hpp"
+#include "impactkit/core/examples/examples.hpp"
 #include "impactkit/proofs_checks/proposition2_bounds.hpp"
 
 using namespace impactkit;

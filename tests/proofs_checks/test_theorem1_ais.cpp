@@ -1,7 +1,7 @@
 #define BOOST_TEST_MODULE proofs_checks.theorem1_ais
 #include <boost/test/unit_test.hpp>
 
-#include "impactkit/core/examples.hpp"
+#include "impactkit/core/examples/examples.hpp"
 #include "impactkit/proofs_checks/theorem1_ais.hpp"
 
 using namespace impactkit;

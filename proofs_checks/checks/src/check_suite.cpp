@@ -9,7 +9,7 @@
 
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/run_directory.hpp"
-#include "impactkit/core/master_simulation.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
 #include "impactkit/proofs_checks/certification.hpp"
 #include "impactkit/proofs_checks/corollary1_continuity.hpp"
 #include "impactkit/proofs_checks/energy_identity.hpp"

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <random>
 
-#include "impactkit/core/master_simulation.hpp"
-#include "impactkit/core/slave_simulation.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
+#include "impactkit/core/engine/slave_simulation.hpp"
 
 namespace impactkit::proofs_checks {
 namespace {

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <random>
 
-#include "impactkit/core/master_simulation.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
 
 namespace impactkit::proofs_checks {
 namespace {

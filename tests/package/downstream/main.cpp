@@ -2,8 +2,8 @@
 // certification of its impact law (impactkit::certification through impactkit::proofs_checks).
 // Exits 0 iff the single-contact closed form gamma+ = -eps gamma- holds and the certification's
 // methods agree.
-#include <impactkit/core/examples.hpp>
-#include <impactkit/core/linear_lagrangian_system.hpp>
+#include <impactkit/core/examples/examples.hpp>
+#include <impactkit/core/model/linear_lagrangian_system.hpp>
 #include <impactkit/laws/impact_law.hpp>
 #include <impactkit/proofs_checks/certification.hpp>
 #include <impactkit/version.hpp>
@@ -19,9 +19,9 @@ int main() {
   std::cout << "impactkit " << impactkit::kVersion << " gamma+ = " << out.gamma_plus.transpose()
             << "\n";
   using namespace impactkit::proofs_checks;
-  const CertificationProblem problem(
-      system.M(), system.W(), system.impactLaw(), CertificationDomain::Switched,
-      CertificationProblem::allNonemptySubsets(system.contacts()));
+  const CertificationProblem problem(system.M(), system.W(), system.impactLaw(),
+                                     CertificationDomain::Switched,
+                                     CertificationProblem::allNonemptySubsets(system.contacts()));
   CertificationOptions options;
   options.sampled.samples = 200;
   const auto c = certify(problem, options);

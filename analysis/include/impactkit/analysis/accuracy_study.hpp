@@ -14,10 +14,10 @@
 #include <string>
 #include <vector>
 
-#include "impactkit/core/cvode_integrator.hpp"
-#include "impactkit/core/integrator_options.hpp"
-#include "impactkit/core/linear_lagrangian_system.hpp"
-#include "impactkit/core/system_description.hpp"
+#include "impactkit/core/integrators/cvode_integrator.hpp"
+#include "impactkit/core/integrators/integrator_options.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
+#include "impactkit/core/model/system_description.hpp"
 
 namespace impactkit::analysis {
 

@@ -9,7 +9,7 @@
 #include <string_view>
 #include <vector>
 
-#include "impactkit/core/io_error.hpp"
+#include "impactkit/core/io/io_error.hpp"
 
 namespace impactkit::analysis {
 

@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "impactkit/analysis/observer_result.hpp"
-#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 
 namespace impactkit::analysis {
 

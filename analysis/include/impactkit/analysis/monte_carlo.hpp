@@ -18,10 +18,10 @@
 #include <string>
 #include <vector>
 
-#include "impactkit/core/integrator_options.hpp"
-#include "impactkit/core/simulation_result.hpp"
-#include "impactkit/core/slave_simulation.hpp"
-#include "impactkit/core/system_description.hpp"
+#include "impactkit/core/engine/simulation_result.hpp"
+#include "impactkit/core/engine/slave_simulation.hpp"
+#include "impactkit/core/integrators/integrator_options.hpp"
+#include "impactkit/core/model/system_description.hpp"
 
 namespace impactkit::analysis {
 

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "impactkit/core/linear_lagrangian_system.hpp"
-#include "impactkit/core/simulation_result.hpp"
+#include "impactkit/core/engine/simulation_result.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 
 namespace impactkit::analysis {
 

@@ -14,11 +14,11 @@
 #include <vector>
 
 #include "impactkit/analysis/observer_result.hpp"
-#include "impactkit/core/event_log.hpp"
-#include "impactkit/core/integrator_options.hpp"
-#include "impactkit/core/linear_lagrangian_system.hpp"
-#include "impactkit/core/simulation_result.hpp"
-#include "impactkit/core/slave_simulation.hpp"
+#include "impactkit/core/engine/simulation_result.hpp"
+#include "impactkit/core/engine/slave_simulation.hpp"
+#include "impactkit/core/integrators/integrator_options.hpp"
+#include "impactkit/core/io/event_log.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 
 namespace impactkit::analysis {
 

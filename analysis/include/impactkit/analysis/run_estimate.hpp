@@ -7,8 +7,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "impactkit/core/integrator_options.hpp"
-#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/integrators/integrator_options.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 
 namespace impactkit::analysis {
 

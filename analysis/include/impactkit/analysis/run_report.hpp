@@ -7,9 +7,9 @@
 #include <string>
 
 #include "impactkit/analysis/observer_result.hpp"
-#include "impactkit/core/integrator_options.hpp"
-#include "impactkit/core/linear_lagrangian_system.hpp"
-#include "impactkit/core/simulation_result.hpp"
+#include "impactkit/core/engine/simulation_result.hpp"
+#include "impactkit/core/integrators/integrator_options.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 
 namespace impactkit::analysis {
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 #include "impactkit/proofs_checks/check_result.hpp"
 
 namespace impactkit::proofs_checks {

@@ -15,7 +15,7 @@
 
 #include <cstdint>
 
-#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 #include "impactkit/proofs_checks/check_result.hpp"
 
 namespace impactkit::proofs_checks {

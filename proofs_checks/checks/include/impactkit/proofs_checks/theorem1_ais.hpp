@@ -8,9 +8,9 @@
 
 #include <cstdint>
 
-#include "impactkit/core/event_log.hpp"
-#include "impactkit/core/integrator_options.hpp"
-#include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/core/integrators/integrator_options.hpp"
+#include "impactkit/core/io/event_log.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
 #include "impactkit/proofs_checks/check_result.hpp"
 
 namespace impactkit::proofs_checks {

@@ -1,0 +1,49 @@
+#pragma once
+/// \file
+/// \brief The paper's two examples (Section 7), built from their physical parameters.
+
+#include <string>
+#include <vector>
+
+#include "impactkit/core/model/system_description.hpp"
+
+namespace impactkit::core {
+
+/// Example 1 (eq. 46, Figure 2): two masses on spring-dampers, the upper one forced, each with a
+/// stop; generalized Poisson law, the paper's parameters and initial conditions.
+struct DoubleMassParameters {
+  double m1 = 2.0, m2 = 2.0;        // kg
+  double k1 = 1.0, k2 = 1.0;        // N/m
+  double c1 = 0.02, c2 = 0.02;      // Ns/m
+  double g_r1 = -1.6, g_r2 = -1.5;  // m
+  double f0 = 5.0;                  // N, on mass 2
+  double omega = 3.0;               // rad/s
+  double restitution = 0.8;         // both contacts
+};
+[[nodiscard]] SystemDescription doubleMassExample(const DoubleMassParameters& p = {});
+
+/// Example 2 (eqs. 48-53, Figure 4): a clamped-free beam with one support at a node x_c of
+/// mode 3, the frame excited by e(t) = e0 cos(omega t), Galerkin with the first three modes.
+struct BeamParameters {
+  double rhoAl = 1.0;       // kg
+  double EI_over_l3 = 1.0;  // N/m
+  double dl = 0.085;        // Ns/m
+  double e0 = 0.03;         // m
+  double omega = 9.5;       // rad/s
+  double restitution = 0.7;
+  /// Which interior node of mode 3 carries the support: 1 (x_c/l ~ 0.50) or 2 (~ 0.87, default,
+  /// the one nearer the free end).
+  int node = 2;
+  /// true: the stop is fixed in space while the frame moves, so the gap w(t, x_c) = v^T q + e(t)
+  /// has the rheonomic offset r(t) = -e0 cos(omega t) (the paper's w measured from the frame);
+  /// false: the stop moves with the frame, r = 0.
+  bool frame_in_gap = true;
+};
+[[nodiscard]] SystemDescription beamExample(const BeamParameters& p = {});
+
+/// The built-in example names ("double-mass", "beam").
+[[nodiscard]] std::vector<std::string> exampleNames();
+/// The example with default parameters; throws std::invalid_argument naming the unknown name.
+[[nodiscard]] SystemDescription exampleByName(const std::string& name);
+
+}  // namespace impactkit::core

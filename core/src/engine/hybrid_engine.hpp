@@ -1,0 +1,172 @@
+#pragma once
+// Private to impactkit::core: the one event-driven engine behind simulateMaster,
+// simulateObserver and simulateSlave. State layout of the CVODE vector y:
+//   master only:        [q_m, u_m]
+//   master + slave:     [q_m, u_m, e, v]     (e = q_m - q_s, v = u_m - u_s)
+//   slave only (a log): [q_s, u_s]
+// The observer runs two engines side by side (simulateObserver): the master alone, exactly as
+// simulateMaster runs it, and a replay engine with [q_m', u_m', e, v] in which q_m', u_m' is a
+// copy of the master integrated with the master's recorded modes and reset to the recorded
+// master at every master event instant (MasterTrack), so that nothing of the slave feeds back
+// into the master.
+// Root functions: 2 per contact for the master (primary: g_i + offset when open, lambda_i when
+// stuck; guard: gamma_i when open), 1 per contact for the slave (gamma_s,i + offset when the
+// clutch is on and free, lambda_s,i when stuck).
+
+#include <deque>
+#include <exception>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+
+#include "engine/output_schedule.hpp"
+#include "impactkit/core/engine/accumulation.hpp"
+#include "impactkit/core/engine/simulation_result.hpp"
+#include "impactkit/core/engine/slave_simulation.hpp"
+#include "impactkit/core/integrators/cvode_integrator.hpp"
+#include "impactkit/core/integrators/integrator_options.hpp"
+#include "impactkit/core/integrators/mode_flow.hpp"
+#include "impactkit/core/io/event_log.hpp"
+#include "impactkit/core/model/contact_forces.hpp"
+#include "impactkit/core/model/linear_lagrangian_system.hpp"
+#include "impactkit/laws/impact_law.hpp"
+#include "integrators/smooth_integrator.hpp"
+
+namespace impactkit::core::detail {
+
+/// One sample of the master (what a replay needs of it).
+struct MasterSample {
+  double t = 0.0;
+  SampleKind kind = SampleKind::Grid;
+  Eigen::VectorXd q, u;
+};
+
+/// The master of an observer run as the replay engine sees it: its samples from the replay's
+/// current time on (in time order), its growing event log, and `extend`, which runs the master
+/// until its latest sample is at or after a given time (or it has ended).
+struct MasterTrack {
+  std::deque<MasterSample> samples;
+  const EventLog* log = nullptr;
+  double t_known = 0.0;  // time of the latest master sample
+  bool finished = false;
+  /// The master's failure (thrown by extend's run of it): the replay goes on up to t_known, the
+  /// last master sample, and then throws it, so that the output keeps what the master had.
+  std::exception_ptr failure;
+  std::function<void(double t)> extend;
+};
+
+struct EngineSetup {
+  std::optional<InitialState> master;
+  std::optional<InitialState> slave;
+  const EventLog* external_log = nullptr;  // slave-only runs
+  MasterTrack* track = nullptr;            // master + slave: the replay engine of an observer
+  SlaveOptions slave_options;
+};
+
+class HybridEngine {
+ public:
+  HybridEngine(const LinearLagrangianSystem& system, const SimulationOptions& options,
+               EngineSetup setup);
+  SimulationResult run(double t_end, const RunHooks& hooks);
+  /// run() in pieces: begin, then step() until it returns false, then finish().
+  void begin(double t_end, const RunHooks& hooks);
+  bool step();
+  SimulationResult finish();
+  /// The run's event log so far (the master's for a replay engine).
+  [[nodiscard]] const EventLog& eventLog() const {
+    return replay_ ? *setup_.track->log : result_.log;
+  }
+
+ private:
+  // --- state access -------------------------------------------------------------------------
+  [[nodiscard]] bool joint() const { return has_master_ && has_slave_; }
+  void slaveState(const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::VectorXd& q_s,
+                  Eigen::VectorXd& u_s) const;
+  void changeMasterPosition(const Eigen::VectorXd& dq);
+  void changeMasterVelocity(const Eigen::VectorXd& du);
+  void changeSlaveVelocity(const Eigen::VectorXd& du);
+
+  // --- smooth phase -------------------------------------------------------------------------
+  void evaluate(double t, const Eigen::Ref<const Eigen::VectorXd>& y);
+  void rhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot);
+  void roots(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> r);
+  void startPhase();
+  /// Some root function is exactly 0 at (t_, y_) (see the Root branch of run()).
+  bool anyRootExactlyZero();
+  /// Exact integrator: the linear dynamics of the whole engine state in the current mode, in
+  /// the augmented state Z = (y, 1, cos_k, sin_k ...) (harmonics as in ModeFlow), and the root
+  /// functions as rows over Z (without the slave's phase-dependent root offset). Cached per
+  /// mode key (master stuck set, slave stuck set, slave clutches).
+  struct ExactPhaseModel {
+    LinearMode mode;
+    Eigen::MatrixXd roots;
+  };
+  const ExactPhaseModel& exactPhase();
+
+  // --- event resolution (event_resolution.cpp) -----------------------------------------------
+  /// The roots the integrator stopped at: true if something changed (then a new phase starts).
+  bool handleRoots();
+  void refineGapCrossing(const std::vector<int>& contacts);
+  void resolveMaster(const std::vector<int>& gap_roots, const std::vector<int>& lambda_roots);
+  void applyLogEntries(std::size_t first, std::size_t last, const std::vector<int>& released);
+  void resolveSlaveClutches(const std::vector<int>& released);
+  [[nodiscard]] Eigen::VectorXd freeAcceleration(const Eigen::VectorXd& q,
+                                                 const Eigen::VectorXd& u) const;
+  // --- events: counting and output ----------------------------------------------------------
+  void countEvent();
+  void emit(SampleKind kind);
+  // --- replay of a recorded master (observer) -------------------------------------------------
+  void replayStart();
+  void replayStopTime(double target);
+  void replayInstant();
+  void emitReplay(const MasterSample& m);
+  [[nodiscard]] std::string at() const;
+
+  const LinearLagrangianSystem& sys_;
+  SimulationOptions opt_;
+  EngineSetup setup_;
+  int f_ = 0, contacts_ = 0;  // degrees of freedom f, contacts (m in the paper)
+  bool has_master_ = false, has_slave_ = false;
+  bool replay_ = false;  // the master is replayed from setup_.track (no master roots)
+  int master_roots_ = 0, slave_root0_ = 0, nroots_ = 0;
+  laws::ImpactLaw slave_law_;
+
+  Eigen::VectorXd y_;
+  double t_ = 0.0;
+  double phase_start_ = 0.0;
+  std::unique_ptr<SmoothIntegrator> integ_;
+  ExactSmoothIntegrator* exact_ = nullptr;  // integ_ when the exact integrator runs
+  std::optional<ModeFlow> tail_flow_;       // the harmonic tail of Z at a given time
+  std::map<std::vector<bool>, ExactPhaseModel> exact_modes_;
+
+  // master contact state
+  std::vector<bool> master_stuck_;
+  StuckContactForces master_forces_;
+  double master_v_scale_ = 0.0;  // velocity scale of the run (Zeno threshold)
+  ImpactSequenceTracker sequences_;
+  // slave contact state
+  std::vector<bool> slave_clutch_, slave_stuck_;
+  StuckContactForces slave_forces_;
+  double slave_v_scale_ = 0.0;
+  double slave_root_offset_ = 0.0;
+  std::size_t log_cursor_ = 0;
+  // Passes the new log entries to hooks_.on_event (the master's log as it grows; for a
+  // slave-only run, the given log up to log_cursor_).
+  EventPublisher events_;
+  void publishEvents();
+
+  // work vectors of the right-hand side (no allocation in the hot path)
+  Eigen::VectorXd root_work_, F_, a_m_, lambda_m_, q_s_, u_s_, a_s_, lambda_s_, r0_, r1_, fv_, ev_,
+      dl_;
+
+  SimulationResult result_;
+  RunHooks hooks_;
+  std::deque<double> recent_events_;
+  Sample sample_;
+  // the run loop (begin/step/finish)
+  OutputSchedule schedule_;
+  void progress();
+};
+
+}  // namespace impactkit::core::detail

@@ -1,3 +1,0 @@
-// simulateMaster and automaticMaxStep are defined with the engine (hybrid_engine.cpp); this
-// translation unit keeps the public header's one-to-one source file.
-#include "impactkit/core/master_simulation.hpp"

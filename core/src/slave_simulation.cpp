@@ -1,2 +1,0 @@
-// simulateObserver and simulateSlave are defined with the engine (hybrid_engine.cpp).
-#include "impactkit/core/slave_simulation.hpp"
