@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -123,6 +124,18 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
     events_csv << events_pending << std::flush;
     events_pending.clear();
   };
+  // An observer's master runs ahead of the samples (the replay engine follows it): an event is
+  // released to events.csv once a sample has reached its instant, so that a stopped run's
+  // events.csv ends where its trajectory.csv does.
+  std::deque<core::Event> events_ahead;
+  auto releaseEvents = [&](double t) {
+    while (!events_ahead.empty() && events_ahead.front().t <= t) {
+      events_pending += core::EventLog::csvLine(events_ahead.front());
+      events_ahead.pop_front();
+      ++events_streamed;
+    }
+    if (events_pending.size() > (1u << 16)) flushEvents();
+  };
 
   ObserverRecorder recorder(system, has_master, has_slave, &csv);
   // The last sample that passed the NaN/Inf check (same sizes every time: no allocation after
@@ -138,13 +151,10 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
     recorder(s);
     last_good = s;
     ++good_samples;
+    releaseEvents(s.t);
   };
   hooks.on_progress = rq.progress;
-  hooks.on_event = [&](const core::Event& e) {
-    events_pending += core::EventLog::csvLine(e);
-    ++events_streamed;
-    if (events_pending.size() > (1u << 16)) flushEvents();
-  };
+  hooks.on_event = [&](const core::Event& e) { events_ahead.push_back(e); };
   RunOutcome out;
   const auto start = std::chrono::steady_clock::now();
   core::SimulationOptions options = rq.options;
@@ -161,7 +171,7 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
     effective.integrator.max_step = core::automaticMaxStep(system);
 
   // A run that stops early: keep the whole lines written so far (trajectory.csv, events.csv up
-  // to the last resolved event instant), write the partial summary atomically, rethrow.
+  // to the last sample), write the partial summary atomically, rethrow.
   auto stopped = [&](const std::string& status, const std::string& error) {
     out.wall_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -170,6 +180,7 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
     try {
       const ObserverSummary summary = recorder.finish();
       csv.close();
+      if (good_samples > 0) releaseEvents(last_good.t);
       flushEvents();
       events_csv.close();
       writeFileAtomically(rq.out_dir / "summary.json",

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "impactkit/analysis/gnuplot.hpp"
+#include "scratch_path.hpp"
 #include "text_file.hpp"
 
 // gnuplotString against gnuplot itself: a script that prints the literal reproduces the text
@@ -25,11 +26,7 @@ using impactkit::analysis::runGnuplot;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  const auto p =
-      fs::temp_directory_path() / ("impactkit_gnuplot_" + std::to_string(::getpid())) / name;
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
+  return impactkit::test::scratchPath("gnuplot", name, impactkit::test::Scratch::Created);
 }
 
 using impactkit::test::readText;

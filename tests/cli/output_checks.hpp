@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "scratch_path.hpp"
 #include "text_file.hpp"
 
 namespace impactkit::test {
@@ -47,15 +48,6 @@ inline bool wholeCsv(const std::string& text, std::size_t& lines, std::string& p
 
 inline nlohmann::json readJson(const std::filesystem::path& path) {
   return nlohmann::json::parse(readText(path));
-}
-
-/// A fresh scratch directory under the system's temporary directory.
-inline std::filesystem::path scratchDirectory(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("impactkit_" + name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
 }
 
 }  // namespace impactkit::test

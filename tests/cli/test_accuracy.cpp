@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli_runner.hpp"
+#include "scratch_path.hpp"
 #include "text_file.hpp"
 
 using impactkit::test::lineCount;
@@ -17,10 +18,7 @@ namespace fs = std::filesystem;
 
 namespace {
 fs::path scratch(const std::string& name) {
-  const auto p =
-      fs::temp_directory_path() / ("impactkit_cli_accuracy_" + std::to_string(::getpid())) / name;
-  fs::remove_all(p);
-  return p;
+  return impactkit::test::scratchPath("cli_accuracy", name);
 }
 using impactkit::test::readText;
 std::vector<std::string> lines(const std::string& text) {

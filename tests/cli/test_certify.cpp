@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include "scratch_path.hpp"
 
 namespace fs = std::filesystem;
 
@@ -34,11 +35,7 @@ std::string slurp(const fs::path& p) {
 }
 
 fs::path scratch(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("impactkit_certify_cli_" + std::to_string(::getpid())) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return impactkit::test::scratchPath("certify_cli", name, impactkit::test::Scratch::Created);
 }
 
 Run run(const std::string& args, const fs::path& dir) {

@@ -7,6 +7,7 @@
 
 #include "cli/cli_runner.hpp"
 #include "impactkit/version.hpp"
+#include "scratch_path.hpp"
 
 // The exit-code contract (docs/errors.md): 2 bad input, 3 numerical failure only, 4 an I/O or
 // environment failure (an output directory that cannot be made, a stdout that cannot be
@@ -19,10 +20,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  const fs::path p =
-      fs::temp_directory_path() / ("impactkit_exit_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p;
+  return impactkit::test::scratchPath("exit", name);
 }
 
 const char* const kCommands[] = {

@@ -17,6 +17,7 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include "scratch_path.hpp"
 
 // `mpirun -n R impactkit montecarlo` (registered only with IMPACTKIT_WITH_MPI): the reference is
 // the same study run by one process without mpirun. A trial depends only on (seed, index), so the
@@ -35,10 +36,7 @@ const std::string kStudy =
     "--seed 11 --quiet";
 
 fs::path scratch(const std::string& name) {
-  const fs::path p =
-      fs::temp_directory_path() / ("impactkit_mcmpi_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p;
+  return impactkit::test::scratchPath("mcmpi", name);
 }
 
 // mpirun as it works in this container: --oversubscribe (R may exceed the cores), and

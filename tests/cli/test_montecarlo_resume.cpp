@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli/cli_runner.hpp"
+#include "scratch_path.hpp"
 
 // `montecarlo --resume` continues only the study its directory holds (study.json, the
 // fingerprint: system content and every option that changes results), and the command line
@@ -22,10 +23,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  const fs::path p =
-      fs::temp_directory_path() / ("impactkit_mcres_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p;
+  return impactkit::test::scratchPath("mcres", name);
 }
 
 std::string text(const fs::path& p) {

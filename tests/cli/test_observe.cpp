@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "cli_runner.hpp"
+#include "scratch_path.hpp"
 #include "text_file.hpp"
 
 using impactkit::test::runCli;
@@ -14,10 +15,7 @@ namespace fs = std::filesystem;
 
 namespace {
 fs::path scratch(const std::string& name) {
-  const auto p =
-      fs::temp_directory_path() / ("impactkit_cli_observe_" + std::to_string(::getpid())) / name;
-  fs::remove_all(p);
-  return p;
+  return impactkit::test::scratchPath("cli_observe", name);
 }
 nlohmann::json readJson(const fs::path& p) {
   std::ifstream in(p);

@@ -5,8 +5,10 @@
 #include <fstream>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "cli/cli_runner.hpp"
+#include "scratch_path.hpp"
 
 // A run owns its output directory: a second run into the directory of a first leaves no file of
 // the first (a figure of another system beside the new trajectory.csv), also when it fails;
@@ -18,10 +20,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  const fs::path p =
-      fs::temp_directory_path() / ("impactkit_rundir_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p;
+  return impactkit::test::scratchPath("rundir", name);
 }
 
 std::set<std::string> files(const fs::path& dir) {
@@ -69,38 +68,48 @@ BOOST_AUTO_TEST_CASE(a_failed_run_leaves_no_file_of_the_earlier_run) {
   fs::remove_all(dir);
 }
 
-BOOST_AUTO_TEST_CASE(certify_without_sweep_removes_the_sweep_of_the_earlier_run) {
-  const fs::path dir = scratch("certify");
-  const auto a = runCli(
-      "certify --example double-mass --samples 100 --sweep --sweep-resolution 5 "
-      "--out " +
-      q(dir) + " >/dev/null");
-  BOOST_TEST_REQUIRE(a.exit_code == 0, a.err);
-  BOOST_TEST_REQUIRE(fs::exists(dir / "sweep.csv"));
-  const auto b =
-      runCli("certify --example double-mass --samples 100 --out " + q(dir) + " >/dev/null");
-  BOOST_TEST_REQUIRE(b.exit_code == 0, b.err);
-  BOOST_TEST((files(dir) == std::set<std::string>{"report.json", "report.md"}));
-  fs::remove_all(dir);
+// A second run into the same directory leaves nothing of the first: (first command, what must
+// exist after it, second command, the files after the second).
+struct OwnedRun {
+  const char* name;
+  std::string first;
+  int first_exit_at_most;
+  fs::path made_by_first;
+  std::string second;
+  std::set<std::string> after_second;
+};
+
+BOOST_AUTO_TEST_CASE(certify_and_check_own_their_directories) {
+  const std::vector<OwnedRun> runs{
+      {"certify",
+       "certify --example double-mass --samples 100 --sweep --sweep-resolution 5",
+       0,
+       "sweep.csv",
+       "certify --example double-mass --samples 100",
+       {"report.json", "report.md"}},
+      // Over 2 s the observer has not synchronised yet: its check fails (exit 1), which is fine.
+      {"check",
+       "check --example double-mass --t-end 2 --samples 20 --only energy_identity,observer",
+       1,
+       fs::path("observer") / "trajectory.csv",
+       "check --example double-mass --t-end 2 --samples 20 --only energy_identity",
+       {"report.json", "report.md"}},
+  };
+  for (const auto& run : runs) {
+    BOOST_TEST_CONTEXT(run.name) {
+      const fs::path dir = scratch(run.name);
+      const auto a = runCli(run.first + " --out " + q(dir) + " >/dev/null");
+      BOOST_TEST_REQUIRE(a.exit_code <= run.first_exit_at_most, a.err);
+      BOOST_TEST_REQUIRE(fs::exists(dir / run.made_by_first));
+      const auto b = runCli(run.second + " --out " + q(dir) + " >/dev/null");
+      BOOST_TEST_REQUIRE(b.exit_code == 0, b.err);
+      BOOST_TEST((files(dir) == run.after_second));
+      fs::remove_all(dir);
+    }
+  }
 }
 
-BOOST_AUTO_TEST_CASE(check_and_accuracy_own_their_directories) {
-  const fs::path dir = scratch("check");
-  const auto a = runCli(
-      "check --example double-mass --t-end 2 --samples 20 --only "
-      "energy_identity,observer --out " +
-      q(dir) + " >/dev/null");
-  // Over 2 s the observer has not synchronised yet: its check fails (exit 1), which is fine.
-  BOOST_TEST_REQUIRE(a.exit_code <= 1, a.err);
-  BOOST_TEST_REQUIRE(fs::exists(dir / "observer" / "trajectory.csv"));
-  const auto b = runCli(
-      "check --example double-mass --t-end 2 --samples 20 --only "
-      "energy_identity --out " +
-      q(dir) + " >/dev/null");
-  BOOST_TEST_REQUIRE(b.exit_code == 0, b.err);
-  BOOST_TEST((files(dir) == std::set<std::string>{"report.json", "report.md"}));
-  fs::remove_all(dir);
-
+BOOST_AUTO_TEST_CASE(accuracy_owns_its_directory) {
   const fs::path acc = scratch("accuracy");
   const auto c = runCli(
       "accuracy --example double-mass --t-end 5 --rtols 1e-4,1e-6 --steps none "

@@ -47,8 +47,9 @@ struct RunRequest {
 
 /// A run that ended before t_end. trajectory.csv holds every sample up to t_reached (whole
 /// lines), summary.json is written with "status" ("incomplete" or "interrupted"), "t_reached",
-/// "error" and the state at t_reached (q_m_end, ...); events.csv is not written (a stale one is
-/// removed) because the engine's log does not survive the failure.
+/// "error" and the state at t_reached (q_m_end, ...); events.csv holds the events resolved up
+/// to the last event instant before the stop (streamed in whole lines; "events_streamed" in
+/// summary.json counts them), never a line of an earlier run.
 class RunStopped : public std::runtime_error {
  public:
   RunStopped(const std::string& message, double t_reached)
