@@ -567,16 +567,33 @@ void writeAccuracyStudy(const std::filesystem::path& dir,
              {2, fmt::format("first {} event times: max error [s]", rq.events)},
              {3, "state at the comparison times: max error"}}) {
       script += fmt::format("set title {} noenhanced\n", gnuplotString(title));
-      if (order.empty()) {
-        script +=
-            "set label 1 'no configuration ran' at graph 0.3, 0.5\nplot 1 notitle\nunset label 1\n";
+      // A family is drawn in a panel when it has a number there: a run without events (a short
+      // t_end) has no event-time error at all, and gnuplot refuses a plot of NaN only.
+      auto value = [col](const AccuracyRow& r) {
+        return col == 2 ? r.event_time_error : r.state_error;
+      };
+      std::vector<std::size_t> drawn;
+      for (std::size_t i = 0; i < order.size(); ++i) {
+        const auto& rows = families[order[i]];
+        if (std::any_of(rows.begin(), rows.end(),
+                        [&](const AccuracyRow* r) { return std::isfinite(value(*r)); }))
+          drawn.push_back(i);
+      }
+      if (drawn.empty()) {
+        const char* why = order.empty() ? "no configuration ran"
+                          : col == 2    ? "no event in the compared runs"
+                                        : "no finite error";
+        script += fmt::format(
+            "unset logscale y\nunset ytics\nset yrange [0:1]\nset label 1 '{}' at graph 0.25, 0.5\n"
+            "plot 2 notitle\nunset label 1\nset ytics\nset logscale y\nset autoscale y\n",
+            why);
         continue;
       }
       script += "plot ";
-      for (std::size_t i = 0; i < order.size(); ++i) {
+      for (std::size_t k = 0; k < drawn.size(); ++k) {
         script += fmt::format(
             "{}'accuracy.dat' index {} using 1:{} with linespoints pt 7 title {} noenhanced",
-            i ? ", " : "", i, col, gnuplotString(order[i]));
+            k ? ", " : "", drawn[k], col, gnuplotString(order[drawn[k]]));
       }
       script += "\n";
     }

@@ -133,11 +133,13 @@ std::string figureScript(const core::LinearLagrangianSystem& system, const Obser
       std::vector<int> modes;
       for (int i = 1; i <= system.dofs(); ++i) modes.push_back(i);
       const Curves c = indexedCurves(r, modes, "V_", "V_{{{}}}", "", "modal energies V_i");
-      // V last, thick and black: on top of every V_i.
-      top = c.plot + fmt::format(
-                         ", 'trajectory.csv' using 1:{} with lines lw 3 lc rgb 'black' title 'V = "
-                         "sum V_i (eq. 47)'",
-                         r.column("V"));
+      // V first, as a wide grey band under the V_i: a mode that carries all of V (V_3 of the
+      // beam, untouched by the impacts) stays visible on top of it.
+      top = fmt::format(
+                "'trajectory.csv' using 1:{} with lines lw 6 lc rgb '#b8b8b8' title 'V = "
+                "sum V_i (eq. 47)', ",
+                r.column("V")) +
+            c.plot;
       top_note = c.note;
       bottom_label = "gap g_1 at the stop [m] (g >= 0: open)";
       bottom = fmt::format(

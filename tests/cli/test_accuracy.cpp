@@ -89,6 +89,20 @@ BOOST_AUTO_TEST_CASE(accuracy_writes_table_summary_and_plot) {
   BOOST_TEST(md.find("impactkit accuracy") != std::string::npos);
 }
 
+// Before the master's first impact (t < 1.1 s for the double mass) no run has an event: the
+// event-time panel says so and the figure is still drawn (gnuplot once refused a plot of NaN).
+BOOST_AUTO_TEST_CASE(accuracy_figure_without_events) {
+  const auto dir = scratch("no_events");
+  const auto r =
+      runCli("accuracy --example double-mass --t-end 1 --rtols 1e-6 --steps none --out '" +
+             dir.string() + "'");
+  BOOST_TEST_REQUIRE(r.exit_code == 0, r.err);
+  BOOST_TEST(r.err.find("figure failure") == std::string::npos, r.err);
+  BOOST_TEST(fs::file_size(dir / "accuracy.png") > 0u);
+  BOOST_TEST(readText(dir / "accuracy.gp").find("no event in the compared runs") !=
+             std::string::npos);
+}
+
 BOOST_AUTO_TEST_CASE(accuracy_bad_options_exit_2) {
   for (const std::string bad : {"--rtols 0", "--compare-events 0", "--steps -1e-3", "--times 9"}) {
     const auto r = runCli(
