@@ -211,7 +211,7 @@ BOOST_AUTO_TEST_CASE(hostile_names_and_paths_run_nothing) {
   BOOST_TEST(gp.find("second line") != std::string::npos);
 }
 
-BOOST_AUTO_TEST_CASE(beam_layout_shows_every_modal_energy_and_V_last) {
+BOOST_AUTO_TEST_CASE(beam_layout_shows_every_modal_energy_over_V) {
   const auto dir = scratch("chain5");
   writeText(dir / "chain5.yaml", chainYaml(5, 1, "five_dof chain"));
   const auto out = dir / "out";
@@ -223,17 +223,17 @@ BOOST_AUTO_TEST_CASE(beam_layout_shows_every_modal_energy_and_V_last) {
   const std::string gp = readText(out / "figure.gp");
   const std::string top = plotAfter(gp, "set ylabel 'V, V_i [J]'");
   BOOST_TEST_REQUIRE(!top.empty(), gp);
-  std::size_t last_vi = 0;
+  std::size_t first_vi = std::string::npos;
   for (int i = 1; i <= 5; ++i) {
     const auto at = top.find(usingColumn(cols, "V_" + std::to_string(i)));
     BOOST_TEST(at != std::string::npos, "V_" << i << " in " << top);
-    if (at != std::string::npos) last_vi = std::max(last_vi, at);
+    if (at != std::string::npos) first_vi = std::min(first_vi, at);
   }
-  // V after every V_i (drawn on top), thicker than they are.
+  // V before every V_i (drawn under them: a V_i equal to V stays visible), as a wide grey band.
   const auto v = top.find(usingColumn(cols, "V"));
   BOOST_TEST(v != std::string::npos);
-  BOOST_TEST(v > last_vi, top);
-  BOOST_TEST(top.substr(v).find("lw 3 lc rgb 'black'") != std::string::npos, top);
+  BOOST_TEST(v < first_vi, top);
+  BOOST_TEST(top.substr(v, first_vi - v).find("lw 6 lc rgb '#b8b8b8'") != std::string::npos, top);
   // The bottom panel says what it plots; the title is the system's name, not the file's.
   BOOST_TEST(gp.find("set ylabel 'gap g_1 at the stop [m] (g >= 0: open)'") != std::string::npos);
   BOOST_TEST(gp.find("'five_dof chain: observe' noenhanced") != std::string::npos, gp);
