@@ -30,20 +30,25 @@ RunEstimate estimateRun(const core::LinearLagrangianSystem& system, double t_end
 void checkRunLimits(const RunEstimate& e, const core::SimulationOptions& options,
                     const RunLimits& limits) {
   if (!(e.output_bytes <= limits.max_output_bytes)) {
-    throw RunTooLarge(fmt::format(
-        "t_end, dt_output: the output grid would hold {:.3g} samples x {} columns = {:.3g} bytes "
-        "(estimate, {} bytes per value), above the limit of {:.3g} bytes (dt_output = {:g})",
-        e.grid_samples, e.columns, e.output_bytes, kBytesPerCsvValue, limits.max_output_bytes,
-        options.dt_output));
+    throw RunTooLarge(
+        "t_end, dt_output",
+        fmt::format(
+            "the output grid would hold {:.3g} samples x {} columns = {:.3g} bytes "
+            "(estimate, {} bytes per value), above the limit of {:.3g} bytes (dt_output = {:g})",
+            e.grid_samples, e.columns, e.output_bytes, kBytesPerCsvValue, limits.max_output_bytes,
+            options.dt_output));
   }
   if (!(e.steps <= limits.max_steps)) {
     const bool stepper = options.integrator.kind == core::IntegratorKind::TimeStep;
-    throw RunTooLarge(fmt::format(
-        "t_end, {}: the run needs at least {:.3g} integrator steps (t_end / {} = {:g} s), above "
-        "the limit of {:.3g} steps",
-        stepper ? "integrator.time_stepping.step" : "integrator.max_step", e.steps,
-        stepper ? "step" : (options.integrator.max_step > 0.0 ? "max_step" : "automatic max_step"),
-        e.step, limits.max_steps));
+    throw RunTooLarge(
+        stepper ? "t_end, integrator.time_stepping.step" : "t_end, integrator.max_step",
+        fmt::format("the run needs at least {:.3g} integrator steps (t_end / {} = {:g} s), above "
+                    "the limit of {:.3g} steps",
+                    e.steps,
+                    stepper
+                        ? "step"
+                        : (options.integrator.max_step > 0.0 ? "max_step" : "automatic max_step"),
+                    e.step, limits.max_steps));
   }
 }
 

@@ -223,6 +223,8 @@ SystemDescription parseSystemFile(const std::string& text, const std::string& so
     // A value of the wrong YAML type where a scalar was expected (e.g. a list as a key or name).
     throw SystemFileError(
         fmt::format("{}:{}: unexpected value: {}", source, e.mark.line + 1, e.msg));
+  } catch (const SystemFileError&) {
+    throw;  // already names the source and line
   } catch (const std::invalid_argument& e) {
     throw SystemFileError(fmt::format("{}: {}", source, e.what()));
   }

@@ -48,11 +48,12 @@ struct RunRequest {
 /// A run that ended before t_end. trajectory.csv holds every sample up to t_reached (whole
 /// lines), summary.json is written with "status" ("incomplete" or "interrupted"), "t_reached",
 /// "error" and the state at t_reached (q_m_end, ...); events.csv is not written (a stale one is
-/// removed) because the engine's log does not survive the failure.
-class RunStopped : public std::runtime_error {
+/// removed) because the engine's log does not survive the failure. A laws::NumericalError: the
+/// front end handles RunInterrupted itself (an interrupt is no failure), RunFailed is one.
+class RunStopped : public laws::NumericalError {
  public:
   RunStopped(const std::string& message, double t_reached)
-      : std::runtime_error(message), t_reached_(t_reached) {}
+      : laws::NumericalError(message), t_reached_(t_reached) {}
   /// Time of the last good sample (the last line of trajectory.csv).
   [[nodiscard]] double tReached() const { return t_reached_; }
 

@@ -9,6 +9,7 @@
 
 #include "impactkit/core/integrator_options.hpp"
 #include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/laws/errors.hpp"
 
 namespace impactkit::analysis {
 
@@ -32,11 +33,12 @@ struct RunLimits {
   double max_steps = 1e8;
 };
 
-/// A run beyond RunLimits. what() starts with the options that set the estimate, as
-/// SimulationOptions paths ("t_end, dt_output: ..." or "t_end, integrator.max_step: ...").
-class RunTooLarge : public std::invalid_argument {
+/// A run beyond RunLimits. field() names the options that set the estimate, as SimulationOptions
+/// paths beside the horizon: "t_end, dt_output", "t_end, integrator.time_stepping.step" or
+/// "t_end, integrator.max_step".
+class RunTooLarge : public laws::InputError {
  public:
-  using std::invalid_argument::invalid_argument;
+  using laws::InputError::InputError;
 };
 
 /// The estimate of one run of `system` over [0, t_end] with `options`; has_master / has_slave

@@ -11,13 +11,14 @@
 #include <vector>
 
 #include "impactkit/core/integrator_options.hpp"
+#include "impactkit/laws/errors.hpp"
 
 namespace impactkit::core {
 
 /// A CVODE failure (flag and CVODE's own message, with the time).
-class IntegratorError : public std::runtime_error {
+class IntegratorError : public laws::NumericalError {
  public:
-  using std::runtime_error::runtime_error;
+  using laws::NumericalError::NumericalError;
 };
 
 /// Counters over the integrator's whole life (summed across reinitialisations).

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "impactkit/laws/enum_names.hpp"
+#include "impactkit/laws/errors.hpp"
 
 namespace impactkit::core {
 
@@ -46,10 +47,10 @@ struct Event {
 };
 
 /// Malformed or inconsistent log (a CSV file or appended events): one-line message with the
-/// source, line and problem.
-class EventLogError : public std::runtime_error {
+/// source, line and problem (an InputError without field(): the file and line lead the message).
+class EventLogError : public laws::InputError {
  public:
-  using std::runtime_error::runtime_error;
+  using laws::InputError::InputError;
 };
 
 /// A time-ordered event list for `contacts` contacts. Invariants, checked by append(): times

@@ -16,9 +16,9 @@ namespace impactkit::core {
 
 /// A run that cannot continue (event cap hit, a contact problem without solution, ...): the
 /// message names the simulated time.
-class SimulationError : public std::runtime_error {
+class SimulationError : public laws::NumericalError {
  public:
-  using std::runtime_error::runtime_error;
+  using laws::NumericalError::NumericalError;
 };
 
 /// Where a sample was taken.

@@ -9,13 +9,15 @@
 
 #include "impactkit/core/linear_lagrangian_system.hpp"
 #include "impactkit/core/system_description.hpp"
+#include "impactkit/laws/errors.hpp"
 
 namespace impactkit::core {
 
-/// A malformed or invalid system file. what() is one line: "<source>:<line>: <field>: <problem>".
-class SystemFileError : public std::runtime_error {
+/// A malformed or invalid system file. what() is one line: "<source>:<line>: <field>: <problem>"
+/// (an InputError without field(): the file and line lead the message).
+class SystemFileError : public laws::InputError {
  public:
-  using std::runtime_error::runtime_error;
+  using laws::InputError::InputError;
 };
 
 /// Parses system-file text; `source` names it in error messages. Checks the schema (known keys,

@@ -6,19 +6,16 @@
 #include <string>
 
 #include "impactkit/core/system_description.hpp"
+#include "impactkit/laws/errors.hpp"
 
 namespace impactkit::core {
 
 /// A system that violates the assumptions of Section 3 / 6. what() starts with the field name,
-/// e.g. "K: not positive definite".
-class ValidationError : public std::invalid_argument {
+/// e.g. "K: not positive definite"; field() is the SystemDescription path ("K", "slave.q0").
+class ValidationError : public laws::InputError {
  public:
-  ValidationError(std::string field, const std::string& message)
-      : std::invalid_argument(field + ": " + message), field_(std::move(field)) {}
-  [[nodiscard]] const std::string& field() const { return field_; }
-
- private:
-  std::string field_;
+  ValidationError(std::string field, std::string message)
+      : laws::InputError(std::move(field), std::move(message)) {}
 };
 
 struct ValidationOptions {

@@ -4,16 +4,20 @@
 /// generic look-ups both ways, with the "known: ..." list of an error generated from the table.
 ///
 /// An enum takes part by declaring, in its own namespace (found by argument-dependent lookup),
-///     constexpr auto enumNames(MyEnum) { return std::array{EnumName<MyEnum>{MyEnum::A, "a"}, ...}; }
+///     constexpr auto enumNames(MyEnum) { return std::array{EnumName<MyEnum>{MyEnum::A, "a"}, ...};
+///     }
 /// next to the enum. Then enumName(value) gives the name, findEnum<MyEnum>(text) the value or
 /// nothing, and enumFromName<MyEnum>(text, what, field) the value or throws
-/// std::invalid_argument "<field>: unknown <what> 'text' (known: a, b, c)" (no "<field>: "
-/// when field is empty). laws is the bottom module, so every module can use it.
+/// laws::InputError with that field, "<field>: unknown <what> 'text' (known: a, b, c)" (no
+/// "<field>: " when field is empty). laws is the bottom module, so every module can use it.
 
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
+
+#include "impactkit/laws/errors.hpp"
 
 namespace impactkit::laws {
 
@@ -56,24 +60,19 @@ template <class E>
   return list;
 }
 
-/// The value named `text`; otherwise throws std::invalid_argument
+/// The value named `text`; otherwise throws laws::InputError (field `field`)
 /// "<field>: unknown <what> '<text>' (known: <enumNameList<E>()>)", without "<field>: " when
 /// `field` is empty.
 template <class E>
 [[nodiscard]] E enumFromName(std::string_view text, std::string_view what,
                              std::string_view field = {}) {
   if (const auto value = findEnum<E>(text)) return *value;
-  std::string message;
-  if (!field.empty()) {
-    message += field;
-    message += ": ";
-  }
-  message += "unknown ";
+  std::string message = "unknown ";
   message += what;
   message += " '";
   message += text;
   message += "' (known: " + enumNameList<E>() + ")";
-  throw std::invalid_argument(message);
+  throw InputError(std::string(field), std::move(message));
 }
 
 }  // namespace impactkit::laws

@@ -19,6 +19,7 @@
 #include <string>
 
 #include "impactkit/laws/enum_names.hpp"
+#include "impactkit/laws/errors.hpp"
 
 namespace impactkit::laws {
 
@@ -60,9 +61,9 @@ struct LcpSolution {
 
 /// Thrown when an LCP cannot be solved: A not positive definite on some principal block,
 /// inconsistent sizes, non-finite data, or a residual above LcpOptions::residual_tolerance.
-class LcpError : public std::runtime_error {
+class LcpError : public NumericalError {
  public:
-  using std::runtime_error::runtime_error;
+  using NumericalError::NumericalError;
 };
 
 /// Solves 0 <= z ⊥ A z + q >= 0 into `out`, reusing its storage (no allocation when the sizes
