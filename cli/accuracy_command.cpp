@@ -37,79 +37,52 @@ struct AccuracyCliOptions {
   std::string command_line;
 };
 
-/// "none" or a list of finite values > 0.
-std::vector<double> positiveList(const std::string& text, const std::string& option) {
+/// "none" (empty) or a list of numbers; the study checks the values (accuracySweep,
+/// validateAccuracyRequest: laws::InputError with the field, named by its flag).
+std::vector<double> listOption(const std::string& text, const std::string& option) {
   if (text == "none") return {};
   const auto v = parseVector(text, option);
-  for (Eigen::Index i = 0; i < v.size(); ++i) {
-    if (!std::isfinite(v(i)) || !(v(i) > 0.0))
-      throw BadInput(fmt::format("{}: {} is not a finite number > 0", option, v(i)));
-  }
   return {v.data(), v.data() + v.size()};
 }
 
 int runAccuracy(const AccuracyCliOptions& o) {
-  if (!std::isfinite(o.t_end) || !(o.t_end > 0.0))
-    throw BadInput("--t-end: must be a finite number > 0");
-  if (o.events < 1) throw BadInput(fmt::format("--compare-events: {} (must be >= 1)", o.events));
-  if (o.repeats < 1) throw BadInput(fmt::format("--repeats: {} (must be >= 1)", o.repeats));
-  if (!std::isfinite(o.atol_factor) || !(o.atol_factor > 0.0))
-    throw BadInput("--atol-factor: must be a finite number > 0");
-  if (!std::isfinite(o.threshold) || !(o.threshold > 0.0))
-    throw BadInput("--threshold: must be a finite number > 0");
-  if (o.threshold > 1.0) {
-    // A difference above the state scale itself is no longer "parted from the reference".
-    throw BadInput(
-        fmt::format("--threshold: {:g} (must be in (0, 1]: a fraction of the state "
-                    "scale)",
-                    o.threshold));
-  }
-  if (!std::isfinite(o.horizon_dt) || !(o.horizon_dt > 0.0))
-    throw BadInput("--horizon-dt: must be a finite number > 0");
   checkOutOption(o.out);
-  const auto rtols = positiveList(o.rtols, "--rtols");
-  const auto steps = positiveList(o.steps, "--steps");
-  if (rtols.empty() && steps.empty()) throw BadInput("--rtols, --steps: no configuration left");
-  std::vector<double> times;
+  analysis::AccuracyRequest rq;
+  rq.t_end = o.t_end;
+  rq.events = o.events;
+  rq.horizon_dt = o.horizon_dt;
+  rq.horizon_threshold = o.threshold;
+  rq.repeats = o.repeats;
+  rq.configurations =
+      analysis::accuracySweep(listOption(o.rtols, "--rtols"), listOption(o.steps, "--steps"),
+                              core::SimulationOptions{}, o.atol_factor);
   if (o.times.empty()) {
     // Default: the report times of summary.json within the horizon, and t_end.
     for (double t : analysis::reportTimes()) {
-      if (t < o.t_end) times.push_back(t);
+      if (t < o.t_end) rq.times.push_back(t);
     }
-    times.push_back(o.t_end);
+    rq.times.push_back(o.t_end);
   } else {
-    times = positiveList(o.times, "--times");
-    for (double t : times) {
-      if (t > o.t_end) throw BadInput(fmt::format("--times: {} is beyond --t-end {}", t, o.t_end));
-    }
+    rq.times = listOption(o.times, "--times");
   }
+  // Before the system is loaded and the directory prepared: bad options change nothing.
+  analysis::validateAccuracyRequest(rq);
 
   const auto system = o.source.load();
   const auto& d = system.description();
   if (!d.master) throw BadInput("the system has no master initial state (master.q0, master.u0)");
   if (o.observe && !d.slave)
     throw BadInput("--observe: the system has no slave initial state (slave.q0, slave.u0)");
-
-  analysis::AccuracyRequest rq;
   rq.master = *d.master;
   if (o.observe) rq.slave = *d.slave;
-  rq.t_end = o.t_end;
-  rq.events = o.events;
-  rq.times = times;
-  rq.horizon_dt = o.horizon_dt;
-  rq.horizon_threshold = o.threshold;
-  rq.repeats = o.repeats;
-  rq.configurations =
-      analysis::accuracySweep(rtols, steps, core::SimulationOptions{}, o.atol_factor);
   // The study turns a configuration's failure into a row status; options no integrator can
-  // honour (an rtol below the unit round-off, ...) are bad input instead, found before any run.
+  // honour (an rtol below the unit round-off, ...) are bad input instead, found before any run
+  // (their SimulationOptions paths are named by the sweep's flags, cli/field_flags.cpp).
   for (const auto& c : rq.configurations) {
-    checkSimulationOptions(c.options, {{"integrator.rtol", "--rtols"},
-                                       {"integrator.atol", "--atol-factor"},
-                                       {"integrator.time_stepping.step", "--steps"}});
+    core::validateSimulationOptions(c.options);
     core::SimulationOptions grid = c.options;
     grid.dt_output = o.horizon_dt;  // the horizon comparison's samples
-    checkRunLimits(system, o.t_end, grid, true, o.observe, o.force, "--horizon-dt", "--steps");
+    checkRunLimits(system, o.t_end, grid, true, o.observe, o.force);
   }
   const std::size_t total = rq.configurations.size() + 1;
   auto done = std::make_shared<std::size_t>(0);
@@ -130,12 +103,7 @@ int runAccuracy(const AccuracyCliOptions& o) {
   // The study owns its directory: no file of an earlier study stays, also when this one fails.
   analysis::prepareOutputDirectory(o.out, analysis::accuracyStudyFiles());
   const auto start = std::chrono::steady_clock::now();
-  analysis::AccuracyResult result;
-  try {
-    result = analysis::runAccuracyStudy(system, rq);
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(e.what());
-  }
+  const analysis::AccuracyResult result = analysis::runAccuracyStudy(system, rq);
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::string label = o.source.file.empty() ? o.source.example : o.source.file;

@@ -54,12 +54,8 @@ int runCertify(const CertifyOptions& o) {
   const auto system = o.source.load();
   const int m = system.contacts();
   const laws::ImpactLaw law = impactLawWithOverrides(system, o.law, o.restitution);
-  pc::CertificationDomain domain{};
-  try {
-    domain = pc::certificationDomainFromString(o.domain);
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(std::string("--domain: ") + e.what());
-  }
+  const pc::CertificationDomain domain =
+      pc::certificationDomainFromString(o.domain, "certification.domain");
   std::vector<laws::ContactSet> sets{laws::ContactSet::all(m)};
   if (o.all_subsets) {
     sets = pc::CertificationProblem::allNonemptySubsets(m);

@@ -39,12 +39,10 @@ int runCheck(CheckOptions& o) {
   }
   analysis::prepareOutputDirectory(o.suite.out, proofs_checks::checkSuiteFiles());
   std::vector<proofs_checks::CheckResult> results;
-  try {
+  {
     Progress progress("check", "checks", o.quiet);
     o.suite.on_progress = progress.sink();
     results = proofs_checks::runCheckSuite(system, o.suite);
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(e.what());
   }
   proofs_checks::writeCheckReport(system, o.suite, results);
   bool failed = false;

@@ -76,19 +76,17 @@ core::SystemDescription SystemSource::loadDescription() const {
     }
     return core::beamExample(p);
   }
-  try {
-    if (!file.empty()) return core::readSystemFile(file);
-    return core::exampleByName(example);
-  } catch (const core::SystemFileError& e) {
-    throw BadInput(e.what());
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(std::string("--example: ") + e.what());
-  }
+  // core::SystemFileError names the file and line; an unknown example is field "example".
+  if (!file.empty()) return core::readSystemFile(file);
+  return core::exampleByName(example);
 }
 
 core::LinearLagrangianSystem SystemSource::load() const {
   setPhase("loading the system");
-  auto d = loadDescription();
+  return build(loadDescription());
+}
+
+core::LinearLagrangianSystem SystemSource::build(core::SystemDescription d) const {
   setPhase("validating and factorising the system");
   try {
     return core::LinearLagrangianSystem(std::move(d));
@@ -101,13 +99,7 @@ laws::ImpactLaw impactLawWithOverrides(const core::LinearLagrangianSystem& syste
                                        const std::string& law_option,
                                        const std::string& restitution_option) {
   laws::ImpactLaw law = system.impactLaw();
-  if (!law_option.empty()) {
-    try {
-      law.kind = laws::impactLawKindFromString(law_option);
-    } catch (const std::invalid_argument& e) {
-      throw BadInput(std::string("--law: ") + e.what());
-    }
-  }
+  if (!law_option.empty()) law.kind = laws::impactLawKindFromString(law_option, "impact_law.kind");
   if (!restitution_option.empty())
     law.restitution = parseVector(restitution_option, "--restitution");
   try {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/laws/errors.hpp"
 
 namespace impactkit::cli {
 
@@ -42,10 +43,13 @@ inline constexpr std::size_t kMessageTail = 150;
 void setPhase(std::string phase);
 [[nodiscard]] const std::string& phase();
 
-/// Bad input found by a subcommand after parsing: reported as one line, exit code 2.
-class BadInput : public std::runtime_error {
+/// Bad input found by a subcommand itself (a flag's text, a combination of flags), its message
+/// naming the flag: a laws::InputError without field, reported as one line, exit code 2. Input
+/// the libraries check is theirs to report (a laws::InputError with a field path, named by its
+/// flag through cli/field_flags.cpp).
+class BadInput : public laws::InputError {
  public:
-  using std::runtime_error::runtime_error;
+  using laws::InputError::InputError;
 };
 
 /// --system FILE | --example NAME, mutually exclusive, one required.
@@ -58,9 +62,12 @@ struct SystemSource {
   /// --node and --beam-stop alone (addOptions adds them too): `example` takes them beside its
   /// positional name, so that every variant --example can run can be printed as a file.
   void addVariantOptions(CLI::App& app);
-  /// Loads and validates; throws BadInput with the file/field in the message.
+  /// Loads and validates; throws laws::InputError with the file/field in the message.
   [[nodiscard]] core::LinearLagrangianSystem load() const;
   [[nodiscard]] core::SystemDescription loadDescription() const;
+  /// Validates and factorises a loaded description; a ValidationError becomes BadInput naming
+  /// the file (or the example) before the field.
+  [[nodiscard]] core::LinearLagrangianSystem build(core::SystemDescription description) const;
 };
 
 /// The system's impact law with the --law and --restitution overrides applied (empty: keep),

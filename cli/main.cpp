@@ -1,23 +1,18 @@
 // impactkit: the command line. Thin subcommands; library exceptions become exit codes
 // (0 ok, 1 a check failed, 2 bad input, 3 numerical failure, 4 I/O or environment failure,
-// 5 out of memory),
-// each error one line on stderr. This file is the one place where exceptions become codes.
+// 5 out of memory), each error one line on stderr: every exception a subcommand throws reaches
+// the one handler here, which hands it to describeCurrentException (error_report.cpp).
 
 #include <CLI/CLI.hpp>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <iostream>
 #include <map>
-#include <new>
 
 #include "cli_support.hpp"
 #include "commands.hpp"
-#include "impactkit/analysis/gnuplot.hpp"
-#include "impactkit/analysis/run_directory.hpp"
-#include "impactkit/core/io_error.hpp"
-#include "impactkit/laws/lcp.hpp"
+#include "error_report.hpp"
 #include "impactkit/version.hpp"
 
 namespace {
@@ -83,52 +78,20 @@ int runCommand(CLI::App& app, std::map<std::string, Runner>& runners, int argc, 
   for (auto& a : args) cargs.push_back(a.data());
   try {
     app.parse(static_cast<int>(cargs.size()), cargs.data());
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
+  } catch (const CLI::Success& e) {  // --help, --help-all, --version: printed by CLI11, exit 0
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << "impactkit: error: " << oneLine(e.what()) << '\n';
     return kBadInput;
   }
+  const std::string command = app.get_subcommands().front()->get_name();
   try {
-    for (const auto* sub : app.get_subcommands()) return runners.at(sub->get_name())();
-  } catch (const BadInput& e) {
-    std::cerr << "impactkit: error: " << oneLine(e.what()) << '\n';
-    return kBadInput;
-  } catch (const impactkit::core::IoError& e) {
-    std::cerr << "impactkit: I/O error: " << oneLine(e.what()) << '\n';
-    return kIoFailure;
-  } catch (const impactkit::analysis::GnuplotError& e) {
-    // The figure renderer is the environment: every data file is complete when it runs.
-    std::cerr << "impactkit: figure failure: " << oneLine(e.what()) << '\n';
-    return kIoFailure;
-  } catch (const std::filesystem::filesystem_error& e) {
-    std::cerr << "impactkit: I/O error: " << oneLine(e.what()) << '\n';
-    return kIoFailure;
-  } catch (const std::ios_base::failure& e) {
-    std::cerr << "impactkit: I/O error: " << oneLine(e.what()) << '\n';
-    return kIoFailure;
-  } catch (const impactkit::analysis::RunFailed& e) {
-    std::cerr << "impactkit: numerical failure: " << oneLine(e.what()) << '\n';
-    return kNumericalFailure;
-  } catch (const impactkit::laws::LcpError& e) {
-    std::cerr << "impactkit: numerical failure: " << oneLine(e.what()) << '\n';
-    return kNumericalFailure;
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "impactkit: error: " << oneLine(e.what()) << '\n';
-    return kBadInput;
-  } catch (const std::bad_alloc&) {
-    std::cerr << "impactkit: out of memory: " << app.get_subcommands().front()->get_name() << ", "
-              << phase() << '\n';
-    return kOutOfMemory;
-  } catch (const std::exception& e) {
-    std::cerr << "impactkit: failure: " << oneLine(e.what()) << '\n';
-    return kNumericalFailure;
+    return runners.at(command)();
+  } catch (...) {
+    const ErrorReport r = describeCurrentException(command);
+    std::cerr << r.line << '\n';
+    return r.exit_code;
   }
-  return kOk;
 }
 
 /// stdout is the machine output of several commands: a write that failed (a full disk, a closed

@@ -53,14 +53,8 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   const MpiSession mpi;
   o.run.check();
   const auto system = o.run.source.loadDescription();
-  try {
-    // Every trial is one observer run over t_end (the master's runs are shared).
-    checkRunLimits(core::LinearLagrangianSystem(system), o.run.t_end, o.run.sim, true, true,
-                   o.run.force);
-  } catch (const core::ValidationError& e) {
-    throw BadInput(o.run.source.file.empty() ? std::string(e.what())
-                                             : o.run.source.file + ": " + e.what());
-  }
+  // Every trial is one observer run over t_end (the master's runs are shared).
+  checkRunLimits(o.run.source.build(system), o.run.t_end, o.run.sim, true, true, o.run.force);
   analysis::MonteCarloOptions mc;
   mc.trials = o.trials;
   mc.t_end = o.run.t_end;
@@ -89,11 +83,7 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   if (o.center != "slave" && o.center != "master")
     throw BadInput("--center: '" + o.center + "' (expected slave or master)");
   mc.center_on_master = o.center == "master";
-  try {
-    for (const auto& v : o.vary) mc.vary.push_back(analysis::parseParameterRange(v, system.dofs()));
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(e.what());
-  }
+  for (const auto& v : o.vary) mc.vary.push_back(analysis::parseParameterRange(v, system.dofs()));
   if (o.control == "none") {
     mc.control = analysis::NegativeControl::None;
   } else if (o.control == "newton-slave") {
@@ -114,12 +104,10 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   mc.stop = &installInterruptHandlers();
   analysis::MonteCarloOutcome outcome;
   setPhase("running the study");
-  try {
+  {
     Progress progress("montecarlo", "trials", o.run.quiet || mpi.rank() != 0);
     mc.on_progress = progress.sink();
     outcome = analysis::runMonteCarlo(system, mc);
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(e.what());
   }
   // The study's result is its files; this summary is for a human: stderr (docs/simulation.md,
   // "Output streams").

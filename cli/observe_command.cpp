@@ -26,13 +26,8 @@ int runObserve(ObserveOptions& o) {
   const int f = system.dofs();
   analysis::RunRequest rq;
   rq.mode = o.events.empty() ? analysis::RunMode::Observe : analysis::RunMode::ObserveLog;
-  if (!o.slave_law.empty()) {
-    try {
-      rq.slave_options.law = laws::impactLawKindFromString(o.slave_law);
-    } catch (const std::invalid_argument& e) {
-      throw BadInput(std::string("--slave-law: ") + e.what());
-    }
-  }
+  if (!o.slave_law.empty())
+    rq.slave_options.law = laws::impactLawKindFromString(o.slave_law, "slave_options.law");
   core::InitialState slave;
   if (d.slave) slave = *d.slave;
   if (!o.slave_q0.empty()) slave.q0 = parseVector(o.slave_q0, "--slave-q0");
@@ -42,32 +37,15 @@ int runObserve(ObserveOptions& o) {
   }
   if (slave.q0.size() == 0) slave.q0 = Eigen::VectorXd::Zero(f);
   if (slave.u0.size() == 0) slave.u0 = Eigen::VectorXd::Zero(f);
-  if (slave.q0.size() != f) {
-    throw BadInput("--slave-q0: " + std::to_string(slave.q0.size()) + " entries for " +
-                   std::to_string(f) + " degrees of freedom");
-  }
-  if (slave.u0.size() != f) {
-    throw BadInput("--slave-u0: " + std::to_string(slave.u0.size()) + " entries for " +
-                   std::to_string(f) + " degrees of freedom");
-  }
-  // The slave as given: finite energies and, against the master, a finite V0 (eq. 47), by
-  // core::validate's rules for a system file's slave (the flags bypass the file's validation).
+  // The slave as given: dimensions, finite energies and, against the master, a finite V0
+  // (eq. 47), by core::validate's rules for a system file's slave (the flags bypass the file's
+  // validation). The file's own slave passed them when it was loaded, so a ValidationError on
+  // slave.q0 or slave.u0 is the flag's (cli/field_flags.cpp names it).
   {
     core::SystemDescription given = d;
     given.slave = slave;
     if (rq.mode == analysis::RunMode::ObserveLog) given.master.reset();  // no V to compute
-    try {
-      core::validate(given);
-    } catch (const core::ValidationError& e) {
-      std::string what = e.what();
-      const std::string field = e.field();
-      // ValidationError's message is "<field>: ...": name the flag instead.
-      if (field == "slave.q0" && !o.slave_q0.empty())
-        what = "--slave-q0" + what.substr(field.size());
-      if (field == "slave.u0" && !o.slave_u0.empty())
-        what = "--slave-u0" + what.substr(field.size());
-      throw BadInput(what);
-    }
+    core::validate(given);
   }
   rq.slave = slave;
   core::EventLog log;

@@ -62,46 +62,12 @@ void RunOptions::check() {
   checkOutOption(out_dir);
   if (!std::isfinite(t_end) || !(t_end > 0.0))
     throw BadInput("--t-end: must be a finite number > 0");
-  try {
-    sim.integrator.method = core::integrationMethodFromString(method);
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(std::string("--method: ") + e.what());
-  }
-  try {
-    sim.integrator.kind = core::integratorKindFromString(integrator);
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(std::string("--integrator: ") + e.what());
-  }
-  try {
-    sim.integrator.time_stepping.scheme = core::timeSteppingSchemeFromString(scheme);
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(std::string("--scheme: ") + e.what());
-  }
-  checkSimulationOptions(sim, {{"integrator.rtol", "--rtol"},
-                               {"integrator.atol", "--atol"},
-                               {"integrator.max_step", "--max-step"},
-                               {"integrator.time_stepping.step", "--step"},
-                               {"integrator.time_stepping.theta", "--theta"},
-                               {"dt_output", "--dt-output"},
-                               {"zeno_velocity_tolerance", "--zeno-tolerance"},
-                               {"max_events_per_second", "--max-events-per-second"}});
-}
-
-void checkSimulationOptions(const core::SimulationOptions& options,
-                            const std::vector<std::pair<std::string, std::string>>& flags) {
-  try {
-    core::validateSimulationOptions(options);
-  } catch (const std::invalid_argument& e) {
-    std::string what = e.what();
-    // The library names the option by its path in SimulationOptions; the CLI user knows a flag.
-    for (const auto& [lib, opt] : flags) {
-      if (what.rfind(lib + ":", 0) == 0) {
-        what = opt + what.substr(lib.size());
-        break;
-      }
-    }
-    throw BadInput(what);
-  }
+  // The library's errors name the SimulationOptions paths; cli/field_flags.cpp names the flags.
+  sim.integrator.method = core::integrationMethodFromString(method, "integrator.method");
+  sim.integrator.kind = core::integratorKindFromString(integrator, "integrator.kind");
+  sim.integrator.time_stepping.scheme =
+      core::timeSteppingSchemeFromString(scheme, "integrator.time_stepping.scheme");
+  core::validateSimulationOptions(sim);
 }
 
 void RunOptions::checkLimits(const core::LinearLagrangianSystem& system, bool has_master,
@@ -111,25 +77,10 @@ void RunOptions::checkLimits(const core::LinearLagrangianSystem& system, bool ha
 
 void checkRunLimits(const core::LinearLagrangianSystem& system, double t_end,
                     const core::SimulationOptions& options, bool has_master, bool has_slave,
-                    bool force, const std::string& dt_flag, const std::string& step_flag) {
+                    bool force) {
   if (force) return;
-  try {
-    analysis::checkRunLimits(analysis::estimateRun(system, t_end, options, has_master, has_slave),
-                             options);
-  } catch (const analysis::RunTooLarge& e) {
-    std::string what = e.what();
-    const std::pair<std::string, std::string> names[] = {
-        {"t_end, dt_output:", "--t-end, " + dt_flag + ":"},
-        {"t_end, integrator.time_stepping.step:", "--t-end, " + step_flag + ":"},
-        {"t_end, integrator.max_step:", "--t-end, --max-step:"}};
-    for (const auto& [lib, flag] : names) {
-      if (what.rfind(lib, 0) == 0) {
-        what = flag + what.substr(lib.size());
-        break;
-      }
-    }
-    throw BadInput(what + "; --force runs it anyway");
-  }
+  analysis::checkRunLimits(analysis::estimateRun(system, t_end, options, has_master, has_slave),
+                           options);
 }
 
 core::ProgressSink RunOptions::progress() const {

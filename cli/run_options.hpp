@@ -26,30 +26,23 @@ struct RunOptions {
   bool force = false;  // --force: run beyond analysis::RunLimits
 
   void addOptions(CLI::App& cmd);
-  /// The run's estimated output and work against analysis::RunLimits (unless --force): BadInput
-  /// naming --t-end and the option that sets the estimate.
+  /// The run's estimated output and work against analysis::RunLimits (unless --force):
+  /// analysis::RunTooLarge naming t_end and the option that sets the estimate.
   void checkLimits(const core::LinearLagrangianSystem& system, bool has_master,
                    bool has_slave) const;
-  /// Validates the numbers (BadInput naming the option) and fills sim.integrator.method and .kind.
+  /// Validates the numbers (laws::InputError with the SimulationOptions path, BadInput for
+  /// --t-end and --out) and fills sim.integrator.method, .kind and .time_stepping.scheme.
   void check();
   /// A progress sink printing "t = .. s, N events, R simulated s per wall s" on stderr at most
   /// every 2 s of wall time (nothing with --quiet).
   [[nodiscard]] core::ProgressSink progress() const;
 };
 
-/// core::validateSimulationOptions, its std::invalid_argument turned into BadInput with the
-/// library's option name (e.g. "integrator.rtol") replaced by the command's flag from `flags`
-/// (pairs library name, flag).
-void checkSimulationOptions(const core::SimulationOptions& options,
-                            const std::vector<std::pair<std::string, std::string>>& flags);
-
-/// analysis::checkRunLimits on estimateRun(...), its RunTooLarge turned into BadInput naming the
-/// command's flags (--t-end, --dt-output, --max-step, --step; `dt_flag` for the output grid) and
-/// --force. Does nothing with force.
+/// analysis::checkRunLimits on estimateRun(...): throws analysis::RunTooLarge (the error line
+/// names the command's flags and --force, cli/error_report.cpp). Does nothing with force.
 void checkRunLimits(const core::LinearLagrangianSystem& system, double t_end,
                     const core::SimulationOptions& options, bool has_master, bool has_slave,
-                    bool force, const std::string& dt_flag = "--dt-output",
-                    const std::string& step_flag = "--step");
+                    bool force);
 
 /// Turns a run's outcome into the final stderr line (unless quiet) and exit code 0.
 int reportRun(const analysis::RunOutcome& outcome, const RunOptions& o);

@@ -16,6 +16,8 @@ set(impactkit_test_libs_analysis impactkit::analysis)
 set(impactkit_test_libs_proofs_checks impactkit::certification)
 set(impactkit_check_units check_suite theorem1_ais corollary1_continuity proposition2_bounds
     energy_identity)
+# The CLI's own units (the field-flag table, the error report) link the CLI minus main.cpp.
+set(impactkit_cli_units field_flags)
 set(impactkit_test_libs_all impactkit::proofs_checks impactkit::analysis impactkit::core
     impactkit::laws)
 foreach(src IN LISTS test_sources)
@@ -27,6 +29,8 @@ foreach(src IN LISTS test_sources)
   add_executable(test_${name} ${src})
   if(module STREQUAL "proofs_checks" AND unit IN_LIST impactkit_check_units)
     set(libs impactkit::checks)
+  elseif(module STREQUAL "cli" AND unit IN_LIST impactkit_cli_units)
+    set(libs impactkit_cli)
   elseif(DEFINED impactkit_test_libs_${module})
     set(libs ${impactkit_test_libs_${module}})
   else()

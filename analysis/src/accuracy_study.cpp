@@ -206,27 +206,6 @@ void compareV(const ObserverRun& ref, const ObserverRun& run, const AccuracyRequ
   }
 }
 
-void validate(const AccuracyRequest& rq) {
-  auto positive = [](double v, const char* name) {
-    if (!std::isfinite(v) || !(v > 0.0))
-      throw std::invalid_argument(std::string(name) + ": must be finite and > 0");
-  };
-  positive(rq.t_end, "t_end");
-  if (rq.events < 1) throw std::invalid_argument("events: must be >= 1");
-  for (double t : rq.times) {
-    if (!std::isfinite(t) || !(t > 0.0) || t > rq.t_end)
-      throw std::invalid_argument(fmt::format("times: {} is outside (0, t_end = {}]", t, rq.t_end));
-  }
-  positive(rq.horizon_dt, "horizon_dt");
-  positive(rq.horizon_threshold, "horizon_threshold");
-  positive(rq.agreement_time, "agreement_time");
-  positive(rq.agreement_tolerance, "agreement_tolerance");
-  if (!std::isfinite(rq.time_match_tolerance) || rq.time_match_tolerance < 0.0)
-    throw std::invalid_argument("time_match_tolerance: must be finite and >= 0");
-  if (rq.repeats < 1) throw std::invalid_argument("repeats: must be >= 1");
-  if (rq.configurations.empty()) throw std::invalid_argument("configurations: none given");
-}
-
 std::string errorStatus(const std::exception& e) {
   std::string what = e.what();
   std::replace(what.begin(), what.end(), '\n', ' ');
@@ -235,10 +214,51 @@ std::string errorStatus(const std::exception& e) {
 
 }  // namespace
 
+void validateAccuracyRequest(const AccuracyRequest& rq) {
+  auto positive = [](double v, const char* field) {
+    if (!std::isfinite(v) || !(v > 0.0))
+      throw laws::InputError(field, "must be a finite number > 0");
+  };
+  positive(rq.t_end, "accuracy.t_end");
+  if (rq.events < 1)
+    throw laws::InputError("accuracy.events", fmt::format("{} (must be >= 1)", rq.events));
+  for (double t : rq.times) {
+    if (!std::isfinite(t) || !(t > 0.0) || t > rq.t_end)
+      throw laws::InputError("accuracy.times",
+                             fmt::format("{} is outside (0, t_end = {}]", t, rq.t_end));
+  }
+  positive(rq.horizon_dt, "accuracy.horizon_dt");
+  if (!std::isfinite(rq.horizon_threshold) || !(rq.horizon_threshold > 0.0) ||
+      rq.horizon_threshold > 1.0) {
+    // A difference above the state scale itself is no longer "parted from the reference".
+    throw laws::InputError("accuracy.horizon_threshold",
+                           fmt::format("{:g} (must be in (0, 1]: a fraction of the state scale)",
+                                       rq.horizon_threshold));
+  }
+  positive(rq.agreement_time, "accuracy.agreement_time");
+  positive(rq.agreement_tolerance, "accuracy.agreement_tolerance");
+  if (!std::isfinite(rq.time_match_tolerance) || rq.time_match_tolerance < 0.0)
+    throw laws::InputError("accuracy.time_match_tolerance", "must be finite and >= 0");
+  if (rq.repeats < 1)
+    throw laws::InputError("accuracy.repeats", fmt::format("{} (must be >= 1)", rq.repeats));
+  if (rq.configurations.empty()) throw laws::InputError("accuracy.configurations", "none given");
+}
+
 std::vector<AccuracyConfiguration> accuracySweep(const std::vector<double>& rtols,
                                                  const std::vector<double>& steps,
                                                  const core::SimulationOptions& base,
                                                  double atol_factor) {
+  for (const auto& [list, field] :
+       {std::pair{&rtols, "accuracy.rtols"}, std::pair{&steps, "accuracy.steps"}}) {
+    for (double v : *list) {
+      if (!std::isfinite(v) || !(v > 0.0))
+        throw laws::InputError(field, fmt::format("{} is not a finite number > 0", v));
+    }
+  }
+  if (rtols.empty() && steps.empty())
+    throw laws::InputError("accuracy.rtols, accuracy.steps", "no configuration left");
+  if (!std::isfinite(atol_factor) || !(atol_factor > 0.0))
+    throw laws::InputError("accuracy.atol_factor", "must be a finite number > 0");
   std::vector<AccuracyConfiguration> configs;
   for (double rtol : rtols) {
     AccuracyConfiguration c{fmt::format("cvode rtol={:.0e}", rtol), "cvode", base};
@@ -263,7 +283,7 @@ std::vector<AccuracyConfiguration> accuracySweep(const std::vector<double>& rtol
 
 AccuracyResult runAccuracyStudy(const core::LinearLagrangianSystem& system,
                                 const AccuracyRequest& request) {
-  validate(request);
+  validateAccuracyRequest(request);
   AccuracyRequest rq = request;
   std::sort(rq.times.begin(), rq.times.end());
   rq.times.erase(std::unique(rq.times.begin(), rq.times.end()), rq.times.end());

@@ -80,7 +80,7 @@ void applyParameter(core::SystemDescription& d, const ParameterRange& p, double 
     const bool is_q = p.key.rfind("master.q0.", 0) == 0;
     const int i = std::stoi(p.key.substr(10));
     if (!d.master)
-      throw std::invalid_argument("--vary " + p.key + ": the system has no master state");
+      throw laws::InputError("monte_carlo.vary", p.key + ": the system has no master state");
     (is_q ? d.master->q0 : d.master->u0)(i) = value;
   }
 }
@@ -201,9 +201,9 @@ class Study {
     if (root) {
       try {
         if (!o_.resume && fs::exists(trials_path)) {
-          throw std::invalid_argument(
-              "--out: " + trials_path.string() +
-              " exists (use --resume to continue it, or another directory)");
+          throw laws::InputError(
+              "monte_carlo.out",
+              trials_path.string() + " exists (use --resume to continue it, or another directory)");
         }
         const fs::path study_path = o_.out / "study.json";
         if (o_.resume && (fs::exists(trials_path) || fs::exists(study_path)))
@@ -224,8 +224,10 @@ class Study {
         for (const auto& entry : done.digests())
           keys.push_back({entry.first.first, entry.first.second});
         start_message["done"] = std::move(keys);
+      } catch (const laws::InputError& e) {
+        start_message = {{"invalid", e.message()}, {"field", e.field()}};
       } catch (const std::invalid_argument& e) {
-        start_message = {{"invalid", e.what()}};
+        start_message = {{"invalid", e.what()}, {"field", ""}};
       } catch (const core::IoError& e) {
         start_message = {{"io_error", e.what()}};
       } catch (const std::exception& e) {
@@ -234,7 +236,8 @@ class Study {
     }
     if (dist) start_message = json::parse(dist->broadcast(root ? start_message.dump() : ""));
     if (start_message.contains("invalid"))
-      throw std::invalid_argument(start_message["invalid"].get<std::string>());
+      throw laws::InputError(start_message["field"].get<std::string>(),
+                             start_message["invalid"].get<std::string>());
     if (start_message.contains("io_error"))
       throw core::IoError(start_message["io_error"].get<std::string>());
     if (start_message.contains("error"))
@@ -380,43 +383,47 @@ class Study {
  private:
   void validate() const {
     if (o_.trials < 1)
-      throw std::invalid_argument(fmt::format("--trials: {} (must be >= 1)", o_.trials));
+      throw laws::InputError("monte_carlo.trials", fmt::format("{} (must be >= 1)", o_.trials));
     const int max_threads = maxMonteCarloThreads();
     if (o_.threads < 0 || o_.threads > max_threads) {
-      throw std::invalid_argument(
-          fmt::format("--threads: {} (must be 0 = one per hardware thread, or 1..{} = 4 x the {} "
+      throw laws::InputError(
+          "monte_carlo.threads",
+          fmt::format("{} (must be 0 = one per hardware thread, or 1..{} = 4 x the {} "
                       "hardware threads)",
                       o_.threads, max_threads, max_threads / 4));
     }
     if (!(o_.t_end > 0) || !std::isfinite(o_.t_end))
-      throw std::invalid_argument("--t-end: must be a positive number");
-    if (o_.pairs < 0) throw std::invalid_argument("--pairs: must be >= 0");
+      throw laws::InputError("monte_carlo.t_end", "must be a finite number > 0");
+    if (o_.pairs < 0) throw laws::InputError("monte_carlo.pairs", "must be >= 0");
     if (!(o_.sync_tolerance > 0 && o_.sync_tolerance <= 1e-2)) {
       // V <= tol V0 with tol near 1 says nothing about synchronisation.
-      throw std::invalid_argument(
-          fmt::format("--sync-tol: {:g} (must be in (0, 1e-2])", o_.sync_tolerance));
+      throw laws::InputError("monte_carlo.sync_tolerance",
+                             fmt::format("{:g} (must be in (0, 1e-2])", o_.sync_tolerance));
     }
     const std::size_t n = 2 * static_cast<std::size_t>(base_.dofs());
     if (!o_.box.empty() && o_.box.size() != n) {
-      throw std::invalid_argument(fmt::format(
-          "--slave-box: {} intervals for {} state components (q then u)", o_.box.size(), n));
+      throw laws::InputError(
+          "monte_carlo.box",
+          fmt::format("{} intervals for {} state components (q then u)", o_.box.size(), n));
     }
     if (!o_.sigma.empty() && o_.sigma.size() != n) {
-      throw std::invalid_argument(fmt::format(
-          "--slave-gauss: {} sigmas for {} state components (q then u)", o_.sigma.size(), n));
+      throw laws::InputError(
+          "monte_carlo.sigma",
+          fmt::format("{} sigmas for {} state components (q then u)", o_.sigma.size(), n));
     }
     for (const auto& [lo, hi] : o_.box) {
-      if (!(lo <= hi)) throw std::invalid_argument("--slave-box: an interval has lo > hi");
+      if (!(lo <= hi)) throw laws::InputError("monte_carlo.box", "an interval has lo > hi");
     }
     for (double s : o_.sigma) {
-      if (!(s >= 0)) throw std::invalid_argument("--slave-gauss: sigmas must be >= 0");
+      if (!(s >= 0)) throw laws::InputError("monte_carlo.sigma", "sigmas must be >= 0");
     }
     if (!base_.master)
-      throw std::invalid_argument("system: a Monte-Carlo study needs a master initial state");
+      throw laws::InputError("system", "a Monte-Carlo study needs a master initial state");
     if (o_.control == NegativeControl::HoldClosed &&
         (o_.hold_contact < 0 || o_.hold_contact >= base_.contacts())) {
-      throw std::invalid_argument("--control hold-closed: contact " +
-                                  std::to_string(o_.hold_contact) + " does not exist");
+      throw laws::InputError(
+          "monte_carlo.hold_contact",
+          "hold-closed: contact " + std::to_string(o_.hold_contact) + " does not exist");
     }
     core::validateSimulationOptions(o_.simulation);
   }
@@ -607,7 +614,7 @@ ParameterRange parseParameterRange(const std::string& text, int dofs) {
   const auto eq = text.find('=');
   const auto colon = text.find(':', eq == std::string::npos ? 0 : eq);
   if (eq == std::string::npos || colon == std::string::npos) {
-    throw std::invalid_argument("--vary: '" + text + "' is not KEY=lo:hi");
+    throw laws::InputError("monte_carlo.vary", "'" + text + "' is not KEY=lo:hi");
   }
   ParameterRange p;
   p.key = text.substr(0, eq);
@@ -619,10 +626,10 @@ ParameterRange parseParameterRange(const std::string& text, int dofs) {
     p.hi = std::stod(hi, &used);
     if (used != hi.size()) throw std::invalid_argument("");
   } catch (const std::exception&) {
-    throw std::invalid_argument("--vary: '" + text + "': bounds are not numbers");
+    throw laws::InputError("monte_carlo.vary", "'" + text + "': bounds are not numbers");
   }
   if (!(p.lo <= p.hi) || !std::isfinite(p.lo) || !std::isfinite(p.hi)) {
-    throw std::invalid_argument("--vary: '" + text + "': need finite lo <= hi");
+    throw laws::InputError("monte_carlo.vary", "'" + text + "': need finite lo <= hi");
   }
   const bool simple = p.key == "restitution" || p.key == "forcing_amplitude" ||
                       p.key == "forcing_omega" || p.key == "damping_scale";
@@ -639,15 +646,16 @@ ParameterRange parseParameterRange(const std::string& text, int dofs) {
       }
     }
     if (i < 0 || i >= dofs) {
-      throw std::invalid_argument("--vary: unknown key '" + p.key +
-                                  "' (known: restitution, forcing_amplitude, forcing_omega, "
-                                  "damping_scale, master.q0.I, master.u0.I)");
+      throw laws::InputError("monte_carlo.vary",
+                             "unknown key '" + p.key +
+                                 "' (known: restitution, forcing_amplitude, forcing_omega, "
+                                 "damping_scale, master.q0.I, master.u0.I)");
     }
   }
   if (p.key == "restitution" && (p.lo < 0 || p.hi > 1))
-    throw std::invalid_argument("--vary restitution: range must lie in [0, 1]");
+    throw laws::InputError("monte_carlo.vary", "restitution: range must lie in [0, 1]");
   if ((p.key == "damping_scale" || p.key == "forcing_omega") && p.lo <= 0) {
-    throw std::invalid_argument("--vary " + p.key + ": range must be positive");
+    throw laws::InputError("monte_carlo.vary", p.key + ": range must be positive");
   }
   return p;
 }

@@ -98,11 +98,10 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   const bool has_master = rq.mode != RunMode::ObserveLog;
   const bool has_slave = rq.mode != RunMode::Simulate;
   if (has_master && !rq.master)
-    throw std::invalid_argument("run: the master's initial state is missing");
-  if (has_slave && !rq.slave)
-    throw std::invalid_argument("run: the slave's initial state is missing");
+    throw laws::InputError("run", "the master's initial state is missing");
+  if (has_slave && !rq.slave) throw laws::InputError("run", "the slave's initial state is missing");
   if (rq.mode == RunMode::ObserveLog && rq.log == nullptr)
-    throw std::invalid_argument("run: no event log");
+    throw laws::InputError("run", "no event log");
   // The run owns its directory: no file of an earlier run stays beside this run's (a figure of
   // another system, the summary of a run that got further), also when this run fails.
   prepareOutputDirectory(rq.out_dir, runDirectoryFiles());

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "impactkit/core/system_file.hpp"
+#include "impactkit/laws/errors.hpp"
 
 namespace impactkit::analysis {
 
@@ -99,24 +100,26 @@ void checkFingerprint(const nlohmann::ordered_json& current, const std::filesyst
                       const std::filesystem::path& trials_path) {
   std::ifstream in(study_path);
   if (!in) {
-    throw std::invalid_argument(fmt::format(
-        "--resume: {} has no {}: cannot tell which study {} belongs to (start a new study in "
-        "another directory)",
-        out.string(), study_path.filename().string(), trials_path.filename().string()));
+    throw laws::InputError(
+        "monte_carlo.resume",
+        fmt::format("{} has no {}: cannot tell which study {} belongs to (start a new study in "
+                    "another directory)",
+                    out.string(), study_path.filename().string(), trials_path.filename().string()));
   }
   nlohmann::ordered_json stored;
   try {
     stored = nlohmann::ordered_json::parse(in);
   } catch (const nlohmann::json::exception&) {
-    throw std::invalid_argument(
-        fmt::format("--resume: {}: not a JSON study fingerprint", study_path.string()));
+    throw laws::InputError("monte_carlo.resume",
+                           fmt::format("{}: not a JSON study fingerprint", study_path.string()));
   }
   auto text = [](const nlohmann::ordered_json* v) { return v ? v->dump() : "(absent)"; };
   auto differs = [&](const std::string& key, const nlohmann::ordered_json* there,
                      const nlohmann::ordered_json* here) {
-    return std::invalid_argument(
-        fmt::format("--resume: {} holds another study: {} is {} there, {} here (see {})",
-                    out.string(), key, text(there), text(here), study_path.string()));
+    return laws::InputError(
+        "monte_carlo.resume",
+        fmt::format("{} holds another study: {} is {} there, {} here (see {})", out.string(), key,
+                    text(there), text(here), study_path.string()));
   };
   for (const auto& [key, value] : current.items()) {
     const auto it = stored.find(key);
@@ -154,19 +157,20 @@ void readTrials(const std::filesystem::path& path, const MonteCarloOptions& o,
         std::filesystem::resize_file(path, start);
         return;
       }
-      throw std::invalid_argument(
-          fmt::format("--resume: {}:{}: not a JSON line", path.string(), number));
+      throw laws::InputError("monte_carlo.resume",
+                             fmt::format("{}:{}: not a JSON line", path.string(), number));
     }
     if (!j.contains("kind") || !j.contains("index")) {
-      throw std::invalid_argument(
-          fmt::format("--resume: {}:{}: missing kind/index", path.string(), number));
+      throw laws::InputError("monte_carlo.resume",
+                             fmt::format("{}:{}: missing kind/index", path.string(), number));
     }
     const int kind = j["kind"] == "pair" ? 1 : 0;
     const int index = j["index"];
     if (index < 0 || (kind == 0 && index >= o.trials) || (kind == 1 && index >= o.pairs)) {
-      throw std::invalid_argument(
-          fmt::format("--resume: {}:{}: {} {} is outside this study (--trials/--pairs differ?)",
-                      path.string(), number, kind ? "pair" : "trial", index));
+      throw laws::InputError(
+          "monte_carlo.resume",
+          fmt::format("{}:{}: {} {} is outside this study (trials/pairs differ?)", path.string(),
+                      number, kind ? "pair" : "trial", index));
     }
     done.add({kind, index}, j);
   }

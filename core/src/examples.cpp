@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "impactkit/core/cantilever_modes.hpp"
+#include "impactkit/laws/errors.hpp"
 
 namespace impactkit::core {
 
@@ -74,7 +75,7 @@ std::vector<std::string> exampleNames() {
 SystemDescription exampleByName(const std::string& name) {
   if (name == "double-mass") return doubleMassExample();
   if (name == "beam") return beamExample();
-  throw std::invalid_argument("unknown example '" + name + "' (known: double-mass, beam)");
+  throw laws::InputError("example", "unknown example '" + name + "' (known: double-mass, beam)");
 }
 
 }  // namespace impactkit::core

@@ -124,9 +124,9 @@ double solveClosedSet(const detail::ClosedSetLcp& problem, const double* q, doub
 template <class Closed, class Problem>
 void newtonOnClosedSet(const Eigen::Ref<const Eigen::MatrixXd>& G,
                        const Eigen::Ref<const Eigen::VectorXd>& restitution,
-                       const Eigen::Ref<const Eigen::VectorXd>& gamma_minus, const Closed& J,
-                       int k, const Problem& problem, double* q, double* z, double* w,
-                       ImpactOutcome& out, const LcpOptions& lcp) {
+                       const Eigen::Ref<const Eigen::VectorXd>& gamma_minus, const Closed& J, int k,
+                       const Problem& problem, double* q, double* z, double* w, ImpactOutcome& out,
+                       const LcpOptions& lcp) {
   const auto m = gamma_minus.size();
   for (int a = 0; a < k; ++a) q[a] = (1.0 + restitution(J[a])) * gamma_minus(J[a]);
   out.complementarity_residual = solveClosedSet(problem, q, z, w, lcp);
@@ -162,8 +162,8 @@ template <GammaPlusFrom kFrom, class Closed, class Problem>
 void poissonOnClosedSet(const Eigen::Ref<const Eigen::MatrixXd>& G,
                         const Eigen::Ref<const Eigen::VectorXd>& restitution,
                         const Eigen::Ref<const Eigen::VectorXd>& gamma_minus, const Closed& J,
-                        int k, const Problem& problem, double* q, double* LC, double* w,
-                        double* LE, double* z, ImpactOutcome& out, const LcpOptions& lcp) {
+                        int k, const Problem& problem, double* q, double* LC, double* w, double* LE,
+                        double* z, ImpactOutcome& out, const LcpOptions& lcp) {
   const auto m = gamma_minus.size();
   out.gamma_plus.resize(m);
   out.gamma_C.resize(m);
@@ -215,8 +215,8 @@ void poissonClosedForm(const Eigen::Ref<const Eigen::MatrixXd>& G,
   const detail::SmallFixedLcp<K> problem(G, J);
   std::array<double, K> q{}, LC{}, w{}, LE{}, z{};
   poissonOnClosedSet<GammaPlusFrom::GammaMinus>(G, restitution, gamma_minus, J, K, problem,
-                                                q.data(), LC.data(), w.data(), LE.data(),
-                                                z.data(), out, lcp);
+                                                q.data(), LC.data(), w.data(), LE.data(), z.data(),
+                                                out, lcp);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -288,11 +288,13 @@ void impactOnClosedSet(const Eigen::Ref<const Eigen::MatrixXd>& G,
 
 }  // namespace
 
-std::string toString(ImpactLawKind kind) { return std::string(enumName(kind, "poisson")); }
+std::string toString(ImpactLawKind kind) {
+  return std::string(enumName(kind, "poisson"));
+}
 
-ImpactLawKind impactLawKindFromString(const std::string& name) {
+ImpactLawKind impactLawKindFromString(const std::string& name, const std::string& field) {
   if (const auto kind = findEnum<ImpactLawKind>(name)) return *kind;
-  throw std::invalid_argument("unknown impact law '" + name + "' (expected " +
+  throw InputError(field, "unknown impact law '" + name + "' (expected " +
                               enumNameList<ImpactLawKind>(", ", " or ") + ")");
 }
 

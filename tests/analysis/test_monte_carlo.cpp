@@ -207,8 +207,8 @@ BOOST_AUTO_TEST_CASE(bad_options_are_rejected_with_the_option_named) {
   try {
     (void)analysis::runMonteCarlo(wellDamped(), o);
     BOOST_ERROR("expected an error");
-  } catch (const std::invalid_argument& e) {
-    BOOST_TEST(std::string(e.what()).find("--slave-box") != std::string::npos);
+  } catch (const impactkit::laws::InputError& e) {
+    BOOST_TEST(e.field() == "monte_carlo.box");  // the options' path; the CLI names its flag
   }
   BOOST_CHECK_THROW((void)analysis::parseParameterRange("restitution=0.2:1.5", 2),
                     std::invalid_argument);

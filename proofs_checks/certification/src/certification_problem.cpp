@@ -9,10 +9,11 @@ std::string toString(CertificationDomain domain) {
   return domain == CertificationDomain::Switched ? "switched" : "geometric";
 }
 
-CertificationDomain certificationDomainFromString(const std::string& name) {
+CertificationDomain certificationDomainFromString(const std::string& name,
+                                                  const std::string& field) {
   if (name == "switched") return CertificationDomain::Switched;
   if (name == "geometric") return CertificationDomain::Geometric;
-  throw std::invalid_argument("unknown domain '" + name + "' (expected switched or geometric)");
+  throw laws::InputError(field, "unknown domain '" + name + "' (expected switched or geometric)");
 }
 
 CertificationProblem::CertificationProblem(Eigen::MatrixXd M, Eigen::MatrixXd W,

@@ -200,7 +200,8 @@ std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& s,
         if (!known.empty()) known += ", ";
         known += k;
       }
-      throw std::invalid_argument("--only: unknown check '" + n + "' (known: " + known + ")");
+      throw laws::InputError("check_suite.only",
+                             "unknown check '" + n + "' (known: " + known + ")");
     }
   }
   auto wanted = [&](const std::string& n) {

@@ -18,6 +18,7 @@
 #include "impactkit/core/integrator_options.hpp"
 #include "impactkit/core/linear_lagrangian_system.hpp"
 #include "impactkit/core/system_description.hpp"
+#include "impactkit/laws/errors.hpp"
 
 namespace impactkit::analysis {
 
@@ -31,7 +32,9 @@ struct AccuracyConfiguration {
 };
 
 /// The configurations the CLI sweeps by default: CVODE at each rtol with atol = rtol * 1e-2
-/// (atol_factor), and the time stepper at each step for both schemes.
+/// (atol_factor), and the time stepper at each step for both schemes. Throws laws::InputError
+/// (field "accuracy.rtols", "accuracy.steps", "accuracy.atol_factor") for a value that is not a
+/// finite number > 0, or when both lists are empty.
 [[nodiscard]] std::vector<AccuracyConfiguration> accuracySweep(const std::vector<double>& rtols,
                                                                const std::vector<double>& steps,
                                                                const core::SimulationOptions& base,
@@ -118,7 +121,14 @@ struct AccuracyResult {
   double agreement_time_used = 0.0;  ///< min(agreement_time, t_end)
 };
 
-/// Runs the study. Throws std::invalid_argument naming the field for a bad request, and what the
+/// Checks a request: laws::InputError with the field ("accuracy.t_end", "accuracy.events",
+/// "accuracy.times", "accuracy.horizon_dt", "accuracy.horizon_threshold" in (0, 1],
+/// "accuracy.repeats", ...). runAccuracyStudy calls it first; a front end may call it before it
+/// prepares the output directory. The configurations' own options are not checked here (a
+/// configuration that fails is a row status).
+void validateAccuracyRequest(const AccuracyRequest& rq);
+
+/// Runs the study. Throws laws::InputError naming the field for a bad request, and what the
 /// reference run throws (without a reference there is no study); a configuration that throws
 /// gets status "error: <message>" and the study goes on.
 [[nodiscard]] AccuracyResult runAccuracyStudy(const core::LinearLagrangianSystem& system,

@@ -22,6 +22,7 @@
 #include "impactkit/core/simulation_result.hpp"
 #include "impactkit/core/slave_simulation.hpp"
 #include "impactkit/core/system_description.hpp"
+#include "impactkit/laws/errors.hpp"
 
 namespace impactkit::analysis {
 
@@ -32,7 +33,7 @@ struct ParameterRange {
   std::string key;
   double lo = 0.0, hi = 0.0;
 };
-/// Parses "KEY=lo:hi"; throws std::invalid_argument naming the text.
+/// Parses "KEY=lo:hi"; throws laws::InputError (field "monte_carlo.vary") naming the text.
 [[nodiscard]] ParameterRange parseParameterRange(const std::string& text, int dofs);
 
 /// Negative controls (the report says what fails and how).
@@ -128,12 +129,14 @@ struct MonteCarloOutcome {
 
 /// Runs the study into options.out (study.json, trials.jsonl, summary.json, report.md,
 /// sync_times.png/svg, envelope.png/svg). study.json is the study's fingerprint (the system's
-/// content hash and every option that changes results): `resume` refuses (std::invalid_argument
-/// naming the first differing field and both values) a directory of another study, or one
-/// with trials.jsonl and no study.json. Throws std::invalid_argument on bad options (naming the
-/// option) and core::IoError on I/O failures; a failing trial is recorded, not thrown. With
-/// options.distributor every rank calls it with the same arguments; a failure the root finds
-/// (e.g. trials.jsonl exists without resume) is thrown on every rank, so none waits forever.
+/// content hash and every option that changes results): `resume` refuses (laws::InputError, field
+/// "monte_carlo.resume", naming the first differing key and both values) a directory of another
+/// study, or one with trials.jsonl and no study.json. Throws laws::InputError on bad options
+/// (field "monte_carlo.<member>", e.g. "monte_carlo.trials"; the simulation's own paths,
+/// "integrator.rtol", for options.simulation) and core::IoError on I/O failures; a failing trial is
+/// recorded, not thrown. With options.distributor every rank calls it with the same arguments; a
+/// failure the root finds (e.g. trials.jsonl exists without resume) is thrown on every rank, so
+/// none waits forever.
 [[nodiscard]] MonteCarloOutcome runMonteCarlo(const core::SystemDescription& system,
                                               const MonteCarloOptions& options);
 

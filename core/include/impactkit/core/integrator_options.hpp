@@ -25,8 +25,9 @@ constexpr auto enumNames(IntegrationMethod) {
 }
 
 [[nodiscard]] std::string toString(IntegrationMethod method);
-/// "adams" | "bdf"; throws std::invalid_argument naming the value otherwise.
-[[nodiscard]] IntegrationMethod integrationMethodFromString(const std::string& name);
+/// "adams" | "bdf"; throws laws::InputError (with `field`, e.g. "integrator.method") otherwise.
+[[nodiscard]] IntegrationMethod integrationMethodFromString(const std::string& name,
+                                                            const std::string& field = {});
 
 /// Which integrator runs the smooth phases between events. Cvode: SUNDIALS CVODE (variable
 /// order, variable step, rtol/atol below). Exact: the closed-form flow of each mode
@@ -47,8 +48,9 @@ constexpr auto enumNames(IntegratorKind) {
 }
 
 [[nodiscard]] std::string toString(IntegratorKind kind);
-/// "cvode" | "exact" | "timestep"; throws std::invalid_argument naming the value otherwise.
-[[nodiscard]] IntegratorKind integratorKindFromString(const std::string& name);
+/// "cvode" | "exact" | "timestep"; throws laws::InputError (with `field`) otherwise.
+[[nodiscard]] IntegratorKind integratorKindFromString(const std::string& name,
+                                                      const std::string& field = {});
 
 /// The time-stepping schemes of IntegratorKind::TimeStep.
 ///  - VPreserving: trapezoidal half step, the continuous impact law at the midpoint on the
@@ -67,8 +69,9 @@ constexpr auto enumNames(TimeSteppingScheme) {
 }
 
 [[nodiscard]] std::string toString(TimeSteppingScheme scheme);
-/// "v-preserving" | "moreau-jean"; throws std::invalid_argument naming the value otherwise.
-[[nodiscard]] TimeSteppingScheme timeSteppingSchemeFromString(const std::string& name);
+/// "v-preserving" | "moreau-jean"; throws laws::InputError (with `field`) otherwise.
+[[nodiscard]] TimeSteppingScheme timeSteppingSchemeFromString(const std::string& name,
+                                                              const std::string& field = {});
 
 /// Options of IntegratorKind::TimeStep.
 struct TimeSteppingOptions {
@@ -143,7 +146,8 @@ struct SimulationOptions {
   laws::LcpOptions lcp;
 };
 
-/// Throws std::invalid_argument naming the option unless every option is finite and in range.
+/// Throws laws::InputError whose field() is the option's path in SimulationOptions
+/// ("integrator.rtol", "dt_output", ...) unless every option is finite and in range.
 void validateSimulationOptions(const SimulationOptions& options);
 
 }  // namespace impactkit::core

@@ -34,8 +34,9 @@ constexpr auto enumNames(ImpactLawKind) {
 }
 
 [[nodiscard]] std::string toString(ImpactLawKind kind);
-/// "newton" | "poisson"; throws std::invalid_argument naming the value otherwise.
-[[nodiscard]] ImpactLawKind impactLawKindFromString(const std::string& name);
+/// "newton" | "poisson"; throws InputError (with `field`, may be empty) otherwise.
+[[nodiscard]] ImpactLawKind impactLawKindFromString(const std::string& name,
+                                                    const std::string& field = {});
 
 /// An impact law: its kind and one restitution coefficient per contact, each in [0, 1]
 /// (Newtonian coefficients for Newton, eq. 11; Poisson coefficients for Poisson, eq. 14).

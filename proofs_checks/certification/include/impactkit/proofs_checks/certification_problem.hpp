@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "impactkit/laws/contact_set.hpp"
+#include "impactkit/laws/errors.hpp"
 #include "impactkit/laws/impact_law.hpp"
 
 namespace impactkit::proofs_checks {
@@ -22,8 +23,9 @@ namespace impactkit::proofs_checks {
 enum class CertificationDomain { Switched, Geometric };
 
 [[nodiscard]] std::string toString(CertificationDomain domain);
-/// "switched" | "geometric"; throws std::invalid_argument naming the value otherwise.
-[[nodiscard]] CertificationDomain certificationDomainFromString(const std::string& name);
+/// "switched" | "geometric"; throws laws::InputError (with `field`) naming the value otherwise.
+[[nodiscard]] CertificationDomain certificationDomainFromString(const std::string& name,
+                                                                const std::string& field = {});
 
 /// A validated certification problem. M = L_M L_M^T and G = W^T M^-1 W = L_G L_G^T are
 /// factorized once; nothing is ever inverted explicitly.

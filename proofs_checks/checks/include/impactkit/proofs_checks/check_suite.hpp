@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "impactkit/core/linear_lagrangian_system.hpp"
+#include "impactkit/laws/errors.hpp"
 #include "impactkit/proofs_checks/check_result.hpp"
 
 namespace impactkit::proofs_checks {
@@ -28,7 +29,8 @@ struct CheckSuiteOptions {
   std::function<void(std::size_t done, std::size_t total)> on_progress;
 };
 
-/// Runs the checks; throws std::invalid_argument for an unknown name in `only`.
+/// Runs the checks; throws laws::InputError (field "check_suite.only") for an unknown name in
+/// `only`.
 [[nodiscard]] std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& system,
                                                      const CheckSuiteOptions& options);
 

@@ -1,0 +1,100 @@
+#include "field_flags.hpp"
+
+#include <array>
+
+namespace impactkit::cli {
+
+namespace {
+
+// The libraries' field paths: core::SimulationOptions paths ("integrator.rtol") and the horizon
+// ("t_end"), analysis::MonteCarloOptions ("monte_carlo.<member>"), analysis::AccuracyRequest and
+// accuracySweep ("accuracy.<member>"), proofs_checks::CheckSuiteOptions ("check_suite.<member>"),
+// a SystemDescription's ("slave.q0"). A row with a command overrides the generic row.
+constexpr std::array kRows{
+    // Every command running simulations (simulate, observe, montecarlo; RunOptions).
+    FieldFlag{"", "t_end", "--t-end"},
+    FieldFlag{"", "example", "--example"},
+    FieldFlag{"", "impact_law.kind", "--law"},
+    FieldFlag{"", "integrator.kind", "--integrator"},
+    FieldFlag{"", "integrator.method", "--method"},
+    FieldFlag{"", "integrator.rtol", "--rtol"},
+    FieldFlag{"", "integrator.atol", "--atol"},
+    FieldFlag{"", "integrator.max_step", "--max-step"},
+    FieldFlag{"", "integrator.time_stepping.scheme", "--scheme"},
+    FieldFlag{"", "integrator.time_stepping.step", "--step"},
+    FieldFlag{"", "integrator.time_stepping.theta", "--theta"},
+    FieldFlag{"", "dt_output", "--dt-output"},
+    FieldFlag{"", "zeno_velocity_tolerance", "--zeno-tolerance"},
+    FieldFlag{"", "max_events_per_second", "--max-events-per-second"},
+    // observe: the slave given by flags (core::validate of the description with that slave).
+    FieldFlag{"observe", "slave.q0", "--slave-q0"},
+    FieldFlag{"observe", "slave.u0", "--slave-u0"},
+    FieldFlag{"observe", "slave_options.law", "--slave-law"},
+    // montecarlo (analysis::MonteCarloOptions).
+    FieldFlag{"montecarlo", "monte_carlo.trials", "--trials"},
+    FieldFlag{"montecarlo", "monte_carlo.threads", "--threads"},
+    FieldFlag{"montecarlo", "monte_carlo.t_end", "--t-end"},
+    FieldFlag{"montecarlo", "monte_carlo.pairs", "--pairs"},
+    FieldFlag{"montecarlo", "monte_carlo.sync_tolerance", "--sync-tol"},
+    FieldFlag{"montecarlo", "monte_carlo.box", "--slave-box"},
+    FieldFlag{"montecarlo", "monte_carlo.sigma", "--slave-gauss"},
+    FieldFlag{"montecarlo", "monte_carlo.hold_contact", "--control"},
+    FieldFlag{"montecarlo", "monte_carlo.vary", "--vary"},
+    FieldFlag{"montecarlo", "monte_carlo.out", "--out"},
+    FieldFlag{"montecarlo", "monte_carlo.resume", "--resume"},
+    // accuracy (analysis::AccuracyRequest, accuracySweep; the sweep's configurations are
+    // SimulationOptions built from --rtols, --atol-factor and --steps, compared on the
+    // --horizon-dt grid).
+    FieldFlag{"accuracy", "accuracy.t_end", "--t-end"},
+    FieldFlag{"accuracy", "accuracy.events", "--compare-events"},
+    FieldFlag{"accuracy", "accuracy.times", "--times"},
+    FieldFlag{"accuracy", "accuracy.horizon_dt", "--horizon-dt"},
+    FieldFlag{"accuracy", "accuracy.horizon_threshold", "--threshold"},
+    FieldFlag{"accuracy", "accuracy.repeats", "--repeats"},
+    FieldFlag{"accuracy", "accuracy.rtols", "--rtols"},
+    FieldFlag{"accuracy", "accuracy.steps", "--steps"},
+    FieldFlag{"accuracy", "accuracy.atol_factor", "--atol-factor"},
+    FieldFlag{"accuracy", "integrator.rtol", "--rtols"},
+    FieldFlag{"accuracy", "integrator.atol", "--atol-factor"},
+    FieldFlag{"accuracy", "integrator.time_stepping.step", "--steps"},
+    FieldFlag{"accuracy", "dt_output", "--horizon-dt"},
+    // certify (proofs_checks::CertificationProblem's domain).
+    FieldFlag{"certify", "certification.domain", "--domain"},
+    // check (proofs_checks::CheckSuiteOptions).
+    FieldFlag{"check", "check_suite.only", "--only"},
+};
+
+std::string_view lookup(std::string_view command, std::string_view field) {
+  std::string_view generic;
+  for (const auto& row : kRows) {
+    if (row.field != field) continue;
+    if (row.command == command) return row.flag;
+    if (row.command.empty()) generic = row.flag;
+  }
+  return generic;
+}
+
+}  // namespace
+
+std::span<const FieldFlag> fieldFlags() {
+  return kRows;
+}
+
+std::string flagForField(std::string_view command, std::string_view field) {
+  std::string out;
+  bool mapped = false;
+  for (std::size_t start = 0; start <= field.size();) {
+    const std::size_t comma = field.find(", ", start);
+    const std::string_view part = field.substr(
+        start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+    const std::string_view flag = lookup(command, part);
+    mapped = mapped || !flag.empty();
+    if (!out.empty()) out += ", ";
+    out += flag.empty() ? part : flag;
+    if (comma == std::string_view::npos) break;
+    start = comma + 2;
+  }
+  return mapped ? out : std::string();
+}
+
+}  // namespace impactkit::cli

@@ -1,0 +1,314 @@
+#define BOOST_TEST_MODULE cli.field_flags
+#include <boost/test/unit_test.hpp>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <map>
+#include <new>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+#include "cli_support.hpp"
+#include "commands.hpp"
+#include "error_report.hpp"
+#include "field_flags.hpp"
+#include "impactkit/analysis/accuracy_study.hpp"
+#include "impactkit/analysis/gnuplot.hpp"
+#include "impactkit/analysis/monte_carlo.hpp"
+#include "impactkit/analysis/run_directory.hpp"
+#include "impactkit/analysis/run_estimate.hpp"
+#include "impactkit/core/examples.hpp"
+#include "impactkit/core/integrator_options.hpp"
+#include "impactkit/core/io_error.hpp"
+#include "impactkit/core/validation.hpp"
+#include "impactkit/laws/errors.hpp"
+#include "impactkit/laws/lcp.hpp"
+#include "impactkit/proofs_checks/certification_problem.hpp"
+#include "impactkit/proofs_checks/check_suite.hpp"
+
+// The error convention (docs/architecture.md, "Errors"): the libraries throw laws::InputError
+// with a field path or laws::NumericalError; the CLI names each path by its flag
+// (cli/field_flags.cpp) and turns the types into exit codes in one place (cli/error_report.cpp).
+
+namespace cli = impactkit::cli;
+namespace core = impactkit::core;
+namespace analysis = impactkit::analysis;
+namespace laws = impactkit::laws;
+namespace pc = impactkit::proofs_checks;
+
+namespace {
+
+/// The field of the laws::InputError that `f` throws ("" and a test failure if it throws none).
+template <class F>
+std::string fieldOf(F&& f) {
+  try {
+    f();
+  } catch (const laws::InputError& e) {
+    // The field survives, and what() is "<field>: <message>".
+    BOOST_TEST(std::string(e.what()) == e.field() + ": " + e.message());
+    return e.field();
+  }
+  BOOST_ERROR("no laws::InputError thrown");
+  return {};
+}
+
+/// Every subcommand, as main.cpp registers them.
+struct Cli {
+  CLI::App app;
+  Cli() {
+    (void)cli::addImpactCommand(app);
+    (void)cli::addCertifyCommand(app);
+    (void)cli::addSimulateCommand(app);
+    (void)cli::addObserveCommand(app);
+    (void)cli::addExampleCommand(app);
+    (void)cli::addMonteCarloCommand(app);
+    (void)cli::addCheckCommand(app);
+    (void)cli::addAccuracyCommand(app);
+  }
+  /// True when every ", "-separated flag of `flags` is an option of `command`.
+  bool knows(const std::string& command, const std::string& flags) {
+    const auto* sub = app.get_subcommand(command);
+    std::size_t start = 0;
+    for (;;) {
+      const std::size_t comma = flags.find(", ", start);
+      const std::string flag = flags.substr(start, comma - start);
+      if (flag.rfind("--", 0) != 0 || sub->get_option_no_throw(flag) == nullptr) return false;
+      if (comma == std::string::npos) return true;
+      start = comma + 2;
+    }
+  }
+};
+
+/// The (command, field path) pairs the libraries throw for the options each command passes.
+std::vector<std::pair<std::string, std::string>> thrownPaths() {
+  std::vector<std::pair<std::string, std::string>> out;
+  // core::validateSimulationOptions and the enum parsers: every option RunOptions sets.
+  std::vector<std::string> simulation;
+  auto bad = [&](auto change) {
+    core::SimulationOptions o;
+    change(o);
+    simulation.push_back(fieldOf([&] { core::validateSimulationOptions(o); }));
+  };
+  bad([](auto& o) { o.integrator.rtol = 0.0; });
+  bad([](auto& o) { o.integrator.atol = 1.0; });
+  bad([](auto& o) { o.integrator.max_step = -1.0; });
+  bad([](auto& o) { o.integrator.time_stepping.step = 0.0; });
+  bad([](auto& o) { o.integrator.time_stepping.theta = 0.2; });
+  bad([](auto& o) { o.dt_output = 0.0; });
+  bad([](auto& o) { o.zeno_velocity_tolerance = 0.5; });
+  bad([](auto& o) { o.max_events_per_second = 0; });
+  simulation.push_back(
+      fieldOf([] { (void)core::integrationMethodFromString("x", "integrator.method"); }));
+  simulation.push_back(
+      fieldOf([] { (void)core::integratorKindFromString("x", "integrator.kind"); }));
+  simulation.push_back(fieldOf(
+      [] { (void)core::timeSteppingSchemeFromString("x", "integrator.time_stepping.scheme"); }));
+  // analysis::checkRunLimits: the output grid, the stepper's and CVODE's steps.
+  const core::LinearLagrangianSystem system(core::doubleMassExample());
+  std::vector<std::string> limits;
+  {
+    core::SimulationOptions o;
+    o.dt_output = 1e-12;
+    limits.push_back(fieldOf(
+        [&] { analysis::checkRunLimits(analysis::estimateRun(system, 100.0, o, true, true), o); }));
+    o.dt_output = 1e6;
+    limits.push_back(fieldOf(
+        [&] { analysis::checkRunLimits(analysis::estimateRun(system, 1e9, o, true, true), o); }));
+    o.integrator.kind = core::IntegratorKind::TimeStep;
+    o.integrator.time_stepping.step = 1e-4;
+    limits.push_back(fieldOf(
+        [&] { analysis::checkRunLimits(analysis::estimateRun(system, 1e5, o, true, true), o); }));
+  }
+  for (const std::string command : {"simulate", "observe", "montecarlo"}) {
+    for (const auto& f : simulation) out.emplace_back(command, f);
+    for (const auto& f : limits) out.emplace_back(command, f);
+  }
+  // observe: the slave of the flags, validated as the system's.
+  for (const std::string f : {"slave.q0", "slave.u0", "slave_options.law"})
+    out.emplace_back("observe", f);
+  // montecarlo: analysis::MonteCarloOptions (runMonteCarlo validates before touching --out).
+  auto mc = [&](auto change) {
+    analysis::MonteCarloOptions o;
+    o.out = std::filesystem::temp_directory_path() / "impactkit_field_flags_unused";
+    change(o);
+    out.emplace_back("montecarlo",
+                     fieldOf([&] { (void)analysis::runMonteCarlo(core::doubleMassExample(), o); }));
+  };
+  mc([](auto& o) { o.trials = 0; });
+  mc([](auto& o) { o.threads = -1; });
+  mc([](auto& o) { o.t_end = 0.0; });
+  mc([](auto& o) { o.pairs = -1; });
+  mc([](auto& o) { o.sync_tolerance = 0.5; });
+  mc([](auto& o) { o.box.assign(3, {0.0, 1.0}); });
+  mc([](auto& o) { o.sigma.assign(3, 1.0); });
+  mc([](auto& o) {
+    o.control = analysis::NegativeControl::HoldClosed;
+    o.hold_contact = 7;
+  });
+  out.emplace_back("montecarlo", fieldOf([] { (void)analysis::parseParameterRange("x", 2); }));
+  for (const std::string f : {"monte_carlo.out", "monte_carlo.resume"})
+    out.emplace_back("montecarlo", f);  // thrown once the study reads its directory
+  // accuracy: the sweep, the request, and each configuration's SimulationOptions.
+  out.emplace_back("accuracy", fieldOf([] {
+                     (void)analysis::accuracySweep({0.0}, {}, core::SimulationOptions{});
+                   }));
+  out.emplace_back("accuracy", fieldOf([] {
+                     (void)analysis::accuracySweep({}, {-1.0}, core::SimulationOptions{});
+                   }));
+  out.emplace_back("accuracy", fieldOf([] {
+                     (void)analysis::accuracySweep({}, {}, core::SimulationOptions{});
+                   }));
+  out.emplace_back("accuracy", fieldOf([] {
+                     (void)analysis::accuracySweep({1e-6}, {}, core::SimulationOptions{}, 0.0);
+                   }));
+  auto acc = [&](auto change) {
+    analysis::AccuracyRequest rq;
+    rq.t_end = 5.0;
+    rq.configurations = analysis::accuracySweep({1e-6}, {}, core::SimulationOptions{});
+    change(rq);
+    out.emplace_back("accuracy", fieldOf([&] { analysis::validateAccuracyRequest(rq); }));
+  };
+  acc([](auto& rq) { rq.t_end = 0.0; });
+  acc([](auto& rq) { rq.events = 0; });
+  acc([](auto& rq) { rq.times = {30.0}; });
+  acc([](auto& rq) { rq.horizon_dt = 0.0; });
+  acc([](auto& rq) { rq.horizon_threshold = 2.0; });
+  acc([](auto& rq) { rq.repeats = 0; });
+  for (const std::string f : {"integrator.rtol", "integrator.atol", "integrator.time_stepping.step",
+                              "t_end, dt_output", "t_end, integrator.time_stepping.step"})
+    out.emplace_back("accuracy", f);
+  // check, certify, impact.
+  out.emplace_back("check", fieldOf([] {
+                     pc::CheckSuiteOptions o;
+                     o.only = {"no_such_check"};
+                     (void)pc::runCheckSuite(
+                         core::LinearLagrangianSystem(core::doubleMassExample()), o);
+                   }));
+  out.emplace_back("certify", fieldOf([] {
+                     (void)pc::certificationDomainFromString("x", "certification.domain");
+                   }));
+  for (const std::string command : {"impact", "certify", "simulate"})
+    out.emplace_back(command, fieldOf([] { (void)core::exampleByName("triple-mass"); }));
+  for (const std::string command : {"impact", "certify"})
+    out.emplace_back(command,
+                     fieldOf([] { (void)laws::impactLawKindFromString("x", "impact_law.kind"); }));
+  return out;
+}
+
+/// describeCurrentException on `e` thrown, for `command`.
+template <class E>
+cli::ErrorReport describe(const E& e, const std::string& command = "simulate") {
+  try {
+    throw e;
+  } catch (...) {
+    return cli::describeCurrentException(command);
+  }
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(input_error_keeps_its_field_path) {
+  const laws::InputError e("system.M[1][2]", "is not finite");
+  BOOST_TEST(e.field() == "system.M[1][2]");
+  BOOST_TEST(e.message() == "is not finite");
+  BOOST_TEST(std::string(e.what()) == "system.M[1][2]: is not finite");
+  const laws::InputError bare("a file:3: what is wrong");
+  BOOST_TEST(bare.field().empty());
+  BOOST_TEST(std::string(bare.what()) == "a file:3: what is wrong");
+  // The modules' types are the two bases.
+  const core::ValidationError v("K", "not positive definite");
+  const laws::InputError& as_input = v;
+  BOOST_TEST(as_input.field() == "K");
+  BOOST_TEST(std::string(as_input.what()) == "K: not positive definite");
+  BOOST_CHECK_THROW(throw laws::LcpError("x"), laws::NumericalError);
+  BOOST_CHECK_THROW(throw analysis::RunFailed("x", 1.0), laws::NumericalError);
+  BOOST_CHECK_THROW(throw analysis::RunTooLarge("t_end, dt_output", "x"), laws::InputError);
+  BOOST_CHECK_THROW(throw cli::BadInput("--node: x"), laws::InputError);
+  // A field path crosses the library boundary unchanged.
+  BOOST_TEST(fieldOf([] { (void)analysis::parseParameterRange("restitution=0:2", 2); }) ==
+             "monte_carlo.vary");
+}
+
+BOOST_AUTO_TEST_CASE(every_thrown_path_maps_to_a_flag_of_its_command) {
+  Cli c;
+  const auto paths = thrownPaths();
+  BOOST_TEST(paths.size() > 60u);
+  for (const auto& [command, field] : paths) {
+    const std::string flag = cli::flagForField(command, field);
+    BOOST_TEST(!flag.empty(), command << ": " << field << " has no flag");
+    BOOST_TEST(c.knows(command, flag), command << ": " << field << " -> '" << flag << "'");
+  }
+}
+
+BOOST_AUTO_TEST_CASE(every_row_names_a_flag_that_exists) {
+  Cli c;
+  const std::vector<std::string> commands{"impact",     "certify", "simulate", "observe",
+                                          "montecarlo", "check",   "accuracy"};
+  for (const auto& row : cli::fieldFlags()) {
+    const std::string flag(row.flag);
+    if (!row.command.empty()) {
+      BOOST_TEST(c.knows(std::string(row.command), flag), row.command << ": " << flag);
+      continue;
+    }
+    bool somewhere = false;
+    for (const auto& command : commands) somewhere = somewhere || c.knows(command, flag);
+    BOOST_TEST(somewhere, flag << " is no command's option");
+  }
+}
+
+BOOST_AUTO_TEST_CASE(paths_map_part_by_part_and_per_command) {
+  BOOST_TEST(cli::flagForField("simulate", "integrator.rtol") == "--rtol");
+  BOOST_TEST(cli::flagForField("accuracy", "integrator.rtol") == "--rtols");
+  BOOST_TEST(cli::flagForField("simulate", "t_end, dt_output") == "--t-end, --dt-output");
+  BOOST_TEST(cli::flagForField("accuracy", "t_end, dt_output") == "--t-end, --horizon-dt");
+  BOOST_TEST(cli::flagForField("simulate", "monte_carlo.trials").empty());
+  BOOST_TEST(cli::flagForField("impact", "K").empty());
+  BOOST_TEST(cli::flagForField("impact", "").empty());
+}
+
+BOOST_AUTO_TEST_CASE(error_types_become_exit_codes_in_one_place) {
+  auto r = describe(laws::InputError("integrator.rtol", "must be finite and > 0"));
+  BOOST_TEST(r.exit_code == cli::kBadInput);
+  BOOST_TEST(r.line == "impactkit: error: --rtol: must be finite and > 0");
+  r = describe(laws::InputError("integrator.rtol", "must be finite and > 0"), "accuracy");
+  BOOST_TEST(r.line == "impactkit: error: --rtols: must be finite and > 0");
+  r = describe(core::ValidationError("K", "not positive definite"), "impact");
+  BOOST_TEST(r.exit_code == cli::kBadInput);
+  BOOST_TEST(r.line == "impactkit: error: K: not positive definite");
+  r = describe(analysis::RunTooLarge("t_end, dt_output", "too many samples"));
+  BOOST_TEST(r.line ==
+             "impactkit: error: --t-end, --dt-output: too many samples; --force runs it anyway");
+  r = describe(cli::BadInput("--node: only with --example beam"));
+  BOOST_TEST(r.exit_code == cli::kBadInput);
+  BOOST_TEST(r.line == "impactkit: error: --node: only with --example beam");
+  r = describe(std::invalid_argument("plain"));
+  BOOST_TEST(r.exit_code == cli::kBadInput);
+  BOOST_TEST(r.line == "impactkit: error: plain");
+  r = describe(laws::LcpError("LCP solve failed"));
+  BOOST_TEST(r.exit_code == cli::kNumericalFailure);
+  BOOST_TEST(r.line == "impactkit: numerical failure: LCP solve failed");
+  r = describe(analysis::RunFailed("CVODE failed at t = 1", 1.0));
+  BOOST_TEST(r.exit_code == cli::kNumericalFailure);
+  BOOST_TEST(r.line == "impactkit: numerical failure: CVODE failed at t = 1");
+  r = describe(core::IoError("out: cannot create directory"));
+  BOOST_TEST(r.exit_code == cli::kIoFailure);
+  BOOST_TEST(r.line == "impactkit: I/O error: out: cannot create directory");
+  r = describe(analysis::GnuplotError("gnuplot failed"));
+  BOOST_TEST(r.exit_code == cli::kIoFailure);
+  BOOST_TEST(r.line == "impactkit: figure failure: gnuplot failed");
+  r = describe(
+      std::filesystem::filesystem_error("x", std::make_error_code(std::errc::permission_denied)));
+  BOOST_TEST(r.exit_code == cli::kIoFailure);
+  cli::setPhase("running");
+  r = describe(std::bad_alloc());
+  BOOST_TEST(r.exit_code == cli::kOutOfMemory);
+  BOOST_TEST(r.line == "impactkit: out of memory: simulate, running");
+  r = describe(std::runtime_error("something else"));
+  BOOST_TEST(r.exit_code == cli::kNumericalFailure);
+  BOOST_TEST(r.line == "impactkit: failure: something else");
+  r = describe(laws::InputError("x", std::string(700, 'a')));
+  BOOST_TEST(r.line.find("characters omitted") != std::string::npos);  // one line, cut
+}
