@@ -47,13 +47,14 @@ struct RunRequest {
 
 /// A run that ended before t_end. trajectory.csv holds every sample up to t_reached (whole
 /// lines), summary.json is written with "status" ("incomplete" or "interrupted"), "t_reached",
-/// "error" and the state at t_reached (q_m_end, ...); events.csv holds the events resolved up
-/// to the last event instant before the stop (streamed in whole lines; "events_streamed" in
-/// summary.json counts them), never a line of an earlier run.
-class RunStopped : public std::runtime_error {
+/// "error" and the state at t_reached (q_m_end, ...); events.csv holds the events up to the
+/// last sample (streamed in whole lines; "events_streamed" in summary.json counts them), never a
+/// line of an earlier run. A laws::NumericalError: the
+/// front end handles RunInterrupted itself (an interrupt is no failure), RunFailed is one.
+class RunStopped : public laws::NumericalError {
  public:
   RunStopped(const std::string& message, double t_reached)
-      : std::runtime_error(message), t_reached_(t_reached) {}
+      : laws::NumericalError(message), t_reached_(t_reached) {}
   /// Time of the last good sample (the last line of trajectory.csv).
   [[nodiscard]] double tReached() const { return t_reached_; }
 
