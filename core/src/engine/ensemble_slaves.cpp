@@ -497,9 +497,33 @@ std::vector<EnsembleSlaveResult> EnsembleSlaves::run(
   Eigen::VectorXd xs(nx), work;
   std::vector<bool> clutch(static_cast<std::size_t>(m), false);
 
+  Eigen::VectorXd e_work(nx), He_work(nx);
   auto energy = [&](const Eigen::VectorXd& xm, const Eigen::Ref<const Eigen::VectorXd>& x) {
-    const Eigen::VectorXd e = xm - x;
-    return e.dot(P.H * e);
+    e_work = xm - x;
+    He_work.noalias() = P.H * e_work;
+    return e_work.dot(He_work);
+  };
+  // The master during a clutch segment, shared by the columns: z_m on the mode's sample grid
+  // from t_a (e^{A h} steps), between samples its Taylor series.
+  std::vector<Eigen::VectorXd> master_grid;
+  Taylor master_taylor;
+  Eigen::VectorXd zm_t;
+  auto masterGrid = [&](const ModeData& mm, const Eigen::VectorXd& xm_a, double t_a, double t_b) {
+    const double h = mm.lin.sample_step;
+    const auto steps = static_cast<std::size_t>(std::ceil((t_b - t_a) / h)) + 1;
+    master_grid.resize(steps);
+    master_grid[0] = mm.flow.augment(xm_a.head(f), xm_a.tail(f), t_a);
+    for (std::size_t k = 1; k < steps; ++k)
+      master_grid[k].noalias() = mm.lin.transition * master_grid[k - 1];
+  };
+  auto masterAt = [&](const ModeData& mm, double t_a, double t) {
+    const double h = mm.lin.sample_step;
+    auto k = static_cast<std::size_t>(std::max(0.0, std::floor((t - t_a) / h)));
+    k = std::min(k, master_grid.size() - 1);
+    const double tau = t - (t_a + static_cast<double>(k) * h);
+    master_taylor.expand(mm.flow.generator(), master_grid[k], std::max(tau, 1e-300));
+    master_taylor.at(tau, zm_t);
+    return Eigen::VectorXd(zm_t.head(nx));
   };
   auto fail = [&](Eigen::Index j, double t, const std::string& what) {
     auto& c = col[static_cast<std::size_t>(j)];
@@ -510,7 +534,8 @@ std::vector<EnsembleSlaveResult> EnsembleSlaves::run(
   // The crossing of V = threshold in [t_a, t_b] (V(t_a) > threshold >= V(t_b)) on the closed
   // form: sample with the modes' step, then bisect on the Taylor series to round-off.
   Taylor ts, tm;
-  Eigen::VectorXd zs, zm, zs_b, zm_b;
+  Eigen::VectorXd zs, zm, zs_b, zm_b, vpoly;
+  Eigen::MatrixXd D, HD;
   auto crossing = [&](double threshold, double t_a, double t_b, const ModeData& ms,
                       const Eigen::Ref<const Eigen::VectorXd>& xs_a, const ModeData& mm,
                       const Eigen::VectorXd& xm_a) {
@@ -518,16 +543,27 @@ std::vector<EnsembleSlaveResult> EnsembleSlaves::run(
     zm = mm.flow.augment(xm_a.head(f), xm_a.tail(f), t_a);
     const double h = std::min(ms.lin.sample_step, mm.lin.sample_step);
     double t = t_a;
+    // V(tau) on the sub-interval as one scalar polynomial: e(tau) = sum_k D_k tau^k with D the
+    // difference of the two Taylor series, V = sum_k tau^k sum_{a+b=k} D_a^T H D_b.
     auto V = [&](double tau) {
-      ts.at(tau, zs_b);
-      tm.at(tau, zm_b);
-      const Eigen::VectorXd e = zm_b.head(nx) - zs_b.head(nx);
-      return e.dot(P.H * e);
+      double v = vpoly(static_cast<Eigen::Index>(vpoly.size()) - 1);
+      for (auto k = static_cast<Eigen::Index>(vpoly.size()) - 2; k >= 0; --k)
+        v = v * tau + vpoly(k);
+      return v;
     };
     while (t < t_b) {
       const double step = std::min(h, t_b - t);
       ts.expand(ms.flow.generator(), zs, step);
       tm.expand(mm.flow.generator(), zm, step);
+      const int T = std::max(ts.terms, tm.terms);
+      D.setZero(nx, T);
+      D.leftCols(tm.terms) = tm.K.topRows(nx).leftCols(tm.terms);
+      D.leftCols(ts.terms) -= ts.K.topRows(nx).leftCols(ts.terms);
+      HD.noalias() = P.H * D;
+      vpoly.setZero(2 * T - 1);
+      for (int a = 0; a < T; ++a) {
+        for (int b = 0; b < T; ++b) vpoly(a + b) += D.col(a).dot(HD.col(b));
+      }
       if (V(step) <= threshold || t + step >= t_b) {
         double lo = 0.0, hi = step;
         if (V(hi) > threshold) return t_b;  // round-off against the end value: the end
@@ -654,54 +690,42 @@ std::vector<EnsembleSlaveResult> EnsembleSlaves::run(
     }
     resolveClutches(j, {}, t);
   };
-  // The instant's impact for all columns at once (|J| <= 2): gamma_J of the block, one batched
-  // LCP kernel, one update of the velocity block.
-  Eigen::MatrixXd Gam, Lam, Gp;
-  std::vector<char> hit(static_cast<std::size_t>(N));
+  // The instant's impact for all columns in one pass (|J| <= 2): gamma_J of the column, the
+  // kernel prepared once for the instant (laws::BatchedImpact), the velocity update.
   auto batchedStep = [&](const Plan::LogStep& s, double t) {
     const int k = s.Js.size();
-    Gam.resize(k, N);
-    Lam.resize(k, N);
-    Gp.resize(k, N);
-    for (Eigen::Index j = 0; j < N; ++j) {
-      const double* u = X.col(j).data() + f;
-      for (int a = 0; a < k; ++a) {
-        double g = s.rdotJ(a);
-        for (int i = 0; i < f; ++i) g += s.WJt(a, i) * u[i];
-        Gam(a, j) = g;
-      }
-    }
-    s.batched->apply(Gam, Lam, Gp);
     const double tol = P.opt.slave.inadmissible_tolerance;
+    const laws::BatchedImpact& kernel = *s.batched;
     for (Eigen::Index j = 0; j < N; ++j) {
       auto& c = col[static_cast<std::size_t>(j)];
-      bool impact = s.impact;
-      for (int a : s.close_rows) impact = impact || Gam(a, j) < 0.0;
-      if (c.failed || !impact) {
-        Lam.col(j).setZero();
-        continue;
+      if (c.failed) continue;
+      double* u = X.col(j).data() + f;
+      double g[2] = {0.0, 0.0}, L[2], gp[2];
+      for (int a = 0; a < k; ++a) {
+        double v = s.rdotJ(a);
+        for (int i = 0; i < f; ++i) v += s.WJt(a, i) * u[i];
+        g[a] = v;
       }
-      if (!Lam.col(j).allFinite()) {
-        Lam.col(j).setZero();
+      bool impact = s.impact;
+      for (int a : s.close_rows) impact = impact || g[a] < 0.0;
+      if (!impact) continue;
+      if (!std::isfinite(g[0]) || !std::isfinite(g[1])) {
         fail(j, t, "LCP data contain NaN or Inf (velocity vector)");
         continue;
       }
-      c.v_scale = std::max(c.v_scale, Gam.col(j).cwiseAbs().maxCoeff());
+      kernel.column(g, L, gp);
+      for (int a = 0; a < k; ++a) {
+        for (int i = 0; i < f; ++i) u[i] += s.MinvWJ(i, a) * L[a];
+      }
+      c.v_scale = std::max(c.v_scale, std::max(std::abs(g[0]), std::abs(g[1])));
       ++c.report.impacts;
       const double scale = c.v_scale > 0.0 ? c.v_scale : 1.0;
       for (int a = 0; a < k; ++a) {
-        if (Gp(a, j) < -tol * scale) {
+        if (gp[a] < -tol * scale) {
           if (c.report.inadmissible_impacts == 0) c.report.first_inadmissible_t = t;
           ++c.report.inadmissible_impacts;
-          c.report.worst_inadmissible_gamma = std::min(c.report.worst_inadmissible_gamma, Gp(a, j));
+          c.report.worst_inadmissible_gamma = std::min(c.report.worst_inadmissible_gamma, gp[a]);
         }
-      }
-    }
-    for (Eigen::Index j = 0; j < N; ++j) {
-      double* u = X.col(j).data() + f;
-      for (int a = 0; a < k; ++a) {
-        const double L = Lam(a, j);
-        for (int i = 0; i < f; ++i) u[i] += s.MinvWJ(i, a) * L;
       }
     }
   };
@@ -779,6 +803,7 @@ std::vector<EnsembleSlaveResult> EnsembleSlaves::run(
       X.swap(Y);
     } else {
       // Clutches on: each column on its own stuck set, with the engine's clutch roots.
+      masterGrid(mm, xm_a, t_a, t_b);
       for (Eigen::Index j = 0; j < N; ++j) {
         auto& c = col[static_cast<std::size_t>(j)];
         if (c.failed) continue;
@@ -819,9 +844,7 @@ std::vector<EnsembleSlaveResult> EnsembleSlaves::run(
             }
             // A clutch root inside the segment: stick (gamma_s,i reached 0) or release.
             X.col(j) = y;
-            const Eigen::VectorXd xm_r =
-                (mm.flow.transition(tret - t_a) * mm.flow.augment(xm_a.head(f), xm_a.tail(f), t_a))
-                    .head(nx);
+            const Eigen::VectorXd xm_r = masterAt(mm, t_a, tret);
             flowed(j, t, tret, energy(xm_r, X.col(j)), ms, xs, mm, xm_t);
             std::vector<int> released;
             const auto& found = integ.rootsFound();
