@@ -179,6 +179,7 @@ void checkCase(const Case& c, const std::string& label) {
   eo.sync_tolerance = c.sync_tolerance;
   eo.slave = so;
   eo.simulation = exact;
+  eo.record_event_energy = true;
   const core::EnsembleSlaves ens(sys, master, chi, c.t_end, eo);
 
   std::mt19937_64 rng(20261217);
@@ -213,7 +214,7 @@ void checkCase(const Case& c, const std::string& label) {
   }
 
   double worst_V = 0.0, worst_sync = 0.0, worst_cvode = 0.0;
-  int synced = 0;
+  int synced = 0, left_limits = 0;
   long impacts = 0, sticks = 0, inadmissible = 0;
   for (int j = 0; j < c.slaves; ++j) {
     const auto& e = res[static_cast<std::size_t>(j)];
@@ -253,11 +254,18 @@ void checkCase(const Case& c, const std::string& label) {
       const Ref rc = perTrial(sys, chi, mi, si, c.t_end, cv, so, times);
       for (std::size_t k = 0; k < times.size(); ++k) {
         // At an output instant that is also a log instant the exact per-trial path (and the
-        // ensemble) give the right limit, CVODE's per-trial path the left one (CVODE returns
-        // the output before it reaches the stop time there): not compared.
-        if (std::any_of(chi.events().begin(), chi.events().end(),
-                        [&](const core::Event& ev) { return ev.t == times[k]; }))
+        // ensemble's V_at) give the right limit, CVODE's per-trial path the left one (it returns
+        // the output before it takes the stop time there): compared with V before the event.
+        const auto& inst = ens.logInstants();
+        const auto it = std::find(inst.begin(), inst.end(), times[k]);
+        if (it != inst.end()) {
+          const double before = e.V_before_event[static_cast<std::size_t>(it - inst.begin())];
+          ++left_limits;
+          BOOST_TEST(std::abs(before - rc.V[k]) <= 1e-6 * std::abs(rc.V[k]) + 1e-8 * V0,
+                     "cvode slave " << j << " t = " << times[k] << ": ensemble left limit "
+                                    << before << " cvode " << rc.V[k]);
           continue;
+        }
         const double d = std::abs(e.V_at[k] - rc.V[k]);
         worst_cvode = std::max(worst_cvode, d / (1e-6 * std::abs(rc.V[k]) + 1e-8 * V0));
         BOOST_TEST(d <= 1e-6 * std::abs(rc.V[k]) + 1e-8 * V0,
@@ -274,13 +282,14 @@ void checkCase(const Case& c, const std::string& label) {
     for (long x : chi.countPerContact(k)) n += x;
     return n;
   };
-  BOOST_TEST_MESSAGE(
-      label << ": " << c.slaves << " slaves, " << ens.logInstants().size()
-            << " log instants (impacts " << count(core::EventKind::Impact) << ", accumulations "
-            << count(core::EventKind::Accumulation) << ", closes " << count(core::EventKind::Close)
-            << "), " << synced << " synchronised, impacts " << impacts << ", clutch sticks "
-            << sticks << ", inadmissible " << inadmissible << "; worst V / tol " << worst_V
-            << ", worst sync rel " << worst_sync << ", worst cvode V / tol " << worst_cvode);
+  BOOST_TEST_MESSAGE(label << ": " << c.slaves << " slaves, " << ens.logInstants().size()
+                           << " log instants (impacts " << count(core::EventKind::Impact)
+                           << ", accumulations " << count(core::EventKind::Accumulation)
+                           << ", closes " << count(core::EventKind::Close) << "), " << synced
+                           << " synchronised, impacts " << impacts << ", clutch sticks " << sticks
+                           << ", inadmissible " << inadmissible << "; worst V / tol " << worst_V
+                           << ", worst sync rel " << worst_sync << ", worst cvode V / tol "
+                           << worst_cvode << ", cvode left limits " << left_limits);
 }
 
 }  // namespace
