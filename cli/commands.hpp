@@ -17,5 +17,6 @@ Runner addExampleCommand(CLI::App& app);
 Runner addMonteCarloCommand(CLI::App& app);
 Runner addCheckCommand(CLI::App& app);
 Runner addAccuracyCommand(CLI::App& app);
+Runner addMeasureCommand(CLI::App& app);
 
 }  // namespace impactkit::cli
