@@ -139,6 +139,38 @@ BOOST_AUTO_TEST_CASE(quantisation_puts_every_time_on_the_clock_grid) {
   }
 }
 
+BOOST_AUTO_TEST_CASE(jitter_has_the_stated_distribution) {
+  // 2000 impacts 1 s apart (jitter 1e-3 cannot reorder them).
+  core::EventLog log(1);
+  const int n = 2000;
+  for (int k = 0; k < n; ++k) log.append({1.0 + k, 0, EventKind::Impact, -1.0, 0.8});
+  analysis::MeasurementModel m;
+  m.jitter = 1e-3;
+  m.jitter_kind = analysis::JitterKind::Uniform;
+  const auto u = analysis::corruptEventLog(log, m, 8, 3000.0);
+  double lo = 0.0, hi = 0.0;
+  for (const auto& r : u.records) {
+    lo = std::min(lo, r.t_measured - r.t_true);
+    hi = std::max(hi, r.t_measured - r.t_true);
+  }
+  BOOST_TEST(lo >= -1e-3 - 1e-12);  // + the rounding of t + jitter at t <= 2001
+  BOOST_TEST(hi <= 1e-3 + 1e-12);
+  BOOST_TEST(lo < -0.99e-3);  // it fills it: P(no draw beyond 0.99 a) = 0.995^2000 ~ 4e-5
+  BOOST_TEST(hi > 0.99e-3);
+  m.jitter_kind = analysis::JitterKind::Gaussian;
+  const auto g = analysis::corruptEventLog(log, m, 8, 3000.0);
+  double sum = 0.0, sum2 = 0.0;
+  for (const auto& r : g.records) {
+    const double d = r.t_measured - r.t_true;
+    sum += d;
+    sum2 += d * d;
+  }
+  const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+  // 5 standard errors: the mean's sigma / sqrt(n), the sample sd's about sigma / sqrt(2 n).
+  BOOST_TEST(std::abs(mean) < 5.0 * 1e-3 / std::sqrt(n));
+  BOOST_TEST(std::abs(sd / 1e-3 - 1.0) < 5.0 / std::sqrt(2.0 * n));
+}
+
 BOOST_AUTO_TEST_CASE(dead_time_drops_exactly_the_impacts_within_T_after_a_kept_one) {
   // Binary-exact times: 0 kept; 0.25 within 0.375 of it; 0.5 kept; 0.875 kept (0.375 after 0.5,
   // not within); 1.0 dropped; 1.5 kept. Contact 1 has its own sensor.
@@ -327,6 +359,7 @@ BOOST_AUTO_TEST_CASE(a_missed_impact_changes_V_by_the_masters_impulse_on_the_err
 
   const Eigen::MatrixXd& G = sys.delassus();
   int positive = 0;
+  double worst_residual = 0.0;  // |Delta V - predicted| / (V- + V+)
   for (const double t : missed) {
     BOOST_TEST_REQUIRE(before.contains(t));
     BOOST_TEST_REQUIRE(after.contains(t));
@@ -360,17 +393,21 @@ BOOST_AUTO_TEST_CASE(a_missed_impact_changes_V_by_the_masters_impulse_on_the_err
     const double V_plus = sys.incrementalEnergy(e_plus, v_plus);
     const Eigen::VectorXd gamma_e = sys.W().transpose() * v_minus;
     const double predicted = gamma_e.dot(Lambda) + 0.5 * Lambda.dot(G * Lambda);
-    // Round-off of V+- (relative 1e-16 of V- + V+) and the position projection's e^T K dq:
-    // 1e-9 of V- + V+ bounds both with margin.
-    BOOST_TEST(std::abs((V_plus - V_minus) - predicted) <= 1e-9 * (V_minus + V_plus),
+    // Round-off of V+- (a few 1e-16 of V- + V+; measured at most 2.6e-15) and the position
+    // projection's e^T K dq (|dq| <= 1e-12 checked above, here ~1e-16): 1e-12 bounds both.
+    BOOST_TEST(std::abs((V_plus - V_minus) - predicted) <= 1e-12 * (V_minus + V_plus),
                "t = " << t << ": Delta V " << V_plus - V_minus << " predicted " << predicted
                       << " V- " << V_minus);
     positive += V_plus > V_minus;
+    worst_residual =
+        std::max(worst_residual, std::abs((V_plus - V_minus) - predicted) / (V_minus + V_plus));
     BOOST_TEST_MESSAGE("missed impact t = "
                        << t << " V- = " << V_minus << " Delta V = " << V_plus - V_minus
                        << " (1/2 L^T G L = " << 0.5 * Lambda.dot(G * Lambda) << ")");
   }
-  BOOST_TEST_MESSAGE(positive << " of " << missed.size() << " missed impacts increased V");
+  BOOST_TEST_MESSAGE(positive << " of " << missed.size()
+                              << " missed impacts increased V; largest residual " << worst_residual
+                              << " (V- + V+)");
 
   // Between the missed impacts V does not increase: consecutive grid samples of master and
   // slave (the same instants) not straddling a missed instant (a grid sample at a missed
