@@ -76,9 +76,11 @@ struct CorruptedLog {
        spurious = 0;
 };
 
-/// The log the sensor reports for `truth` over [0, t_end] (t_end > 0 finite). Throws
-/// std::invalid_argument for a bad model (validateMeasurementModel) or t_end. With the default
-/// model the measured log equals the truth entry for entry (same doubles, same CSV bytes).
+/// The log the sensor reports for `truth` over [0, t_end] (t_end > 0 finite), for the contacts
+/// of `truth` (truth.contacts(): the measured log has the same m). Throws std::invalid_argument
+/// for a bad model (validateMeasurementModel) or t_end. With the default model the measured log
+/// equals the truth entry for entry (same doubles, same CSV bytes). docs/robustness.md states
+/// the order of operations.
 [[nodiscard]] CorruptedLog corruptEventLog(const core::EventLog& truth,
                                            const MeasurementModel& model, std::uint64_t seed,
                                            double t_end);
