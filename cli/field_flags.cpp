@@ -42,6 +42,17 @@ constexpr std::array kRows{
     FieldFlag{"montecarlo", "monte_carlo.vary", "--vary"},
     FieldFlag{"montecarlo", "monte_carlo.out", "--out"},
     FieldFlag{"montecarlo", "monte_carlo.resume", "--resume"},
+    // measure (analysis::MeasurementModel, corruptEventLog).
+    FieldFlag{"measure", "measurement.jitter", "--jitter"},
+    FieldFlag{"measure", "measurement.jitter_kind", "--jitter-kind"},
+    FieldFlag{"measure", "measurement.latency", "--latency"},
+    FieldFlag{"measure", "measurement.clock", "--clock"},
+    FieldFlag{"measure", "measurement.p_miss", "--miss"},
+    FieldFlag{"measure", "measurement.dead_time", "--dead-time"},
+    FieldFlag{"measure", "measurement.false_rate", "--false-rate"},
+    FieldFlag{"measure", "measurement.false_contact", "--false-contact"},
+    FieldFlag{"measure", "measurement.p_swap", "--swap"},
+    FieldFlag{"measure", "measurement.t_end", "--t-end"},
     // accuracy (analysis::AccuracyRequest, accuracySweep; the sweep's configurations are
     // SimulationOptions built from --rtols, --atol-factor and --steps, compared on the
     // --horizon-dt grid).

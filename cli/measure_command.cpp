@@ -42,40 +42,14 @@ std::filesystem::path besideOut(const std::string& out, const std::string& suffi
   return base + suffix;
 }
 
-/// The library's field names ("measurement.jitter") as the command's flags.
-std::string flagMessage(const std::string& what) {
-  static const std::vector<std::pair<std::string, std::string>> flags{
-      {"measurement.jitter", "--jitter"},
-      {"measurement.latency", "--latency"},
-      {"measurement.clock", "--clock"},
-      {"measurement.p_miss", "--miss"},
-      {"measurement.dead_time", "--dead-time"},
-      {"measurement.false_rate", "--false-rate"},
-      {"measurement.false_contact", "--false-contact"},
-      {"measurement.p_swap", "--swap"},
-      {"measurement.t_end", "--t-end"}};
-  for (const auto& [field, flag] : flags) {
-    if (what.rfind(field + ":", 0) == 0) return flag + what.substr(field.size());
-  }
-  return what;
-}
-
 int runMeasure(MeasureOptions& o) {
   if (o.out.empty()) throw BadInput("--out: empty path (an output file is required)");
-  try {
-    o.model.jitter_kind = analysis::jitterKindFromString(o.jitter_kind);
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(std::string("--jitter-kind: ") + e.what());
-  }
+  o.model.jitter_kind = analysis::jitterKindFromString(o.jitter_kind);
   const bool t_end_given = o.t_end_option != nullptr && o.t_end_option->count() > 0;
   if (t_end_given && (!std::isfinite(o.t_end) || !(o.t_end > 0.0)))
     throw BadInput("--t-end: must be a finite number > 0");
   const auto system = o.source.load();
-  try {
-    analysis::validateMeasurementModel(o.model, system.contacts());
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(flagMessage(e.what()));
-  }
+  analysis::validateMeasurementModel(o.model, system.contacts());
   setPhase("reading or simulating the true log");
   core::EventLog truth;
   double t_end = o.t_end;
@@ -95,11 +69,7 @@ int runMeasure(MeasureOptions& o) {
       throw BadInput(
           "the system has no master initial state (master.q0, master.u0); give --events FILE");
     core::SimulationOptions sim;
-    try {
-      sim.integrator.kind = core::integratorKindFromString(o.integrator);
-    } catch (const std::invalid_argument& e) {
-      throw BadInput(std::string("--integrator: ") + e.what());
-    }
+    sim.integrator.kind = core::integratorKindFromString(o.integrator, "integrator.kind");
     if (sim.integrator.kind == core::IntegratorKind::TimeStep)
       throw BadInput("--integrator: timestep is not event-driven (use cvode or exact)");
     sim.dt_output = t_end;  // only the log is used
@@ -107,11 +77,7 @@ int runMeasure(MeasureOptions& o) {
   }
   setPhase("corrupting the log");
   analysis::CorruptedLog corrupted;
-  try {
-    corrupted = analysis::corruptEventLog(truth, o.model, o.seed, t_end);
-  } catch (const std::invalid_argument& e) {
-    throw BadInput(flagMessage(e.what()));
-  }
+  corrupted = analysis::corruptEventLog(truth, o.model, o.seed, t_end);
   setPhase("writing");
   analysis::writeFileAtomically(besideOut(o.out, ".truth.csv"), truth.toCsv());
   analysis::writeFileAtomically(besideOut(o.out, ".record.csv"), analysis::recordCsv(corrupted));

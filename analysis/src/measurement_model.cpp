@@ -1,4 +1,5 @@
 #include "impactkit/analysis/measurement_model.hpp"
+#include "impactkit/laws/errors.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -34,13 +35,12 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 void requireNonNegative(double x, const char* field) {
   if (!std::isfinite(x) || x < 0.0)
-    throw std::invalid_argument(std::string("measurement.") + field +
-                                ": must be a finite number >= 0");
+    throw laws::InputError(std::string("measurement.") + field, "must be a finite number >= 0");
 }
 
 void requireProbability(double p, const char* field) {
   if (!std::isfinite(p) || p < 0.0 || p > 1.0)
-    throw std::invalid_argument(std::string("measurement.") + field + ": must be in [0, 1]");
+    throw laws::InputError(std::string("measurement.") + field, "must be in [0, 1]");
 }
 
 struct Detection {
@@ -63,7 +63,8 @@ bool isImpactKind(EventKind k) {
 JitterKind jitterKindFromString(const std::string& name) {
   if (name == "gaussian") return JitterKind::Gaussian;
   if (name == "uniform") return JitterKind::Uniform;
-  throw std::invalid_argument("unknown jitter kind '" + name + "' (known: gaussian, uniform)");
+  throw laws::InputError("measurement.jitter_kind",
+                         "unknown jitter kind '" + name + "' (known: gaussian, uniform)");
 }
 
 std::string toString(JitterKind kind) {
@@ -103,17 +104,16 @@ void validateMeasurementModel(const MeasurementModel& m, int contacts) {
   requireNonNegative(m.false_rate, "false_rate");
   requireProbability(m.p_swap, "p_swap");
   if (m.p_swap > 0.0 && contacts < 2)
-    throw std::invalid_argument("measurement.p_swap: needs at least 2 contacts (the system has " +
-                                std::to_string(contacts) + ")");
+    throw laws::InputError("measurement.p_swap", "needs at least 2 contacts (the system has " +
+                                                     std::to_string(contacts) + ")");
   if (m.false_contact < -1 || m.false_contact >= contacts)
-    throw std::invalid_argument("measurement.false_contact: contact " +
-                                std::to_string(m.false_contact) + " does not exist (" +
-                                (contacts == 0
-                                     ? std::string("the system has no contacts")
-                                     : "contacts are 0.." + std::to_string(contacts - 1)) +
-                                "; -1: random)");
+    throw laws::InputError("measurement.false_contact",
+                           "contact " + std::to_string(m.false_contact) + " does not exist (" +
+                               (contacts == 0 ? std::string("the system has no contacts")
+                                              : "contacts are 0.." + std::to_string(contacts - 1)) +
+                               "; -1: random)");
   if (m.false_rate > 0.0 && contacts < 1)
-    throw std::invalid_argument("measurement.false_rate: the system has no contacts");
+    throw laws::InputError("measurement.false_rate", "the system has no contacts");
 }
 
 CorruptedLog corruptEventLog(const core::EventLog& truth, const MeasurementModel& model,
@@ -121,10 +121,10 @@ CorruptedLog corruptEventLog(const core::EventLog& truth, const MeasurementModel
   const int m = truth.contacts();
   validateMeasurementModel(model, m);
   if (!std::isfinite(t_end) || !(t_end > 0.0))
-    throw std::invalid_argument("measurement.t_end: must be a finite number > 0");
+    throw laws::InputError("measurement.t_end", "must be a finite number > 0");
   if (model.false_rate * t_end > kMaxExpectedSpurious)
-    throw std::invalid_argument(
-        "measurement.false_rate: false_rate * t_end above 1e7 expected spurious detections");
+    throw laws::InputError("measurement.false_rate",
+                           "false_rate * t_end above 1e7 expected spurious detections");
   const auto& ev = truth.events();
 
   // Detections: the entries of one true instant and one contact (an impact, the Zeno cut's

@@ -17,6 +17,7 @@
 #include "field_flags.hpp"
 #include "impactkit/analysis/accuracy_study.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
+#include "impactkit/analysis/measurement_model.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
 #include "impactkit/analysis/run_directory.hpp"
 #include "impactkit/analysis/run_estimate.hpp"
@@ -67,6 +68,7 @@ struct Cli {
     (void)cli::addMonteCarloCommand(app);
     (void)cli::addCheckCommand(app);
     (void)cli::addAccuracyCommand(app);
+    (void)cli::addMeasureCommand(app);
   }
   /// True when every ", "-separated flag of `flags` is an option of `command`.
   bool knows(const std::string& command, const std::string& flags) {
@@ -195,6 +197,25 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
   for (const std::string command : {"impact", "certify"})
     out.emplace_back(command,
                      fieldOf([] { (void)laws::impactLawKindFromString("x", "impact_law.kind"); }));
+  // measure: every parameter of the measurement model, and the horizon.
+  auto meas = [&](auto change, int contacts = 2) {
+    analysis::MeasurementModel m;
+    change(m);
+    out.emplace_back("measure", fieldOf([&] { analysis::validateMeasurementModel(m, contacts); }));
+  };
+  meas([](auto& m) { m.jitter = -1.0; });
+  meas([](auto& m) { m.latency = -1.0; });
+  meas([](auto& m) { m.clock = -1.0; });
+  meas([](auto& m) { m.p_miss = 2.0; });
+  meas([](auto& m) { m.dead_time = -1.0; });
+  meas([](auto& m) { m.false_rate = -1.0; });
+  meas([](auto& m) { m.false_contact = 5; });
+  meas([](auto& m) { m.p_swap = 0.5; }, 1);
+  out.emplace_back("measure", fieldOf([] { (void)analysis::jitterKindFromString("x"); }));
+  out.emplace_back("measure",
+                   fieldOf([] { (void)analysis::corruptEventLog(core::EventLog(1), {}, 1, 0.0); }));
+  out.emplace_back("measure",
+                   fieldOf([] { (void)core::integratorKindFromString("x", "integrator.kind"); }));
   return out;
 }
 
@@ -246,7 +267,7 @@ BOOST_AUTO_TEST_CASE(every_thrown_path_maps_to_a_flag_of_its_command) {
 BOOST_AUTO_TEST_CASE(every_row_names_a_flag_that_exists) {
   Cli c;
   const std::vector<std::string> commands{"impact",     "certify", "simulate", "observe",
-                                          "montecarlo", "check",   "accuracy"};
+                                          "montecarlo", "check",   "accuracy", "measure"};
   for (const auto& row : cli::fieldFlags()) {
     const std::string flag(row.flag);
     if (!row.command.empty()) {
