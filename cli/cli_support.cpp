@@ -52,15 +52,31 @@ void SystemSource::addVariantOptions(CLI::App& app) {
   app.add_option(
       "--beam-stop", beam_stop,
       "Beam only: fixed (in space, the frame moves in the gap; default) | moving (with the frame)");
+  app.add_option(
+      "--modes", beam_modes,
+      "Beam only: Galerkin modes N, 1..500 (default 3, the paper's; docs/system-file.md)");
+  app.add_option(
+      "--contacts", beam_contacts,
+      "Beam only: supports m, 1..64 (default 1, the paper's at a node of mode 3; m >= 2: "
+      "evenly over x/l in [0.5, 0.95])");
+}
+
+std::string SystemSource::variantString() const {
+  std::string variant;
+  if (beam_node != 0) variant += " --node " + std::to_string(beam_node);
+  if (!beam_stop.empty()) variant += " --beam-stop " + beam_stop;
+  if (beam_modes) variant += " --modes " + std::to_string(*beam_modes);
+  if (beam_contacts) variant += " --contacts " + std::to_string(*beam_contacts);
+  return variant;
 }
 
 core::SystemDescription SystemSource::loadDescription() const {
   setPhase("loading the system");
   if (file.empty() && example.empty())
     throw BadInput("one of --system FILE or --example NAME is required");
-  if ((beam_node != 0 || !beam_stop.empty()) && example != "beam") {
-    throw BadInput(std::string(beam_node != 0 ? "--node" : "--beam-stop") +
-                   ": only with --example beam");
+  if (const std::string variant = variantString(); !variant.empty() && example != "beam") {
+    // The first option given, by name.
+    throw BadInput(variant.substr(1, variant.find(' ', 1) - 1) + ": only with --example beam");
   }
   if (example == "beam") {
     core::BeamParameters p;
@@ -73,6 +89,21 @@ core::SystemDescription SystemSource::loadDescription() const {
       if (beam_stop != "fixed" && beam_stop != "moving")
         throw BadInput("--beam-stop: '" + beam_stop + "' (expected fixed or moving)");
       p.frame_in_gap = beam_stop == "fixed";
+    }
+    if (beam_modes) {
+      if (*beam_modes < core::kMinBeamModes || *beam_modes > core::kMaxBeamModes)
+        throw BadInput("--modes: " + std::to_string(*beam_modes) + " (expected " +
+                       std::to_string(core::kMinBeamModes) + ".." +
+                       std::to_string(core::kMaxBeamModes) + ")");
+      p.modes = *beam_modes;
+    }
+    if (beam_contacts) {
+      if (*beam_contacts < 1 || *beam_contacts > core::kMaxBeamContacts)
+        throw BadInput("--contacts: " + std::to_string(*beam_contacts) + " (expected 1.." +
+                       std::to_string(core::kMaxBeamContacts) + ")");
+      if (beam_node != 0 && *beam_contacts != 1)
+        throw BadInput("--node: only with one support (--contacts 1)");
+      p.contacts = *beam_contacts;
     }
     return core::beamExample(p);
   }

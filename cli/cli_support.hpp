@@ -52,11 +52,16 @@ class BadInput : public std::runtime_error {
 struct SystemSource {
   std::string file;
   std::string example;
-  int beam_node = 0;      ///< --node 1|2 (beam only; 0: the default, 2)
-  std::string beam_stop;  ///< --beam-stop fixed|moving (beam only)
+  int beam_node = 0;                 ///< --node 1|2 (beam only; 0: the default, 2)
+  std::string beam_stop;             ///< --beam-stop fixed|moving (beam only)
+  std::optional<int> beam_modes;     ///< --modes N (beam only; none: the default, 3)
+  std::optional<int> beam_contacts;  ///< --contacts m (beam only; none: the default, 1)
+  /// The beam variant options given, as on the command line (" --node 1 --modes 10"), or "".
+  [[nodiscard]] std::string variantString() const;
   void addOptions(CLI::App& app);
-  /// --node and --beam-stop alone (addOptions adds them too): `example` takes them beside its
-  /// positional name, so that every variant --example can run can be printed as a file.
+  /// --node, --beam-stop, --modes and --contacts alone (addOptions adds them too): `example` takes
+  /// them beside its positional name, so that every variant --example can run can be printed as a
+  /// file.
   void addVariantOptions(CLI::App& app);
   /// Loads and validates; throws BadInput with the file/field in the message.
   [[nodiscard]] core::LinearLagrangianSystem load() const;

@@ -1,5 +1,6 @@
 // impactkit example [NAME]: print a built-in example as a system file (a starting point for your
-// own), with the same variant options as --example NAME; without NAME, list the examples.
+// own), with the same variant options as --example NAME (--node, --beam-stop, --modes,
+// --contacts); without NAME, list the examples.
 
 #include <iostream>
 #include <memory>
@@ -21,17 +22,15 @@ Runner addExampleCommand(CLI::App& app) {
   source->addVariantOptions(*cmd);
   return [source] {
     if (source->example.empty()) {
-      if (source->beam_node != 0 || !source->beam_stop.empty())
-        throw BadInput(std::string(source->beam_node != 0 ? "--node" : "--beam-stop") +
+      if (const std::string variant = source->variantString(); !variant.empty())
+        throw BadInput(variant.substr(1, variant.find(' ', 1) - 1) +
                        ": only with the example beam");
       for (const auto& name : core::exampleNames()) std::cout << name << '\n';
       return static_cast<int>(kOk);
     }
     // The same description --example NAME [--node N] [--beam-stop S] runs.
     const core::SystemDescription d = source->loadDescription();
-    std::string variant;
-    if (source->beam_node != 0) variant += " --node " + std::to_string(source->beam_node);
-    if (!source->beam_stop.empty()) variant += " --beam-stop " + source->beam_stop;
+    const std::string variant = source->variantString();
     std::cout << "# impactkit built-in example '" << source->example << "'" << variant
               << " (docs/system-file.md)\n"
               << core::formatSystemFile(d);

@@ -36,16 +36,35 @@ double cantileverEigenvalue(int i) {
 }
 
 CantileverMode::CantileverMode(int i) : b(cantileverEigenvalue(i)) {
-  sigma = (std::cos(b) + std::cosh(b)) / (std::sin(b) + std::sinh(b));
+  if (i <= kPrintedFormModes) {
+    sigma = (std::cos(b) + std::cosh(b)) / (std::sin(b) + std::sinh(b));
+    return;
+  }
+  // sigma and (sigma - 1) e^b / 2 with numerator and denominator scaled by 2 e^-b: no cosh
+  // overflow (b > 710 from mode 227 on) and no cancellation in
+  // sigma - 1 = (cos b - sin b + e^-b) / (sin b + sinh b).
+  stable_ = true;
+  const double e = std::exp(-b);
+  const double denominator = 1.0 - e * e + 2.0 * std::sin(b) * e;  // 2 (sin b + sinh b) e^-b
+  sigma = (1.0 + e * e + 2.0 * std::cos(b) * e) / denominator;
+  growth_ = (std::cos(b) - std::sin(b) + e) / denominator;
+}
+
+double CantileverMode::hyperbolic(double x) const {
+  // -cosh x + sigma sinh x = (sigma - 1) e^x / 2 - (sigma + 1) e^-x / 2, both terms O(1) on
+  // 0 <= x <= b (the printed form subtracts two terms of size e^x).
+  return growth_ * std::exp(x - b) - 0.5 * (sigma + 1.0) * std::exp(-x);
 }
 
 double CantileverMode::value(double xi) const {
   const double x = b * xi;
+  if (stable_) return std::cos(x) - sigma * std::sin(x) + hyperbolic(x);
   return std::cos(x) - std::cosh(x) + sigma * (-std::sin(x) + std::sinh(x));
 }
 
 double CantileverMode::secondDerivative(double xi) const {
   const double x = b * xi;
+  if (stable_) return b * b * (-std::cos(x) + sigma * std::sin(x) + hyperbolic(x));
   return b * b * (-std::cos(x) - std::cosh(x) + sigma * (std::sin(x) + std::sinh(x)));
 }
 

@@ -1,7 +1,9 @@
 #include "impactkit/core/examples/examples.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "impactkit/core/examples/cantilever_modes.hpp"
 
@@ -29,41 +31,62 @@ SystemDescription beamExample(const BeamParameters& p) {
   if (p.node != 1 && p.node != 2) {
     throw std::invalid_argument("beam: node must be 1 or 2 (the interior nodes of mode 3)");
   }
-  constexpr int kModes = 3;
-  const std::vector<double> nodes = cantileverNodes(3);
-  if (nodes.size() != 2) throw std::runtime_error("beam: mode 3 does not have two interior nodes");
-  const double xi_c = nodes[static_cast<std::size_t>(p.node - 1)];
+  if (p.modes < kMinBeamModes || p.modes > kMaxBeamModes) {
+    throw std::invalid_argument("beam: modes must be in " + std::to_string(kMinBeamModes) + ".." +
+                                std::to_string(kMaxBeamModes) + ", got " + std::to_string(p.modes));
+  }
+  if (p.contacts < 1 || p.contacts > kMaxBeamContacts) {
+    throw std::invalid_argument("beam: contacts must be in 1.." + std::to_string(kMaxBeamContacts) +
+                                ", got " + std::to_string(p.contacts));
+  }
+  const int f = p.modes;
+  const int m = p.contacts;
+  std::vector<double> xi_c;
+  if (m == 1) {
+    const std::vector<double> nodes = cantileverNodes(3);
+    if (nodes.size() != 2)
+      throw std::runtime_error("beam: mode 3 does not have two interior nodes");
+    xi_c.push_back(nodes[static_cast<std::size_t>(p.node - 1)]);
+  } else {
+    for (int j = 0; j < m; ++j) xi_c.push_back(0.5 + 0.45 * j / (m - 1));
+  }
 
   SystemDescription s;
   s.name = "beam";
   // eq. 52: with int_0^l v_i v_j dx = l delta_ij, M = rho A l I and C = d l I; K from
   // int v_i'' EI v_j'' dx = EI / l^3 (beta_i l)^4 delta_ij.
-  s.M = p.rhoAl * Eigen::MatrixXd::Identity(kModes, kModes);
-  s.C = p.dl * Eigen::MatrixXd::Identity(kModes, kModes);
-  s.K = Eigen::MatrixXd::Zero(kModes, kModes);
-  s.W.resize(kModes, 1);
-  Eigen::VectorXd force_amplitude(kModes);
-  for (int i = 0; i < kModes; ++i) {
+  s.M = p.rhoAl * Eigen::MatrixXd::Identity(f, f);
+  s.C = p.dl * Eigen::MatrixXd::Identity(f, f);
+  s.K = Eigen::MatrixXd::Zero(f, f);
+  s.W.resize(f, m);
+  Eigen::VectorXd force_amplitude(f);
+  for (int i = 0; i < f; ++i) {
     const CantileverMode mode(i + 1);
     s.K(i, i) = p.EI_over_l3 * std::pow(mode.b, 4);
     // With eq. 49 as printed v_1(x_c) < 0; g = -(v(x_c)^T q + e) keeps the paper's master state
     // admissible, so W = -v(x_c).
-    s.W(i, 0) = -mode.value(xi_c);
+    for (int j = 0; j < m; ++j) s.W(i, j) = -mode.value(xi_c[static_cast<std::size_t>(j)]);
     // eq. 52: f = -int v rho A dx * e''(t) = rho A l (int_0^1 v dxi) e0 omega^2 cos(omega t),
     // i.e. f_i = -2 rho A l sigma_i / (beta_i l) e0 omega^2 cos(omega t).
     force_amplitude(i) = p.rhoAl * mode.integral() * p.e0 * p.omega * p.omega;
   }
-  s.g_r = Eigen::VectorXd::Zero(1);
-  s.forcing = HarmonicSignal(kModes, {Harmonic{force_amplitude, p.omega, 0.0}});
+  s.g_r = Eigen::VectorXd::Zero(m);
+  s.forcing = HarmonicSignal(f, {Harmonic{force_amplitude, p.omega, 0.0}});
   if (p.frame_in_gap) {
     // g = -(v^T q + e(t)) = W^T q + r(t) with r(t) = -e0 cos(omega t).
-    s.gap_offset = HarmonicSignal(1, {Harmonic{Eigen::VectorXd::Constant(1, -p.e0), p.omega, 0.0}});
+    s.gap_offset = HarmonicSignal(m, {Harmonic{Eigen::VectorXd::Constant(m, -p.e0), p.omega, 0.0}});
   } else {
-    s.gap_offset = HarmonicSignal(1);
+    s.gap_offset = HarmonicSignal(m);
   }
-  s.impact_law = {laws::ImpactLawKind::Poisson, Eigen::VectorXd::Constant(1, p.restitution)};
-  s.master = InitialState{Eigen::Vector3d(0.05, 0.0, 0.0), Eigen::Vector3d::Zero()};
-  s.slave = InitialState{-Eigen::Vector3d(0.14, 0.023, 0.0081), Eigen::Vector3d::Zero()};
+  s.impact_law = {laws::ImpactLawKind::Poisson, Eigen::VectorXd::Constant(m, p.restitution)};
+  // The paper's initial states (f = 3), truncated or padded with zeros.
+  const Eigen::Vector3d q_m(0.05, 0.0, 0.0);
+  const Eigen::Vector3d q_s = -Eigen::Vector3d(0.14, 0.023, 0.0081);
+  const int head = std::min(f, 3);
+  s.master = InitialState{Eigen::VectorXd::Zero(f), Eigen::VectorXd::Zero(f)};
+  s.slave = InitialState{Eigen::VectorXd::Zero(f), Eigen::VectorXd::Zero(f)};
+  s.master->q0.head(head) = q_m.head(head);
+  s.slave->q0.head(head) = q_s.head(head);
   return s;
 }
 

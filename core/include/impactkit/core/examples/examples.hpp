@@ -24,6 +24,8 @@ struct DoubleMassParameters {
 
 /// Example 2 (eqs. 48-53, Figure 4): a clamped-free beam with one support at a node x_c of
 /// mode 3, the frame excited by e(t) = e0 cos(omega t), Galerkin with the first three modes.
+/// `modes` and `contacts` extend it (docs/system-file.md, "The built-in examples"): Galerkin with
+/// the first N modes, and m supports; the defaults (3, 1) give the paper's model bit for bit.
 struct BeamParameters {
   double rhoAl = 1.0;       // kg
   double EI_over_l3 = 1.0;  // N/m
@@ -38,7 +40,17 @@ struct BeamParameters {
   /// has the rheonomic offset r(t) = -e0 cos(omega t) (the paper's w measured from the frame);
   /// false: the stop moves with the frame, r = 0.
   bool frame_in_gap = true;
+  /// Galerkin modes N, kMinBeamModes..kMaxBeamModes (3: the paper's). The initial states are the
+  /// paper's, truncated (N < 3) or padded with zeros (N > 3).
+  int modes = 3;
+  /// Supports m, 1..kMaxBeamContacts. m = 1: the paper's support at the node `node` of mode 3;
+  /// m >= 2: supports at x_j / l = 0.5 + 0.45 (j - 1) / (m - 1), j = 1..m, evenly from mid-span
+  /// to 0.95 (where |v_1| >= 0.68, so the paper's master state is admissible), `node` unused.
+  int contacts = 1;
 };
+inline constexpr int kMinBeamModes = 1;
+inline constexpr int kMaxBeamModes = 500;
+inline constexpr int kMaxBeamContacts = 64;
 [[nodiscard]] SystemDescription beamExample(const BeamParameters& p = {});
 
 /// The built-in example names ("double-mass", "beam").
