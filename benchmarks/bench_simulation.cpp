@@ -74,6 +74,34 @@ BENCHMARK(BM_BeamObserver)
     ->ArgNames({"T", "exact"})
     ->Unit(benchmark::kMillisecond);
 
+// Large systems (issue 16): the beam with N = range(0) Galerkin modes and m = range(1) supports,
+// observer over T = range(3) s, CVODE (range(2) = 0) or exact (1). docs/benchmarks.md, "Large
+// systems", has the before/after table (scripts/bench-large-systems runs both trees' CLIs).
+void BM_LargeBeamObserver(benchmark::State& state) {
+  core::BeamParameters p;
+  p.modes = static_cast<int>(state.range(0));
+  p.contacts = static_cast<int>(state.range(1));
+  const core::LinearLagrangianSystem sys(core::beamExample(p));
+  const auto& d = sys.description();
+  const double T = static_cast<double>(state.range(3));
+  core::SimulationOptions opt;
+  opt.dt_output = 1.0;
+  opt.integrator.kind =
+      state.range(2) == 0 ? core::IntegratorKind::Cvode : core::IntegratorKind::Exact;
+  std::size_t events = 0;
+  for (auto _ : state) {
+    const auto r = core::simulateObserver(sys, *d.master, *d.slave, T, opt);
+    events = r.log.size();
+    benchmark::DoNotOptimize(r.final_state.e.data());
+  }
+  state.counters["events"] = static_cast<double>(events);
+}
+BENCHMARK(BM_LargeBeamObserver)
+    ->ArgsProduct({{3, 10, 30, 100}, {4}, {1}, {1}})
+    ->ArgsProduct({{30}, {1, 2, 4, 8}, {1}, {1}})
+    ->ArgNames({"modes", "contacts", "exact", "T"})
+    ->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 BENCHMARK_MAIN();

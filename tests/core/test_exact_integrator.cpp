@@ -7,7 +7,9 @@
 #include <complex>
 #include <iomanip>
 #include <numbers>
+#include <tuple>
 #include <unsupported/Eigen/MatrixFunctions>
+#include <vector>
 
 #include "impactkit/core/engine/master_simulation.hpp"
 #include "impactkit/core/engine/slave_simulation.hpp"
@@ -358,4 +360,59 @@ BOOST_AUTO_TEST_CASE(slave_replaying_a_log_agrees_with_cvode_between_events) {
   BOOST_TEST_MESSAGE("slave replay, exact vs CVODE 1e-12 over 20 s: " << worst << " at grid index "
                                                                       << at);
   BOOST_TEST(worst < 1e-6);
+}
+
+BOOST_AUTO_TEST_CASE(sparse_products_agree_with_the_dense_ones) {
+  // A decoupled generator (30 damped oscillators of increasing frequency, each forced by one
+  // harmonic, and the constant state: N = 63 >= kSparseMinSize) takes the sparse products; the
+  // same mode with them switched off runs the dense ones. Roots and states agree to round-off.
+  const int f = 30, N = 2 * f + 3;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(N, N);
+  for (int i = 0; i < f; ++i) {
+    const double w = 1.0 + 0.7 * i;
+    A(2 * i, 2 * i + 1) = 1.0;
+    A(2 * i + 1, 2 * i) = -w * w;
+    A(2 * i + 1, 2 * i + 1) = -0.05;
+    A(2 * i + 1, 2 * f + 1) = 0.3;  // forced by c = cos(2.5 t)
+  }
+  A(2 * f + 1, 2 * f + 2) = -2.5;
+  A(2 * f + 2, 2 * f + 1) = 2.5;
+  const core::LinearMode sparse = core::LinearMode::make(A, 0.0);
+  BOOST_TEST_REQUIRE(sparse.sparse);
+  core::LinearMode dense = sparse;
+  dense.sparse = false;
+  Eigen::MatrixXd R = Eigen::MatrixXd::Zero(2, N);
+  for (int i = 0; i < f; ++i) {
+    R(0, 2 * i) = 1.0 / (1.0 + i);
+    R(1, 2 * i + 1) = 0.1 / (1.0 + i);
+  }
+  R(0, 2 * f) = -0.05;
+  R(1, 2 * f) = 0.02;
+  Eigen::VectorXd z0 = Eigen::VectorXd::Zero(N);
+  z0(0) = 0.2;
+  z0(2 * f) = 1.0;
+  z0(2 * f + 1) = 1.0;
+  auto run = [&](const core::LinearMode& mode) {
+    core::ExactIntegrator integ(2 * f, 2);
+    integ.setPhase(mode, R);
+    integ.reinit(0.0, z0);
+    integ.setRootDirections({0, 0});
+    std::vector<double> times;
+    Eigen::VectorXd y(2 * f), dy(2 * f);
+    double t = 0.0;
+    while (t < 20.0) {
+      const auto status = integ.advance(20.0, t, y);
+      if (status == core::ExactIntegrator::Status::Root) times.push_back(t);
+      if (status == core::ExactIntegrator::Status::ReachedOutput) break;
+    }
+    integ.dky(t, 1, dy);
+    return std::tuple{times, y, dy};
+  };
+  const auto [t_s, y_s, dy_s] = run(sparse);
+  const auto [t_d, y_d, dy_d] = run(dense);
+  BOOST_TEST_REQUIRE(t_s.size() == t_d.size());
+  BOOST_TEST(t_s.size() > 10u);
+  for (std::size_t k = 0; k < t_s.size(); ++k) BOOST_TEST(std::abs(t_s[k] - t_d[k]) < 1e-12);
+  BOOST_TEST((y_s - y_d).cwiseAbs().maxCoeff() < 1e-12);
+  BOOST_TEST((dy_s - dy_d).cwiseAbs().maxCoeff() < 1e-10 * dy_d.cwiseAbs().maxCoeff());
 }

@@ -330,7 +330,17 @@ const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
       R(r, one) = 1.0;
     }
   }
-  ExactPhaseModel model{LinearMode::make(std::move(A), opt_.integrator.max_step), std::move(R)};
+  // A (hence the mode) depends on the stuck sets alone; the clutches change root rows only.
+  std::vector<bool> flow_key = master_stuck_;
+  flow_key.insert(flow_key.end(), slave_stuck_.begin(), slave_stuck_.end());
+  auto flow = exact_flows_.find(flow_key);
+  if (flow == exact_flows_.end()) {
+    flow =
+        exact_flows_
+            .emplace(std::move(flow_key), LinearMode::make(std::move(A), opt_.integrator.max_step))
+            .first;
+  }
+  ExactPhaseModel model{&flow->second, std::move(R)};
   return exact_modes_.emplace(std::move(key), std::move(model)).first->second;
 }
 
@@ -347,7 +357,7 @@ void HybridEngine::startPhase() {
       const auto ii = static_cast<std::size_t>(i);
       if (slave_clutch_[ii] && !slave_stuck_[ii]) R(slave_root0_ + i, one) += slave_root_offset_;
     }
-    exact_->setPhase(model.mode, std::move(R));
+    exact_->setPhase(*model.mode, std::move(R));
   }
   integ_->reinit(t_, y_);
   phase_start_ = t_;

@@ -98,8 +98,10 @@ class HybridEngine {
   /// the augmented state Z = (y, 1, cos_k, sin_k ...) (harmonics as in ModeFlow), and the root
   /// functions as rows over Z (without the slave's phase-dependent root offset). Cached per
   /// mode key (master stuck set, slave stuck set, slave clutches).
+  /// A phase of the exact flow: its mode (A and e^{A h} depend on the stuck sets only, so the
+  /// mode is shared by every clutch pattern: exact_flows_ owns it) and its root rows.
   struct ExactPhaseModel {
-    LinearMode mode;
+    const LinearMode* mode = nullptr;
     Eigen::MatrixXd roots;
   };
   const ExactPhaseModel& exactPhase();
@@ -138,7 +140,8 @@ class HybridEngine {
   std::unique_ptr<SmoothIntegrator> integ_;
   ExactSmoothIntegrator* exact_ = nullptr;  // integ_ when the exact integrator runs
   std::optional<ModeFlow> tail_flow_;       // the harmonic tail of Z at a given time
-  std::map<std::vector<bool>, ExactPhaseModel> exact_modes_;
+  std::map<std::vector<bool>, ExactPhaseModel> exact_modes_;  // key: stuck sets and clutches
+  std::map<std::vector<bool>, LinearMode> exact_flows_;       // key: master and slave stuck sets
 
   // master contact state
   std::vector<bool> master_stuck_;

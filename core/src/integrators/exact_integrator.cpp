@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "integrators/block_structure.hpp"
+
 namespace impactkit::core {
 
 namespace {
@@ -15,6 +17,19 @@ namespace {
 /// matters for strongly non-normal generators, where the stop test below decides.
 constexpr int kMaxTaylorTerms = 40;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
+
+/// The exact nonzeros of a dense matrix, row-major.
+Eigen::SparseMatrix<double, Eigen::RowMajor> nonzeros(const Eigen::MatrixXd& a) {
+  std::vector<Eigen::Triplet<double>> entries;
+  for (Eigen::Index j = 0; j < a.cols(); ++j) {
+    for (Eigen::Index i = 0; i < a.rows(); ++i) {
+      if (a(i, j) != 0.0) entries.emplace_back(static_cast<int>(i), static_cast<int>(j), a(i, j));
+    }
+  }
+  Eigen::SparseMatrix<double, Eigen::RowMajor> s(a.rows(), a.cols());
+  s.setFromTriplets(entries.begin(), entries.end());
+  return s;
+}
 }  // namespace
 
 LinearMode LinearMode::make(Eigen::MatrixXd A, double max_step) {
@@ -23,16 +38,38 @@ LinearMode LinearMode::make(Eigen::MatrixXd A, double max_step) {
   }
   if (!A.allFinite()) throw std::invalid_argument("LinearMode: non-finite generator");
   LinearMode mode;
-  const Eigen::EigenSolver<Eigen::MatrixXd> eig(A, false);
-  if (eig.info() != Eigen::Success) {
-    throw std::runtime_error("LinearMode: eigenvalues of the generator did not converge");
+  // Large generators: eigenvalues and e^{A h} block by block (integrators/block_structure.hpp,
+  // exact: the blocks' closures are invariant); small ones as before, on all of A.
+  const bool large = A.rows() >= kSparseMinSize;
+  detail::BlockStructure blocks;
+  double rho = 0.0;
+  if (large) {
+    blocks = detail::blockStructure(A);
+    try {
+      rho = detail::blockEigenvalues(A, blocks).cwiseAbs().maxCoeff();
+    } catch (const std::runtime_error&) {
+      throw std::runtime_error("LinearMode: eigenvalues of the generator did not converge");
+    }
+  } else {
+    const Eigen::EigenSolver<Eigen::MatrixXd> eig(A, false);
+    if (eig.info() != Eigen::Success) {
+      throw std::runtime_error("LinearMode: eigenvalues of the generator did not converge");
+    }
+    rho = eig.eigenvalues().cwiseAbs().maxCoeff();
   }
-  const double rho = eig.eigenvalues().cwiseAbs().maxCoeff();
   double h = rho > 0.0 ? std::numbers::pi / (4.0 * rho) : std::numeric_limits<double>::infinity();
   if (max_step > 0.0) h = std::min(h, max_step);
   if (!std::isfinite(h)) h = 1.0;  // nilpotent generator and no bound: any step is exact
   mode.sample_step = h;
-  mode.transition = (A * h).exp();
+  mode.transition = large ? detail::blockExp(A, h, blocks) : Eigen::MatrixXd((A * h).exp());
+  const double size = static_cast<double>(A.rows()) * static_cast<double>(A.rows());
+  if (A.rows() >= kSparseMinSize &&
+      static_cast<double>((mode.transition.array() != 0.0).count()) <= kSparseMaxDensity * size &&
+      static_cast<double>((A.array() != 0.0).count()) <= kSparseMaxDensity * size) {
+    mode.sparse = true;
+    mode.A_sparse = nonzeros(A);
+    mode.transition_sparse = nonzeros(mode.transition);
+  }
   mode.A = std::move(A);
   return mode;
 }
@@ -52,7 +89,13 @@ void ExactIntegrator::setPhase(const LinearMode& mode, Eigen::MatrixXd root_rows
   }
   mode_ = &mode;
   R_ = std::move(root_rows);
-  RA_ = R_ * mode.A;
+  if (mode.sparse) {
+    R_sparse_ = nonzeros(R_);
+    RA_sparse_ = R_sparse_ * mode.A_sparse;
+    RA_.resize(0, 0);
+  } else {
+    RA_ = R_ * mode.A;
+  }
   if (taylor_.rows() != N) {
     taylor_.resize(N, kMaxTaylorTerms);
     z_prev_.setZero(N);
@@ -73,8 +116,7 @@ void ExactIntegrator::reinit(double t0, const Eigen::Ref<const Eigen::VectorXd>&
   t_prev_ = t_n_ = t0;
   z_prev_ = z0;
   z_n_ = z0;
-  r_a_ = R_ * z_n_;
-  d_a_ = RA_ * z_n_;
+  rootRows(z_n_, r_a_, d_a_);
   expanded_ = false;
   has_stop_ = false;
   ++stats_.reinitialisations;
@@ -94,6 +136,17 @@ void ExactIntegrator::setStopTime(double t_stop) {
   t_stop_ = t_stop;
 }
 
+void ExactIntegrator::rootRows(const Eigen::VectorXd& z, Eigen::VectorXd& r,
+                               Eigen::VectorXd& d) const {
+  if (mode_->sparse) {
+    r.noalias() = R_sparse_ * z;
+    d.noalias() = RA_sparse_ * z;
+  } else {
+    r.noalias() = R_ * z;
+    d.noalias() = RA_ * z;
+  }
+}
+
 void ExactIntegrator::expand(const Eigen::VectorXd& z_a) const {
   // K_0 = z_a, K_k = A K_{k-1} / k; stop once the term over the whole sample step is below
   // round-off of the largest term so far (the series of e^{A tau} z converges for every tau;
@@ -104,7 +157,11 @@ void ExactIntegrator::expand(const Eigen::VectorXd& z_a) const {
   double hk = 1.0;
   terms_ = 1;
   for (int k = 1; k < kMaxTaylorTerms; ++k) {
-    taylor_.col(k).noalias() = mode_->A * taylor_.col(k - 1);
+    if (mode_->sparse) {
+      taylor_.col(k).noalias() = mode_->A_sparse * taylor_.col(k - 1);
+    } else {
+      taylor_.col(k).noalias() = mode_->A * taylor_.col(k - 1);
+    }
     taylor_.col(k) /= static_cast<double>(k);
     hk *= h;
     terms_ = k + 1;
@@ -112,8 +169,13 @@ void ExactIntegrator::expand(const Eigen::VectorXd& z_a) const {
     largest = std::max(largest, size);
     if (k >= 3 && size <= 0.25 * kEps * largest) break;
   }
-  root_poly_.leftCols(terms_).noalias() = R_ * taylor_.leftCols(terms_);
-  rate_poly_.leftCols(terms_).noalias() = RA_ * taylor_.leftCols(terms_);
+  if (mode_->sparse) {
+    root_poly_.leftCols(terms_).noalias() = R_sparse_ * taylor_.leftCols(terms_);
+    rate_poly_.leftCols(terms_).noalias() = RA_sparse_ * taylor_.leftCols(terms_);
+  } else {
+    root_poly_.leftCols(terms_).noalias() = R_ * taylor_.leftCols(terms_);
+    rate_poly_.leftCols(terms_).noalias() = RA_ * taylor_.leftCols(terms_);
+  }
   expanded_ = true;
 }
 
@@ -144,6 +206,13 @@ bool ExactIntegrator::crossed(int i, double before, double after) const {
   return d < 0 ? down : (d > 0 ? up : (down || up));
 }
 
+int ExactIntegrator::dip(int i, double r_a, double r_b, double d_a, double d_b) const {
+  const int dir = dirs_[static_cast<std::size_t>(i)];
+  if (dir <= 0 && r_a > 0.0 && r_b > 0.0 && d_a < 0.0 && d_b > 0.0) return -1;  // a minimum
+  if (dir >= 0 && r_a < 0.0 && r_b < 0.0 && d_a > 0.0 && d_b < 0.0) return +1;  // a maximum
+  return 0;
+}
+
 double ExactIntegrator::searchInterval(double tau_b, const Eigen::VectorXd& r_a,
                                        const Eigen::VectorXd& r_b, const Eigen::VectorXd& d_a,
                                        const Eigen::VectorXd& d_b) {
@@ -156,10 +225,9 @@ double ExactIntegrator::searchInterval(double tau_b, const Eigen::VectorXd& r_a,
     } else {
       // A dip: the rate changes sign towards the forbidden side between the samples. Find the
       // extremum (bisection on the rate) and test the value there.
-      const int dir = dirs_[static_cast<std::size_t>(i)];
-      const bool min_dip = dir <= 0 && r_a(i) > 0.0 && r_b(i) > 0.0 && d_a(i) < 0.0 && d_b(i) > 0.0;
-      const bool max_dip = dir >= 0 && r_a(i) < 0.0 && r_b(i) < 0.0 && d_a(i) > 0.0 && d_b(i) < 0.0;
-      if (!min_dip && !max_dip) continue;
+      const int kind = dip(i, r_a(i), r_b(i), d_a(i), d_b(i));
+      if (kind == 0) continue;
+      const bool min_dip = kind < 0;
       double lo = 0.0, up = tau_b;
       while (up - lo > t_tol) {
         const double mid = 0.5 * (lo + up);
@@ -210,17 +278,21 @@ ExactIntegrator::Status ExactIntegrator::advance(double t_out, double& t,
       expand(z_n_);
       flowAt(b - t_n_, z_b_);
     } else {
-      z_b_.noalias() = mode_->transition * z_n_;
+      if (mode_->sparse) {
+        z_b_.noalias() = mode_->transition_sparse * z_n_;
+      } else {
+        z_b_.noalias() = mode_->transition * z_n_;
+      }
       expanded_ = expanded_ && t_a_ == t_n_;
     }
-    r_b_.noalias() = R_ * z_b_;
-    d_b_.noalias() = RA_ * z_b_;
+    rootRows(z_b_, r_b_, d_b_);
     ++stats_.root_evaluations;
     bool suspect = false;
     for (int i = 0; i < nroots_ && !suspect; ++i) {
-      suspect =
-          crossed(i, r_a_(i), r_b_(i)) || (r_a_(i) * r_b_(i) > 0.0 && d_a_(i) * d_b_(i) < 0.0 &&
-                                           (r_a_(i) > 0.0) == (d_a_(i) < 0.0));
+      // A sign change, or a dip towards zero that searchInterval would search: one of the
+      // root's direction (a dip of an increasing-only root towards zero from above cannot end
+      // in a root it reports; expanding for it was wasted work, the result is the same).
+      suspect = crossed(i, r_a_(i), r_b_(i)) || dip(i, r_a_(i), r_b_(i), d_a_(i), d_b_(i)) != 0;
     }
     if (suspect) {
       if (!expanded_ || t_a_ != t_n_) {
@@ -239,8 +311,7 @@ ExactIntegrator::Status ExactIntegrator::advance(double t_out, double& t,
         z_prev_ = z_n_;
         t_n_ = t_a_ + tau;
         flowAt(tau, z_n_);
-        r_a_.noalias() = R_ * z_n_;
-        d_a_.noalias() = RA_ * z_n_;
+        rootRows(z_n_, r_a_, d_a_);
         ++stats_.steps;
         t = t_n_;
         y = z_n_.head(n_);
@@ -294,7 +365,11 @@ void ExactIntegrator::dky(double t, int k, Eigen::Ref<Eigen::VectorXd> out) cons
   }
   flowAt(t - t_a_, dky_work_);
   if (k == 1) {
-    out = (mode_->A * dky_work_).head(n_);
+    if (mode_->sparse) {
+      out = (mode_->A_sparse * dky_work_).head(n_);
+    } else {
+      out = (mode_->A * dky_work_).head(n_);
+    }
   } else {
     out = dky_work_.head(n_);
   }

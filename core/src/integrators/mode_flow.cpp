@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "integrators/block_structure.hpp"
+
 namespace impactkit::core {
 
 ModeFlow::ModeFlow(const LinearLagrangianSystem& system, laws::ContactSet stuck)
@@ -86,11 +88,20 @@ ModeFlow::ModeFlow(const LinearLagrangianSystem& system, laws::ContactSet stuck)
     velocity_rows_.col(c + 1) -= offset[k].omega * offset[k].amplitude;
   }
 
-  const Eigen::EigenSolver<Eigen::MatrixXd> eig(A_, false);
-  max_frequency_ = eig.eigenvalues().imag().cwiseAbs().maxCoeff();
+  if (n >= kBlockMinSize) {
+    // Large generators block by block (integrators/block_structure.hpp): the same eigenvalues
+    // and exponentials, each on the smallest closed subsystem (one 2 x 2 block per free mode of
+    // a modal model) instead of all of A.
+    blocks_ = std::make_shared<const detail::BlockStructure>(detail::blockStructure(A_));
+    max_frequency_ = detail::blockEigenvalues(A_, *blocks_).imag().cwiseAbs().maxCoeff();
+  } else {
+    const Eigen::EigenSolver<Eigen::MatrixXd> eig(A_, false);
+    max_frequency_ = eig.eigenvalues().imag().cwiseAbs().maxCoeff();
+  }
 }
 
 Eigen::MatrixXd ModeFlow::transition(double dt) const {
+  if (blocks_) return detail::blockExp(A_, dt, *blocks_);
   return (A_ * dt).exp();
 }
 

@@ -15,6 +15,7 @@
 /// Same calling pattern as CvodeIntegrator (reinit, advance, rootsFound, dky, stop time).
 
 #include <Eigen/Core>
+#include <Eigen/SparseCore>
 #include <vector>
 
 #include "impactkit/core/integrators/cvode_integrator.hpp"
@@ -27,6 +28,16 @@ struct LinearMode {
   Eigen::MatrixXd A;           ///< generator of z' = A z (N x N)
   double sample_step = 0.0;    ///< h = min(pi / (4 rho(A)), max_step)
   Eigen::MatrixXd transition;  ///< e^{A h} (Eigen's scaling and squaring Pade)
+  /// Large modes whose generator decouples (the modal Galerkin beam in free flight: one 2 x 2
+  /// block per mode and per state, plus the harmonics' columns) have a transition with the same
+  /// block pattern. Then `sparse` is set and A and e^{A h} are also kept as their exact nonzeros
+  /// (row-major): the integrator's products cost O(nonzeros) instead of O(N^2). It is the same
+  /// matrix, so the flow is the same to round-off (only the order of the sums differs); below
+  /// kSparseMinSize or above kSparseMaxDensity the dense products (bit for bit as before) run.
+  bool sparse = false;
+  Eigen::SparseMatrix<double, Eigen::RowMajor> A_sparse, transition_sparse;
+  static constexpr int kSparseMinSize = 48;
+  static constexpr double kSparseMaxDensity = 0.25;
 
   /// rho(A) is the spectral radius (largest |eigenvalue|): within h the slowest possible sign
   /// change of a root function's derivative is a quarter period of the fastest mode, so one
@@ -71,6 +82,8 @@ class ExactIntegrator {
   [[nodiscard]] int dimension() const { return n_; }
 
  private:
+  /// r = R z and d = R A z (dense or sparse products as the mode says).
+  void rootRows(const Eigen::VectorXd& z, Eigen::VectorXd& r, Eigen::VectorXd& d) const;
   /// Taylor coefficients K_k = A^k z_a / k! of the flow from (t_a, z_a) over |tau| <= h.
   void expand(const Eigen::VectorXd& z_a) const;
   /// z(t_a + tau) from the current expansion.
@@ -78,6 +91,10 @@ class ExactIntegrator {
   [[nodiscard]] double rootAt(int i, double tau) const;
   [[nodiscard]] double rootRateAt(int i, double tau) const;
   [[nodiscard]] bool crossed(int i, double before, double after) const;
+  /// -1: root i has a minimum between the samples with both values above zero and may dip below
+  /// (searched for roots that may decrease), +1: a maximum below zero (roots that may increase),
+  /// 0: neither.
+  [[nodiscard]] int dip(int i, double r_a, double r_b, double d_a, double d_b) const;
   /// Searches (0, tau_b] of the interval expanded at the current start for the earliest root.
   /// Returns its tau (the upper end of the final bracket) or a negative value if none.
   double searchInterval(double tau_b, const Eigen::VectorXd& r_a, const Eigen::VectorXd& r_b,
@@ -86,6 +103,7 @@ class ExactIntegrator {
   int n_ = 0, nroots_ = 0;
   const LinearMode* mode_ = nullptr;
   Eigen::MatrixXd R_, RA_;
+  Eigen::SparseMatrix<double, Eigen::RowMajor> R_sparse_, RA_sparse_;  // when mode_->sparse
   std::vector<int> dirs_;
   std::vector<int> roots_found_;
   double t_prev_ = 0.0, t_n_ = 0.0;

@@ -13,14 +13,20 @@
 /// (one (c_k, s_k) pair per harmonic term of f and of r), z' = A z, so z(t0 + dt) = e^{A dt} z(t0)
 /// exactly. Resonance and omega = 0 need no special case, and the gap, the constraint velocity and
 /// lambda are linear functionals of z. The matrix exponential is Eigen's (scaling and squaring
-/// with Pade approximants, unsupported/Eigen/MatrixFunctions).
+/// with Pade approximants, unsupported/Eigen/MatrixFunctions), on all of A below kBlockMinSize
+/// states and on each closed block of A from there on (docs/simulation.md, "Large generators").
 
 #include <Eigen/Core>
+#include <memory>
 
 #include "impactkit/core/model/linear_lagrangian_system.hpp"
 #include "impactkit/laws/contact_set.hpp"
 
 namespace impactkit::core {
+
+namespace detail {
+struct BlockStructure;
+}
 
 class ModeFlow {
  public:
@@ -32,8 +38,10 @@ class ModeFlow {
   [[nodiscard]] int augmentedSize() const { return static_cast<int>(A_.rows()); }
   /// The generator A of z' = A z.
   [[nodiscard]] const Eigen::MatrixXd& generator() const { return A_; }
-  /// e^{A dt}.
+  /// e^{A dt}. From kBlockMinSize states on, one Pade per closed block of A (the same matrix to
+  /// round-off, exact zeros where the states do not couple; integrators/block_structure.hpp).
   [[nodiscard]] Eigen::MatrixXd transition(double dt) const;
+  static constexpr int kBlockMinSize = 48;
 
   /// z at time t for the mechanical state (q, u): the harmonic states are set from t exactly.
   [[nodiscard]] Eigen::VectorXd augment(const Eigen::Ref<const Eigen::VectorXd>& q,
@@ -60,6 +68,7 @@ class ModeFlow {
   Eigen::MatrixXd A_;
   Eigen::MatrixXd gap_rows_, velocity_rows_, force_rows_;
   double max_frequency_ = 0.0;
+  std::shared_ptr<const detail::BlockStructure> blocks_;  // set from kBlockMinSize states on
 };
 
 }  // namespace impactkit::core
