@@ -97,7 +97,7 @@ void BM_LargeBeamObserver(benchmark::State& state) {
   state.counters["events"] = static_cast<double>(events);
 }
 BENCHMARK(BM_LargeBeamObserver)
-    ->ArgsProduct({{3, 10, 30, 100}, {4}, {1}, {1}})
+    ->ArgsProduct({{10, 30, 100}, {4}, {1}, {1}})  // m <= f: W of full column rank
     ->ArgsProduct({{30}, {1, 2, 4, 8}, {1}, {1}})
     ->ArgNames({"modes", "contacts", "exact", "T"})
     ->Unit(benchmark::kMillisecond);
