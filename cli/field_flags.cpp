@@ -42,6 +42,7 @@ constexpr std::array kRows{
     FieldFlag{"montecarlo", "monte_carlo.vary", "--vary"},
     FieldFlag{"montecarlo", "monte_carlo.out", "--out"},
     FieldFlag{"montecarlo", "monte_carlo.resume", "--resume"},
+    FieldFlag{"montecarlo", "monte_carlo.path", "--path"},
     // measure (analysis::MeasurementModel, corruptEventLog).
     FieldFlag{"measure", "measurement.jitter", "--jitter"},
     FieldFlag{"measure", "measurement.jitter_kind", "--jitter-kind"},

@@ -31,6 +31,8 @@ struct MonteCarloCliOptions {
   int pairs = 0;
   double sync_tolerance = 1e-6;
   bool resume = false;
+  std::string path = "auto";
+  bool integrator_given = false;  // --integrator on the command line
   std::string command_line;
 };
 
@@ -61,6 +63,22 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   mc.seed = o.seed;
   mc.threads = o.threads;
   mc.simulation = o.run.sim;
+  // The path (docs/montecarlo.md, "Two paths"): auto = the ensemble unless --integrator asks
+  // for cvode or timestep, which then runs per trial (the independent cross-check). The
+  // ensemble's master runs with --integrator if given, else exact.
+  if (o.path == "auto") {
+    mc.path = !o.integrator_given || o.run.sim.integrator.kind == core::IntegratorKind::Exact
+                  ? analysis::MonteCarloPath::Ensemble
+                  : analysis::MonteCarloPath::PerTrial;
+  } else if (o.path == "ensemble") {
+    mc.path = analysis::MonteCarloPath::Ensemble;
+  } else if (o.path == "per-trial") {
+    mc.path = analysis::MonteCarloPath::PerTrial;
+  } else {
+    throw BadInput("--path: '" + o.path + "' (expected auto, ensemble or per-trial)");
+  }
+  if (mc.path == analysis::MonteCarloPath::Ensemble && !o.integrator_given)
+    mc.simulation.integrator.kind = core::IntegratorKind::Exact;
   mc.out = o.run.out_dir;
   mc.resume = o.resume;
   mc.pairs = o.pairs;
@@ -157,12 +175,18 @@ Runner addMonteCarloCommand(CLI::App& app) {
   cmd->add_option("--control", o->control,
                   "Negative control: none | newton-slave | hold-closed:CONTACT,T")
       ->capture_default_str();
+  cmd->add_option("--path", o->path,
+                  "How slaves are integrated: auto (the ensemble, unless --integrator is cvode "
+                  "or timestep) | ensemble (one plan per master, trials in column blocks) | "
+                  "per-trial (one simulation per trial)")
+      ->capture_default_str();
   cmd->add_flag("--resume", o->resume,
                 "Continue the study in --out: run only the trials missing from trials.jsonl");
   return [o, cmd] {
     // A command line that reruns the study (reports, summary.json): every option given,
     // shell-quoted; not --resume, which is how this run went, not what the study is.
     o->command_line = commandLine(*cmd, "impactkit montecarlo", {"--resume"});
+    o->integrator_given = cmd->count("--integrator") > 0;
     return runMonteCarloCommand(*o);
   };
 }

@@ -20,6 +20,7 @@
 
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
+#include "impactkit/core/engine/ensemble_slaves.hpp"
 #include "impactkit/core/engine/master_simulation.hpp"
 #include "impactkit/core/io/system_file.hpp"
 #include "impactkit/core/model/linear_lagrangian_system.hpp"
@@ -61,7 +62,15 @@ struct MasterRun {
   std::vector<Eigen::VectorXd> q, u;  // at grid index k (t = k dt_output)
   json params;
   std::string error;
+  // The ensemble path: the master's knots and the plan of its slaves (which keeps pointers to
+  // `system`; a MasterRun never moves, it lives behind a unique_ptr).
+  core::EnsembleMaster ensemble_master;
+  std::unique_ptr<core::EnsembleSlaves> ensemble;
 };
+
+// The largest block of trials a worker advances together on the ensemble path. A column's
+// result does not depend on its block, so the block size changes no result.
+constexpr std::size_t kMaxEnsembleBlock = 64;
 
 void applyParameter(core::SystemDescription& d, const ParameterRange& p, double value) {
   if (p.key == "restitution") {
@@ -184,6 +193,15 @@ class Study {
       center_.head(f) = c->q0;
       center_.tail(f) = c->u0;
     }
+    if (o_.path == MonteCarloPath::Ensemble) {
+      // The output grid of the per-trial runs (core's OutputSchedule: min(t_end, k dt), up to
+      // t_end): V is wanted there.
+      for (long k = 0;; ++k) {
+        const double t = std::min(o_.t_end, static_cast<double>(k) * o_.simulation.dt_output);
+        grid_.push_back(t);
+        if (t >= o_.t_end) break;
+      }
+    }
   }
 
   MonteCarloOutcome run() {
@@ -284,22 +302,55 @@ class Study {
     std::atomic<int> active{0};
     const auto start = std::chrono::steady_clock::now();
     const int threads = o_.threads > 0 ? o_.threads : maxMonteCarloThreads() / 4;
+    // What a worker takes at once: [begin, end) of todo. Per trial: one entry. Ensemble: up to
+    // kMaxEnsembleBlock consecutive trials of one master (small enough that every thread gets
+    // several blocks); pairs always alone.
+    std::vector<std::pair<std::size_t, std::size_t>> chunks;
+    {
+      const std::size_t block =
+          o_.path == MonteCarloPath::Ensemble
+              ? std::clamp<std::size_t>(todo.size() / (4 * static_cast<std::size_t>(threads)), 1,
+                                        kMaxEnsembleBlock)
+              : 1;
+      for (std::size_t b = 0; b < todo.size();) {
+        std::size_t e = b + 1;
+        if (todo[b].first == 0) {
+          while (e < todo.size() && e - b < block && todo[e].first == 0 &&
+                 groupOf(0, todo[e].second) == groupOf(0, todo[b].second))
+            ++e;
+        }
+        chunks.emplace_back(b, e);
+        b = e;
+      }
+    }
     auto worker = [&] {
       for (;;) {
         if (o_.stop && o_.stop->load()) break;
-        const std::size_t k = cursor.fetch_add(1);
-        if (k >= todo.size()) break;
-        const auto [kind, index] = todo[k];
-        json line = kind == 0 ? runTrial(index) : runPair(index);
-        if (root) {
-          std::string text = line.dump();  // before `line` is moved from
-          write(std::move(text), std::move(line));
+        const std::size_t c = cursor.fetch_add(1);
+        if (c >= chunks.size()) break;
+        const auto [b, e] = chunks[c];
+        std::vector<json> lines;
+        if (todo[b].first == 1) {
+          lines.push_back(runPair(todo[b].second));
+        } else if (o_.path == MonteCarloPath::Ensemble) {
+          std::vector<int> indices;
+          for (std::size_t k = b; k < e; ++k) indices.push_back(todo[k].second);
+          lines = runTrialBlock(indices);
         } else {
-          const std::lock_guard<std::mutex> lock(write_mutex);
-          outbox.push_back(line.dump());
+          lines.push_back(runTrial(todo[b].second));
         }
-        outbox_cv.notify_one();
-        release(groupOf(kind, index));
+        for (std::size_t k = b; k < e; ++k) {
+          json& line = lines[k - b];
+          if (root) {
+            std::string text = line.dump();  // before `line` is moved from
+            write(std::move(text), std::move(line));
+          } else {
+            const std::lock_guard<std::mutex> lock(write_mutex);
+            outbox.push_back(line.dump());
+          }
+          outbox_cv.notify_one();
+          release(groupOf(todo[k].first, todo[k].second));
+        }
       }
       const std::lock_guard<std::mutex> lock(write_mutex);
       --active;
@@ -353,7 +404,10 @@ class Study {
       try {
         if (!out) throw core::IoError(trials_path.string() + ": write failed");
         out.close();
-        outcome = writeStudyReport(base_, o_, done, {wall_time_, threads_, ranks_});
+        outcome = writeStudyReport(
+            base_, o_, done,
+            {wall_time_, threads_, ranks_,
+             o_.path == MonteCarloPath::Ensemble ? "ensemble" : "per_trial"});
         end_message = {{"trials_done", outcome.trials_done},
                        {"trials_failed", outcome.trials_failed},
                        {"complete", outcome.complete},
@@ -426,6 +480,12 @@ class Study {
           "hold-closed: contact " + std::to_string(o_.hold_contact) + " does not exist");
     }
     core::validateSimulationOptions(o_.simulation);
+    if (o_.path == MonteCarloPath::Ensemble &&
+        o_.simulation.integrator.kind == core::IntegratorKind::TimeStep) {
+      throw laws::InputError("monte_carlo.path",
+                             "the ensemble needs the exact or the cvode integrator for the master "
+                             "(the time stepper runs per trial)");
+    }
   }
 
   [[nodiscard]] int groupOf(int kind, int index) const {
@@ -445,6 +505,25 @@ class Study {
       }
       try {
         run->system = std::make_unique<core::LinearLagrangianSystem>(d);
+        if (o_.path == MonteCarloPath::Ensemble) {
+          run->ensemble_master =
+              core::recordEnsembleMaster(*run->system, *d.master, o_.t_end, o_.simulation);
+          run->log = o_.control == NegativeControl::HoldClosed
+                         ? core::heldClosedFrom(run->ensemble_master.log, o_.hold_contact,
+                                                o_.hold_from)
+                         : run->ensemble_master.log;
+          core::EnsembleOptions eo;
+          eo.requested_times = grid_;
+          eo.sync_tolerance = o_.sync_tolerance;
+          eo.rate_floor = kRateFloor;
+          eo.slave = slaveOptions();
+          eo.simulation = o_.simulation;
+          run->ensemble = std::make_unique<core::EnsembleSlaves>(
+              *run->system, run->ensemble_master, run->log, o_.t_end, std::move(eo));
+          const std::lock_guard<std::mutex> lock(master_mutex_);
+          masters_[static_cast<std::size_t>(g)] = std::move(run);
+          return;
+        }
         core::RunHooks hooks;
         hooks.on_sample = [&](const core::Sample& s) {
           if (s.kind != core::SampleKind::Grid) return;
@@ -559,6 +638,62 @@ class Study {
     });
   }
 
+  // The ensemble path: the trials `indices` (consecutive, one master) as one column block, one
+  // line each with the fields of runTrial (V on the same output grid, fed to EnergyTrack).
+  std::vector<json> runTrialBlock(const std::vector<int>& indices) {
+    const auto start = std::chrono::steady_clock::now();
+    const int f = base_.dofs();
+    const int g = groupOf(0, indices.front());
+    const auto n = static_cast<Eigen::Index>(indices.size());
+    std::vector<json> lines(indices.size());
+    Eigen::MatrixXd x0(2 * f, n);
+    for (Eigen::Index c = 0; c < n; ++c) {
+      const int index = indices[static_cast<std::size_t>(c)];
+      std::mt19937_64 rng(streamSeed(o_.seed, kTrialStream, static_cast<std::uint64_t>(index)));
+      x0.col(c) = drawSlave(rng);
+      json& j = lines[static_cast<std::size_t>(c)];
+      j["kind"] = "trial";
+      j["index"] = index;
+      j["master"] = g;
+      j["slave_q0"] = vectorJson(x0.col(c).head(f));
+      j["slave_u0"] = vectorJson(x0.col(c).tail(f));
+    }
+    std::string block_error;
+    std::vector<core::EnsembleSlaveResult> results;
+    try {
+      const MasterRun& m = master(g);
+      for (auto& j : lines) j["params"] = m.params;
+      if (!m.error.empty()) throw std::runtime_error(m.error);
+      results = m.ensemble->run(x0);
+    } catch (const std::exception& e) {
+      block_error = e.what();
+    }
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() /
+        static_cast<double>(n);
+    for (std::size_t c = 0; c < lines.size(); ++c) {
+      json& j = lines[c];
+      try {
+        if (!block_error.empty()) throw std::runtime_error(block_error);
+        const auto& r = results[c];
+        EnergyTrack track(o_.t_end, o_.simulation.dt_output, o_.sync_tolerance);
+        // A non-finite V0 fails with the per-trial path's message (EnergyTrack's).
+        if (!std::isfinite(r.V0)) track.add(grid_.front(), r.V0);
+        if (!r.error.empty()) throw core::SimulationError(r.error);
+        for (std::size_t k = 0; k < grid_.size(); ++k) track.add(grid_[k], r.V_at[k]);
+        track.write(j);
+        j["impacts"] = r.report.impacts;
+        j["inadmissible_impacts"] = r.report.inadmissible_impacts;
+        j["status"] = "ok";
+      } catch (const std::exception& e) {
+        j["status"] = "error";
+        j["message"] = e.what();
+      }
+      j["wall_time_s"] = wall;
+    }
+    return lines;
+  }
+
   // Two slaves under the same chi: the first one's grid states are the reference of the second.
   json runPair(int index) {
     return recordRun("pair", index, [&](json& j, int g) {
@@ -591,6 +726,7 @@ class Study {
   MonteCarloOptions o_;
   int tpm_ = 1, groups_ = 1;
   Eigen::VectorXd center_;
+  std::vector<double> grid_;  // the ensemble path's requested instants
   std::vector<std::unique_ptr<MasterRun>> masters_;
   std::vector<std::once_flag> flags_;
   std::vector<int> remaining_;

@@ -121,6 +121,7 @@ MonteCarloOutcome writeStudyReport(const core::SystemDescription& base, const Mo
   run["wall_time_s"] = run_info.wall_time_s;
   run["threads"] = run_info.threads;
   run["ranks"] = run_info.ranks;
+  run["path"] = run_info.path;
   addProvenance(run, o.command_line);
   const json summary = {{"results", results}, {"run", run}};
   writeFileAtomically(o.out / "summary.json", summary.dump(2) + "\n");

@@ -13,6 +13,7 @@ struct StudyRun {
   double wall_time_s = 0.0;
   int threads = 1;  ///< per rank
   int ranks = 1;
+  const char* path = "ensemble";  ///< "ensemble" or "per_trial"
 };
 
 /// Writes summary.json, report.md, the data and (with o.figure) the figures into o.out; returns

@@ -92,6 +92,7 @@ nlohmann::ordered_json studyFingerprint(const core::SystemDescription& base,
   f["zeno-velocity-tol"] = s.zeno_velocity_tolerance;
   f["force-tol"] = s.force_tolerance;
   f["max-events-per-second"] = s.max_events_per_second;
+  f["path"] = o.path == MonteCarloPath::Ensemble ? "ensemble" : "per_trial";
   return f;
 }
 

@@ -165,10 +165,12 @@ BOOST_AUTO_TEST_CASE(streams_depend_on_seed_and_index_only) {
   BOOST_TEST(analysis::streamSeed(1, 2, 3) != analysis::streamSeed(1, 3, 3));
 }
 
-BOOST_AUTO_TEST_CASE(killed_cli_run_keeps_whole_lines_and_resumes) {
-  const auto dir = scratch("kill"), ref = scratch("ref");
-  const std::string args =
-      "montecarlo --example double-mass --trials 30 --t-end 40 --threads 1 --seed 5 --quiet --out ";
+namespace {
+
+// SIGTERM a CLI study after a few finished trials; --resume completes it to the same results as
+// an uninterrupted run. `args` ends with --out; `trials` is its --trials.
+void killAndResume(const std::string& name, const std::string& args, int trials) {
+  const auto dir = scratch("kill" + name), ref = scratch("ref" + name);
   const std::string pidfile = (dir.string() + ".pid");
   const std::string cmd = std::string("'") + IMPACTKIT_CLI + "' " + args + "'" + dir.string() +
                           "' >/dev/null 2>&1 & echo $! > '" + pidfile + "'";
@@ -185,7 +187,7 @@ BOOST_AUTO_TEST_CASE(killed_cli_run_keeps_whole_lines_and_resumes) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   const int kept = lines(dir / "trials.jsonl");
   BOOST_TEST(kept >= 3);
-  BOOST_TEST(kept < 30, "the run was interrupted");
+  BOOST_TEST(kept < trials, "the run was interrupted");
   {
     std::ifstream in(dir / "trials.jsonl");
     std::string line;
@@ -199,6 +201,24 @@ BOOST_AUTO_TEST_CASE(killed_cli_run_keeps_whole_lines_and_resumes) {
   fs::remove_all(dir);
   fs::remove_all(ref);
   fs::remove(pidfile);
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(killed_cli_run_keeps_whole_lines_and_resumes) {
+  killAndResume("per",
+                "montecarlo --example double-mass --trials 30 --t-end 40 --threads 1 --seed 5 "
+                "--quiet --integrator cvode --out ",  // per trial
+                30);
+}
+
+BOOST_AUTO_TEST_CASE(killed_ensemble_run_keeps_whole_lines_and_resumes) {
+  // The ensemble path writes its blocks' lines one by one: a kill keeps whole lines of finished
+  // blocks, and the resumed study (other blocks) has the same results.
+  killAndResume("ens",
+                "montecarlo --example double-mass --trials 4000 --t-end 40 --threads 2 --seed 5 "
+                "--quiet --no-figure --out ",
+                4000);
 }
 
 BOOST_AUTO_TEST_CASE(bad_options_are_rejected_with_the_option_named) {
@@ -235,6 +255,7 @@ BOOST_AUTO_TEST_CASE(exact_integrator_study_keeps_v_non_increasing_and_agrees_wi
     o.t_end = 30.0;
     o.box.assign(4, {-1.0, 1.0});
     o.simulation.integrator.kind = kind;
+    o.path = analysis::MonteCarloPath::PerTrial;  // the per-trial integrators themselves
     const auto outcome = analysis::runMonteCarlo(core::doubleMassExample(), o);
     BOOST_TEST(outcome.trials_done == 4);
     const auto r = readResults(dir);
@@ -274,4 +295,130 @@ BOOST_AUTO_TEST_CASE(an_overflowing_v0_fails_the_trial_instead_of_synchronising)
   BOOST_TEST(r["first_errors"][0]["message"].get<std::string>().find("not finite at t = 0") !=
              std::string::npos);
   fs::remove_all(dir);
+}
+
+namespace {
+
+std::map<int, json> trialLines(const fs::path& dir) {
+  std::ifstream in(dir / "trials.jsonl");
+  std::string line;
+  std::map<int, json> by_index;
+  while (std::getline(in, line)) {
+    json j = json::parse(line);
+    if (j["kind"] != "trial") continue;
+    j.erase("wall_time_s");
+    const int index = j["index"].get<int>();
+    by_index[index] = std::move(j);
+  }
+  return by_index;
+}
+
+bool close(double a, double b, double v0) {
+  return std::abs(a - b) <= 1e-10 * std::abs(b) + 1e-14 * v0;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(ensemble_path_agrees_with_the_per_trial_exact_path) {
+  // The paper's double mass, 12 trials x 30 s, both paths with the exact integrator: the same
+  // x0 (same streams), V on the same grid within 1e-10 relative + 1e-14 V0, the same impacts;
+  // sync_time equal (the grid definition on both paths: here no crossing lies within 1e-9 of a
+  // grid point, so they must be identical).
+  std::map<std::string, std::map<int, json>> by_path;
+  for (const auto path : {analysis::MonteCarloPath::Ensemble, analysis::MonteCarloPath::PerTrial}) {
+    const std::string name = path == analysis::MonteCarloPath::Ensemble ? "ens" : "per";
+    const auto dir = scratch("path_" + name);
+    auto o = baseOptions(dir);
+    o.trials = 12;
+    o.t_end = 30.0;
+    o.box.assign(4, {-1.0, 1.0});
+    o.simulation.integrator.kind = core::IntegratorKind::Exact;
+    o.path = path;
+    o.threads = 2;
+    (void)analysis::runMonteCarlo(core::doubleMassExample(), o);
+    std::ifstream in(dir / "summary.json");
+    BOOST_TEST(json::parse(in)["run"]["path"] ==
+               (path == analysis::MonteCarloPath::Ensemble ? "ensemble" : "per_trial"));
+    by_path[name] = trialLines(dir);
+    fs::remove_all(dir);
+  }
+  const auto& e = by_path["ens"];
+  const auto& p = by_path["per"];
+  BOOST_TEST(e.size() == 12u);
+  BOOST_TEST(p.size() == 12u);
+  for (const auto& [i, a] : e) {
+    const json& b = p.at(i);
+    BOOST_TEST(a["status"] == "ok");
+    BOOST_TEST(b["status"] == "ok");
+    // Every field of the per-trial line is there.
+    for (const auto& item : b.items()) BOOST_TEST(a.contains(item.key()), "trial " << i << " " << item.key());
+    BOOST_TEST(a["slave_q0"] == b["slave_q0"]);
+    BOOST_TEST(a["slave_u0"] == b["slave_u0"]);
+    const double v0 = b["V0"];
+    BOOST_TEST(close(a["V0"], b["V0"], v0), "trial " << i);
+    BOOST_TEST(close(a["V_end"], b["V_end"], v0), "trial " << i);
+    for (const auto& [t, v] : b["V_at"].items())
+      BOOST_TEST(close(a["V_at"][t], v, v0), "trial " << i << " V(" << t << ")");
+    BOOST_TEST(a["V_envelope"].size() == b["V_envelope"].size());
+    for (std::size_t k = 0; k < b["V_envelope"].size(); ++k)
+      BOOST_TEST(std::abs(a["V_envelope"][k].get<double>() - b["V_envelope"][k].get<double>()) <=
+                     1e-10 * std::abs(b["V_envelope"][k].get<double>()) + 1e-14,
+                 "trial " << i << " envelope " << k);
+    BOOST_TEST(a["sync_time"] == b["sync_time"], "trial " << i);
+    BOOST_TEST(a["impacts"] == b["impacts"], "trial " << i);
+    BOOST_TEST(a["inadmissible_impacts"] == b["inadmissible_impacts"]);
+    if (!b["rate"].is_null())
+      BOOST_TEST(std::abs(a["rate"].get<double>() - b["rate"].get<double>()) <=
+                 1e-8 * std::abs(b["rate"].get<double>()), "trial " << i);
+  }
+}
+
+BOOST_AUTO_TEST_CASE(ensemble_path_identical_for_one_and_two_threads) {
+  std::map<int, std::map<int, json>> by_threads;
+  for (const int threads : {1, 2}) {
+    const auto dir = scratch("ens_threads" + std::to_string(threads));
+    auto o = baseOptions(dir);
+    o.trials = 12;
+    o.t_end = 30.0;
+    o.threads = threads;
+    o.pairs = 1;
+    o.path = analysis::MonteCarloPath::Ensemble;
+    (void)analysis::runMonteCarlo(core::doubleMassExample(), o);
+    by_threads[threads] = trialLines(dir);
+    fs::remove_all(dir);
+  }
+  BOOST_TEST(by_threads[1].size() == 12u);
+  for (const auto& [i, a] : by_threads[1]) BOOST_TEST(a.dump() == by_threads[2].at(i).dump());
+}
+
+BOOST_AUTO_TEST_CASE(ensemble_path_runs_the_negative_controls) {
+  for (const auto control :
+       {analysis::NegativeControl::NewtonSlave, analysis::NegativeControl::HoldClosed}) {
+    std::map<std::string, std::map<int, json>> by_path;
+    for (const auto path :
+         {analysis::MonteCarloPath::Ensemble, analysis::MonteCarloPath::PerTrial}) {
+      const std::string name = path == analysis::MonteCarloPath::Ensemble ? "ens" : "per";
+      const auto dir = scratch("ctl_" + name);
+      auto o = baseOptions(dir);
+      o.trials = 4;
+      o.t_end = 30.0;
+      o.simulation.integrator.kind = core::IntegratorKind::Exact;
+      o.control = control;
+      o.hold_contact = 0;
+      o.hold_from = 5.0;
+      o.path = path;
+      (void)analysis::runMonteCarlo(core::doubleMassExample(), o);
+      by_path[name] = trialLines(dir);
+      fs::remove_all(dir);
+    }
+    for (const auto& [i, a] : by_path["ens"]) {
+      const json& b = by_path["per"].at(i);
+      BOOST_TEST(a["status"] == b["status"], "trial " << i << " " << a.value("message", ""));
+      if (b["status"] != "ok") continue;
+      const double v0 = b["V0"];
+      BOOST_TEST(close(a["V_end"], b["V_end"], v0), "trial " << i);
+      BOOST_TEST(a["impacts"] == b["impacts"]);
+      BOOST_TEST(a["inadmissible_impacts"] == b["inadmissible_impacts"]);
+    }
+  }
 }

@@ -44,6 +44,17 @@ enum class NegativeControl {
   HoldClosed    ///< chi breaks Assumption A1: a contact is held closed forever from a time on
 };
 
+/// How the slaves of a study are integrated (docs/montecarlo.md, "Two paths").
+enum class MonteCarloPath {
+  /// core::EnsembleSlaves: one plan per master (its instants, its shared free-flow
+  /// transitions), the trials of a master advanced as column blocks. V is evaluated on the same
+  /// output grid as the per-trial path, so every field of trials.jsonl keeps its definition.
+  /// Needs the exact or the cvode integrator (the master's run); the slaves are exact.
+  Ensemble,
+  /// One simulateSlave per trial with options.simulation (the independent cross-check).
+  PerTrial
+};
+
 /// Spreads one study over several processes (ranks), e.g. MPI ranks: the CLI implements it with
 /// MPI (cli/montecarlo_mpi.cpp), so the library itself knows nothing of MPI. Rank r runs the
 /// trials at positions r, r + R, r + 2R, ... of the list of trials still to do, each with its own
@@ -99,6 +110,8 @@ struct MonteCarloOptions {
   int hold_contact = 0;
   double hold_from = 0.0;
   core::SimulationOptions simulation;
+  /// Pairs (`pairs`) always run per trial.
+  MonteCarloPath path = MonteCarloPath::Ensemble;
   bool resume = false;
   bool figure = true;  ///< run gnuplot for sync_times.png/svg and envelope.png/svg
   /// Progress (the root only): (lines appended to trials.jsonl in this run, trials and pairs
