@@ -194,13 +194,39 @@ class Study {
       center_.tail(f) = c->u0;
     }
     if (o_.path == MonteCarloPath::Ensemble) {
-      // The output grid of the per-trial runs (core's OutputSchedule: min(t_end, k dt), up to
-      // t_end): V is wanted there.
+      // V is wanted at the grid instants the per-trial path picks for its checkpoints and its
+      // envelope: found by walking the output grid (core's OutputSchedule: min(t_end, k dt) up to
+      // t_end) with EnergyTrack's selection rules, once per study.
+      const double dt = o_.simulation.dt_output;
+      std::map<double, std::size_t> slot;  // grid instant -> index in requested_
+      auto use = [&](double t) { slot.emplace(t, 0); };
+      std::vector<double> at_checkpoint(kCheckpoints.size(), -1.0);
       for (long k = 0;; ++k) {
-        const double t = std::min(o_.t_end, static_cast<double>(k) * o_.simulation.dt_output);
-        grid_.push_back(t);
+        const double t = std::min(o_.t_end, static_cast<double>(k) * dt);
+        for (std::size_t c = 0; c < kCheckpoints.size(); ++c) {
+          if (std::abs(t - kCheckpoints[c]) < 0.5 * dt) at_checkpoint[c] = t;  // the last one
+        }
+        const double frac = t / o_.t_end * (kEnvelopePoints - 1);
+        const long e = std::lround(frac);
+        if (std::abs(frac - static_cast<double>(e)) * o_.t_end / (kEnvelopePoints - 1) <
+                0.5 * dt &&
+            envelope_times_.size() == static_cast<std::size_t>(e))
+          envelope_times_.push_back(t);
         if (t >= o_.t_end) break;
       }
+      for (std::size_t c = 0; c < kCheckpoints.size(); ++c) {
+        if (at_checkpoint[c] >= 0) {
+          checkpoint_times_.emplace_back(kCheckpoints[c], at_checkpoint[c]);
+          use(at_checkpoint[c]);
+        }
+      }
+      for (double t : envelope_times_) use(t);
+      for (auto& [t, k] : slot) {
+        k = requested_.size();
+        requested_.push_back(t);
+      }
+      for (auto& [c, t] : checkpoint_times_) t = static_cast<double>(slot.at(t));
+      for (double& t : envelope_times_) t = static_cast<double>(slot.at(t));
     }
   }
 
@@ -513,7 +539,7 @@ class Study {
                                                 o_.hold_from)
                          : run->ensemble_master.log;
           core::EnsembleOptions eo;
-          eo.requested_times = grid_;
+          eo.requested_times = requested_;
           eo.sync_tolerance = o_.sync_tolerance;
           eo.rate_floor = kRateFloor;
           eo.slave = slaveOptions();
@@ -676,12 +702,10 @@ class Study {
       try {
         if (!block_error.empty()) throw std::runtime_error(block_error);
         const auto& r = results[c];
-        EnergyTrack track(o_.t_end, o_.simulation.dt_output, o_.sync_tolerance);
         // A non-finite V0 fails with the per-trial path's message (EnergyTrack's).
-        if (!std::isfinite(r.V0)) track.add(grid_.front(), r.V0);
+        if (!std::isfinite(r.V0)) EnergyTrack(o_.t_end, 1.0, 1.0).add(0.0, r.V0);
         if (!r.error.empty()) throw core::SimulationError(r.error);
-        for (std::size_t k = 0; k < grid_.size(); ++k) track.add(grid_[k], r.V_at[k]);
-        track.write(j);
+        writeEnsembleTrack(r, j);
         j["impacts"] = r.report.impacts;
         j["inadmissible_impacts"] = r.report.inadmissible_impacts;
         j["status"] = "ok";
@@ -692,6 +716,49 @@ class Study {
       j["wall_time_s"] = wall;
     }
     return lines;
+  }
+
+  // The energy fields of runTrial's line from an ensemble result. V0, V_at, V_end, V_envelope:
+  // V at the same grid instants. sync_time: the grid definition from the exact crossing t*
+  // (floor(t*/dt) dt + dt; null when that grid time is the last one). rate: the same fit rule
+  // over the requested instants (checkpoints and envelope) instead of every grid instant.
+  // max_V_increase: over the plan's evaluations (instants, left and right limits, clutches).
+  void writeEnsembleTrack(const core::EnsembleSlaveResult& r, json& j) const {
+    const double dt = o_.simulation.dt_output;
+    j["V0"] = r.V0;
+    json at = json::object();
+    for (const auto& [c, k] : checkpoint_times_)
+      at[timeKey(c)] = r.V_at[static_cast<std::size_t>(k)];
+    j["V_at"] = std::move(at);
+    j["V_end"] = r.V_end;
+    j["max_V_increase"] = r.max_V_increase;
+    j["max_V_increase_relative"] = r.V0 > 0 ? r.max_V_increase / r.V0 : 0.0;
+    j["max_V_increase_t"] = r.max_V_increase_t;
+    if (std::isnan(r.sync_time)) {
+      j["sync_time"] = nullptr;
+    } else if (r.sync_time <= 0.0) {
+      j["sync_time"] = 0.0;
+    } else {
+      const double last_violation = std::floor(r.sync_time / dt) * dt;
+      if (last_violation + 0.5 * dt >= o_.t_end) {
+        j["sync_time"] = nullptr;
+      } else {
+        j["sync_time"] = last_violation + dt;
+      }
+    }
+    const double rate = r.rate();
+    if (std::isfinite(rate)) {
+      j["rate"] = rate;
+    } else {
+      j["rate"] = nullptr;
+    }
+    std::vector<double> envelope;
+    envelope.reserve(envelope_times_.size());
+    for (double k : envelope_times_) {
+      const double V = r.V_at[static_cast<std::size_t>(k)];
+      envelope.push_back(r.V0 > 0 ? V / r.V0 : 0.0);
+    }
+    j["V_envelope"] = envelope;
   }
 
   // Two slaves under the same chi: the first one's grid states are the reference of the second.
@@ -726,7 +793,11 @@ class Study {
   MonteCarloOptions o_;
   int tpm_ = 1, groups_ = 1;
   Eigen::VectorXd center_;
-  std::vector<double> grid_;  // the ensemble path's requested instants
+  // The ensemble path: the requested instants (sorted grid instants), the checkpoints with the
+  // index of their instant there, the envelope's indices there.
+  std::vector<double> requested_;
+  std::vector<std::pair<double, double>> checkpoint_times_;
+  std::vector<double> envelope_times_;
   std::vector<std::unique_ptr<MasterRun>> masters_;
   std::vector<std::once_flag> flags_;
   std::vector<int> remaining_;

@@ -320,22 +320,24 @@ bool close(double a, double b, double v0) {
 }  // namespace
 
 BOOST_AUTO_TEST_CASE(ensemble_path_agrees_with_the_per_trial_exact_path) {
-  // The paper's double mass, 12 trials x 30 s, both paths with the exact integrator: the same
-  // x0 (same streams), V on the same grid within 1e-10 relative + 1e-14 V0, the same impacts;
-  // sync_time equal (the grid definition on both paths: here no crossing lies within 1e-9 of a
-  // grid point, so they must be identical).
+  // The paper's double mass (no slave synchronises in 30 s) and its well-damped variant (all
+  // do in 60 s), 12 trials, both paths with the exact integrator: the same x0 (same streams), V
+  // at the same grid instants within 1e-10 relative + 1e-14 V0, the same impacts; sync_time
+  // equal (the grid definition on both paths; it could differ by one grid step only where the
+  // exact crossing lies within rounding of a grid point, which none of these does).
+  for (const bool damped : {false, true}) {
   std::map<std::string, std::map<int, json>> by_path;
   for (const auto path : {analysis::MonteCarloPath::Ensemble, analysis::MonteCarloPath::PerTrial}) {
     const std::string name = path == analysis::MonteCarloPath::Ensemble ? "ens" : "per";
     const auto dir = scratch("path_" + name);
     auto o = baseOptions(dir);
     o.trials = 12;
-    o.t_end = 30.0;
+    o.t_end = damped ? 60.0 : 30.0;
     o.box.assign(4, {-1.0, 1.0});
     o.simulation.integrator.kind = core::IntegratorKind::Exact;
     o.path = path;
     o.threads = 2;
-    (void)analysis::runMonteCarlo(core::doubleMassExample(), o);
+    (void)analysis::runMonteCarlo(damped ? wellDamped() : core::doubleMassExample(), o);
     std::ifstream in(dir / "summary.json");
     BOOST_TEST(json::parse(in)["run"]["path"] ==
                (path == analysis::MonteCarloPath::Ensemble ? "ensemble" : "per_trial"));
@@ -367,9 +369,14 @@ BOOST_AUTO_TEST_CASE(ensemble_path_agrees_with_the_per_trial_exact_path) {
     BOOST_TEST(a["sync_time"] == b["sync_time"], "trial " << i);
     BOOST_TEST(a["impacts"] == b["impacts"], "trial " << i);
     BOOST_TEST(a["inadmissible_impacts"] == b["inadmissible_impacts"]);
+    BOOST_TEST(a["max_V_increase_relative"].get<double>() <= 1e-9);
+    // rate: the same rule over the ensemble's requested instants, not every grid instant.
+    BOOST_TEST(a["rate"].is_null() == b["rate"].is_null());
     if (!b["rate"].is_null())
       BOOST_TEST(std::abs(a["rate"].get<double>() - b["rate"].get<double>()) <=
-                 1e-8 * std::abs(b["rate"].get<double>()), "trial " << i);
+                 0.1 * std::abs(b["rate"].get<double>()), "trial " << i);
+    if (damped) BOOST_TEST(!b["sync_time"].is_null());
+  }
   }
 }
 
