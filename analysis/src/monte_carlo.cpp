@@ -20,6 +20,7 @@
 
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
+#include "impactkit/core/engine/ensemble_slaves.hpp"
 #include "impactkit/core/engine/master_simulation.hpp"
 #include "impactkit/core/io/system_file.hpp"
 #include "impactkit/core/model/linear_lagrangian_system.hpp"
@@ -61,7 +62,15 @@ struct MasterRun {
   std::vector<Eigen::VectorXd> q, u;  // at grid index k (t = k dt_output)
   json params;
   std::string error;
+  // The ensemble path: the master's knots and the plan of its slaves (which keeps pointers to
+  // `system`; a MasterRun never moves, it lives behind a unique_ptr).
+  core::EnsembleMaster ensemble_master;
+  std::unique_ptr<core::EnsembleSlaves> ensemble;
 };
+
+// The largest block of trials a worker advances together on the ensemble path. A column's
+// result does not depend on its block, so the block size changes no result.
+constexpr std::size_t kMaxEnsembleBlock = 64;
 
 void applyParameter(core::SystemDescription& d, const ParameterRange& p, double value) {
   if (p.key == "restitution") {
@@ -184,6 +193,41 @@ class Study {
       center_.head(f) = c->q0;
       center_.tail(f) = c->u0;
     }
+    if (o_.path == MonteCarloPath::Ensemble) {
+      // V is wanted at the grid instants the per-trial path picks for its checkpoints and its
+      // envelope: found by walking the output grid (core's OutputSchedule: min(t_end, k dt) up to
+      // t_end) with EnergyTrack's selection rules, once per study.
+      const double dt = o_.simulation.dt_output;
+      std::map<double, std::size_t> slot;  // grid instant -> index in requested_
+      auto use = [&](double t) { slot.emplace(t, 0); };
+      std::vector<double> at_checkpoint(kCheckpoints.size(), -1.0);
+      for (long k = 0;; ++k) {
+        const double t = std::min(o_.t_end, static_cast<double>(k) * dt);
+        for (std::size_t c = 0; c < kCheckpoints.size(); ++c) {
+          if (std::abs(t - kCheckpoints[c]) < 0.5 * dt) at_checkpoint[c] = t;  // the last one
+        }
+        const double frac = t / o_.t_end * (kEnvelopePoints - 1);
+        const long e = std::lround(frac);
+        if (std::abs(frac - static_cast<double>(e)) * o_.t_end / (kEnvelopePoints - 1) <
+                0.5 * dt &&
+            envelope_times_.size() == static_cast<std::size_t>(e))
+          envelope_times_.push_back(t);
+        if (t >= o_.t_end) break;
+      }
+      for (std::size_t c = 0; c < kCheckpoints.size(); ++c) {
+        if (at_checkpoint[c] >= 0) {
+          checkpoint_times_.emplace_back(kCheckpoints[c], at_checkpoint[c]);
+          use(at_checkpoint[c]);
+        }
+      }
+      for (double t : envelope_times_) use(t);
+      for (auto& [t, k] : slot) {
+        k = requested_.size();
+        requested_.push_back(t);
+      }
+      for (auto& [c, t] : checkpoint_times_) t = static_cast<double>(slot.at(t));
+      for (double& t : envelope_times_) t = static_cast<double>(slot.at(t));
+    }
   }
 
   MonteCarloOutcome run() {
@@ -284,22 +328,55 @@ class Study {
     std::atomic<int> active{0};
     const auto start = std::chrono::steady_clock::now();
     const int threads = o_.threads > 0 ? o_.threads : maxMonteCarloThreads() / 4;
+    // What a worker takes at once: [begin, end) of todo. Per trial: one entry. Ensemble: up to
+    // kMaxEnsembleBlock consecutive trials of one master (small enough that every thread gets
+    // several blocks); pairs always alone.
+    std::vector<std::pair<std::size_t, std::size_t>> chunks;
+    {
+      const std::size_t block =
+          o_.path == MonteCarloPath::Ensemble
+              ? std::clamp<std::size_t>(todo.size() / (4 * static_cast<std::size_t>(threads)), 1,
+                                        kMaxEnsembleBlock)
+              : 1;
+      for (std::size_t b = 0; b < todo.size();) {
+        std::size_t e = b + 1;
+        if (todo[b].first == 0) {
+          while (e < todo.size() && e - b < block && todo[e].first == 0 &&
+                 groupOf(0, todo[e].second) == groupOf(0, todo[b].second))
+            ++e;
+        }
+        chunks.emplace_back(b, e);
+        b = e;
+      }
+    }
     auto worker = [&] {
       for (;;) {
         if (o_.stop && o_.stop->load()) break;
-        const std::size_t k = cursor.fetch_add(1);
-        if (k >= todo.size()) break;
-        const auto [kind, index] = todo[k];
-        json line = kind == 0 ? runTrial(index) : runPair(index);
-        if (root) {
-          std::string text = line.dump();  // before `line` is moved from
-          write(std::move(text), std::move(line));
+        const std::size_t c = cursor.fetch_add(1);
+        if (c >= chunks.size()) break;
+        const auto [b, e] = chunks[c];
+        std::vector<json> lines;
+        if (todo[b].first == 1) {
+          lines.push_back(runPair(todo[b].second));
+        } else if (o_.path == MonteCarloPath::Ensemble) {
+          std::vector<int> indices;
+          for (std::size_t k = b; k < e; ++k) indices.push_back(todo[k].second);
+          lines = runTrialBlock(indices);
         } else {
-          const std::lock_guard<std::mutex> lock(write_mutex);
-          outbox.push_back(line.dump());
+          lines.push_back(runTrial(todo[b].second));
         }
-        outbox_cv.notify_one();
-        release(groupOf(kind, index));
+        for (std::size_t k = b; k < e; ++k) {
+          json& line = lines[k - b];
+          if (root) {
+            std::string text = line.dump();  // before `line` is moved from
+            write(std::move(text), std::move(line));
+          } else {
+            const std::lock_guard<std::mutex> lock(write_mutex);
+            outbox.push_back(line.dump());
+          }
+          outbox_cv.notify_one();
+          release(groupOf(todo[k].first, todo[k].second));
+        }
       }
       const std::lock_guard<std::mutex> lock(write_mutex);
       --active;
@@ -353,7 +430,10 @@ class Study {
       try {
         if (!out) throw core::IoError(trials_path.string() + ": write failed");
         out.close();
-        outcome = writeStudyReport(base_, o_, done, {wall_time_, threads_, ranks_});
+        outcome = writeStudyReport(
+            base_, o_, done,
+            {wall_time_, threads_, ranks_,
+             o_.path == MonteCarloPath::Ensemble ? "ensemble" : "per_trial"});
         end_message = {{"trials_done", outcome.trials_done},
                        {"trials_failed", outcome.trials_failed},
                        {"complete", outcome.complete},
@@ -426,6 +506,12 @@ class Study {
           "hold-closed: contact " + std::to_string(o_.hold_contact) + " does not exist");
     }
     core::validateSimulationOptions(o_.simulation);
+    if (o_.path == MonteCarloPath::Ensemble &&
+        o_.simulation.integrator.kind == core::IntegratorKind::TimeStep) {
+      throw laws::InputError("monte_carlo.path",
+                             "the ensemble needs the exact or the cvode integrator for the master "
+                             "(the time stepper runs per trial)");
+    }
   }
 
   [[nodiscard]] int groupOf(int kind, int index) const {
@@ -445,6 +531,25 @@ class Study {
       }
       try {
         run->system = std::make_unique<core::LinearLagrangianSystem>(d);
+        if (o_.path == MonteCarloPath::Ensemble) {
+          run->ensemble_master =
+              core::recordEnsembleMaster(*run->system, *d.master, o_.t_end, o_.simulation);
+          run->log = o_.control == NegativeControl::HoldClosed
+                         ? core::heldClosedFrom(run->ensemble_master.log, o_.hold_contact,
+                                                o_.hold_from)
+                         : run->ensemble_master.log;
+          core::EnsembleOptions eo;
+          eo.requested_times = requested_;
+          eo.sync_tolerance = o_.sync_tolerance;
+          eo.rate_floor = kRateFloor;
+          eo.slave = slaveOptions();
+          eo.simulation = o_.simulation;
+          run->ensemble = std::make_unique<core::EnsembleSlaves>(
+              *run->system, run->ensemble_master, run->log, o_.t_end, std::move(eo));
+          const std::lock_guard<std::mutex> lock(master_mutex_);
+          masters_[static_cast<std::size_t>(g)] = std::move(run);
+          return;
+        }
         core::RunHooks hooks;
         hooks.on_sample = [&](const core::Sample& s) {
           if (s.kind != core::SampleKind::Grid) return;
@@ -559,6 +664,103 @@ class Study {
     });
   }
 
+  // The ensemble path: the trials `indices` (consecutive, one master) as one column block, one
+  // line each with the fields of runTrial (V on the same output grid, fed to EnergyTrack).
+  std::vector<json> runTrialBlock(const std::vector<int>& indices) {
+    const auto start = std::chrono::steady_clock::now();
+    const int f = base_.dofs();
+    const int g = groupOf(0, indices.front());
+    const auto n = static_cast<Eigen::Index>(indices.size());
+    std::vector<json> lines(indices.size());
+    Eigen::MatrixXd x0(2 * f, n);
+    for (Eigen::Index c = 0; c < n; ++c) {
+      const int index = indices[static_cast<std::size_t>(c)];
+      std::mt19937_64 rng(streamSeed(o_.seed, kTrialStream, static_cast<std::uint64_t>(index)));
+      x0.col(c) = drawSlave(rng);
+      json& j = lines[static_cast<std::size_t>(c)];
+      j["kind"] = "trial";
+      j["index"] = index;
+      j["master"] = g;
+      j["slave_q0"] = vectorJson(x0.col(c).head(f));
+      j["slave_u0"] = vectorJson(x0.col(c).tail(f));
+    }
+    std::string block_error;
+    std::vector<core::EnsembleSlaveResult> results;
+    try {
+      const MasterRun& m = master(g);
+      for (auto& j : lines) j["params"] = m.params;
+      if (!m.error.empty()) throw std::runtime_error(m.error);
+      results = m.ensemble->run(x0);
+    } catch (const std::exception& e) {
+      block_error = e.what();
+    }
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() /
+        static_cast<double>(n);
+    for (std::size_t c = 0; c < lines.size(); ++c) {
+      json& j = lines[c];
+      try {
+        if (!block_error.empty()) throw std::runtime_error(block_error);
+        const auto& r = results[c];
+        // A non-finite V0 fails with the per-trial path's message (EnergyTrack's).
+        if (!std::isfinite(r.V0)) EnergyTrack(o_.t_end, 1.0, 1.0).add(0.0, r.V0);
+        if (!r.error.empty()) throw core::SimulationError(r.error);
+        writeEnsembleTrack(r, j);
+        j["impacts"] = r.report.impacts;
+        j["inadmissible_impacts"] = r.report.inadmissible_impacts;
+        j["status"] = "ok";
+      } catch (const std::exception& e) {
+        j["status"] = "error";
+        j["message"] = e.what();
+      }
+      j["wall_time_s"] = wall;
+    }
+    return lines;
+  }
+
+  // The energy fields of runTrial's line from an ensemble result. V0, V_at, V_end, V_envelope:
+  // V at the same grid instants. sync_time: the grid definition from the exact crossing t*
+  // (floor(t*/dt) dt + dt; null when that grid time is the last one). rate: the same fit rule
+  // over the requested instants (checkpoints and envelope) instead of every grid instant.
+  // max_V_increase: over the plan's evaluations (instants, left and right limits, clutches).
+  void writeEnsembleTrack(const core::EnsembleSlaveResult& r, json& j) const {
+    const double dt = o_.simulation.dt_output;
+    j["V0"] = r.V0;
+    json at = json::object();
+    for (const auto& [c, k] : checkpoint_times_)
+      at[timeKey(c)] = r.V_at[static_cast<std::size_t>(k)];
+    j["V_at"] = std::move(at);
+    j["V_end"] = r.V_end;
+    j["max_V_increase"] = r.max_V_increase;
+    j["max_V_increase_relative"] = r.V0 > 0 ? r.max_V_increase / r.V0 : 0.0;
+    j["max_V_increase_t"] = r.max_V_increase_t;
+    if (std::isnan(r.sync_time)) {
+      j["sync_time"] = nullptr;
+    } else if (r.sync_time <= 0.0) {
+      j["sync_time"] = 0.0;
+    } else {
+      const double last_violation = std::floor(r.sync_time / dt) * dt;
+      if (last_violation + 0.5 * dt >= o_.t_end) {
+        j["sync_time"] = nullptr;
+      } else {
+        j["sync_time"] = last_violation + dt;
+      }
+    }
+    const double rate = r.rate();
+    if (std::isfinite(rate)) {
+      j["rate"] = rate;
+    } else {
+      j["rate"] = nullptr;
+    }
+    std::vector<double> envelope;
+    envelope.reserve(envelope_times_.size());
+    for (double k : envelope_times_) {
+      const double V = r.V_at[static_cast<std::size_t>(k)];
+      envelope.push_back(r.V0 > 0 ? V / r.V0 : 0.0);
+    }
+    j["V_envelope"] = envelope;
+  }
+
   // Two slaves under the same chi: the first one's grid states are the reference of the second.
   json runPair(int index) {
     return recordRun("pair", index, [&](json& j, int g) {
@@ -591,6 +793,11 @@ class Study {
   MonteCarloOptions o_;
   int tpm_ = 1, groups_ = 1;
   Eigen::VectorXd center_;
+  // The ensemble path: the requested instants (sorted grid instants), the checkpoints with the
+  // index of their instant there, the envelope's indices there.
+  std::vector<double> requested_;
+  std::vector<std::pair<double, double>> checkpoint_times_;
+  std::vector<double> envelope_times_;
   std::vector<std::unique_ptr<MasterRun>> masters_;
   std::vector<std::once_flag> flags_;
   std::vector<int> remaining_;
