@@ -8,10 +8,6 @@
 
 namespace impactkit::analysis {
 
-nlohmann::json vectorJson(const Eigen::VectorXd& v) {
-  return nlohmann::json(std::vector<double>(v.data(), v.data() + v.size()));
-}
-
 void addProvenance(nlohmann::json& run, const std::string& command_line) {
   run["command_line"] = command_line;
   char host[256] = {0};

@@ -1,16 +1,14 @@
 #pragma once
 /// \file
-/// \brief What every summary.json of analysis says about its run, and the JSON of a vector
-/// (private to analysis): one copy each for the studies and the run directory.
+/// \brief What every summary.json of analysis says about its run (private to analysis): one copy
+/// for the studies and the run directory. The JSON of a vector: impactkit/analysis/json_values.hpp.
 
-#include <Eigen/Core>
 #include <nlohmann/json.hpp>
 #include <string>
 
-namespace impactkit::analysis {
+#include "impactkit/analysis/json_values.hpp"
 
-/// The components of v as a JSON array of numbers.
-[[nodiscard]] nlohmann::json vectorJson(const Eigen::VectorXd& v);
+namespace impactkit::analysis {
 
 /// Adds the run's provenance to a summary.json "run" block: command_line (as given), host
 /// (gethostname) and version (impactkit's).

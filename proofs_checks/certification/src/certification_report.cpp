@@ -7,20 +7,14 @@
 #include <stdexcept>
 
 #include "impactkit/analysis/atomic_file.hpp"
+#include "impactkit/analysis/json_values.hpp"
 #include "impactkit/version.hpp"
 
 namespace impactkit::proofs_checks {
 namespace {
 
-nlohmann::json vec(const Eigen::VectorXd& v) {
-  return nlohmann::json(std::vector<double>(v.data(), v.data() + v.size()));
-}
-
-nlohmann::json mat(const Eigen::MatrixXd& A) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < A.rows(); ++i) rows.push_back(vec(A.row(i).transpose()));
-  return rows;
-}
+using analysis::matrixJson;
+using analysis::vectorJson;
 
 std::string fmtVec(const Eigen::VectorXd& v) {
   std::string s = "(";
@@ -39,12 +33,12 @@ std::string fmtMat(const Eigen::MatrixXd& A) {
 
 nlohmann::json pairJson(const MonotonicityPair& p) {
   return {{"closed", p.closed.indices()},
-          {"gamma1_minus", vec(p.gamma1_minus)},
-          {"gamma2_minus", vec(p.gamma2_minus)},
-          {"gamma1_plus", vec(p.gamma1_plus)},
-          {"gamma2_plus", vec(p.gamma2_plus)},
-          {"Lambda1", vec(p.Lambda1)},
-          {"Lambda2", vec(p.Lambda2)},
+          {"gamma1_minus", vectorJson(p.gamma1_minus)},
+          {"gamma2_minus", vectorJson(p.gamma2_minus)},
+          {"gamma1_plus", vectorJson(p.gamma1_plus)},
+          {"gamma2_plus", vectorJson(p.gamma2_plus)},
+          {"Lambda1", vectorJson(p.Lambda1)},
+          {"Lambda2", vectorJson(p.Lambda2)},
           {"product", p.product},
           {"normalised_product", p.normalised_product},
           {"ratio", p.ratio}};
@@ -78,7 +72,7 @@ std::string certificationReportJson(const CertificationReport& r) {
   j["proposition1_holds"] = e.proposition1_holds;
   j["worst_piece"] = e.pieces[static_cast<std::size_t>(e.worst_S)].label;
   j["worst_piece_interior_point"] =
-      vec(e.pieces[static_cast<std::size_t>(e.worst_S)].interior_point);
+      vectorJson(e.pieces[static_cast<std::size_t>(e.worst_S)].interior_point);
   j["worst_piece_Z"] = e.pieces[static_cast<std::size_t>(e.worst_Z)].label;
   j["pieces_full_dimensional"] = e.pieces.size();
   j["pieces_enumerated"] = e.pieces_enumerated;
@@ -99,7 +93,7 @@ std::string certificationReportJson(const CertificationReport& r) {
     j["margin"] = {{"direction", m.direction},
                    {"found", m.found},
                    {"distance", m.found ? nlohmann::json(m.distance) : nlohmann::json(nullptr)},
-                   {"restitution", m.found ? vec(m.restitution) : nlohmann::json(nullptr)},
+                   {"restitution", m.found ? vectorJson(m.restitution) : nlohmann::json(nullptr)},
                    {"L_S_at_restitution",
                     m.found ? nlohmann::json(m.L_S_at_restitution) : nlohmann::json(nullptr)},
                    {"piece", m.piece},
@@ -124,13 +118,13 @@ std::string certificationReportJson(const CertificationReport& r) {
   j["seed"] = c.sampled.seed;
   j["domain"] = toString(p.domain());
   j["law"] = laws::toString(p.law().kind);
-  j["restitution"] = vec(p.law().restitution);
+  j["restitution"] = vectorJson(p.law().restitution);
   nlohmann::json sets = nlohmann::json::array();
   for (const auto& J : p.closedSets()) sets.push_back(J.indices());
   j["closed_sets"] = sets;
   j["dofs"] = p.dofs();
   j["contacts"] = p.contacts();
-  j["G"] = mat(p.G());
+  j["G"] = matrixJson(p.G());
   j["normalised_coupling"] = p.normalisedCoupling();
   nlohmann::json checks = nlohmann::json::array();
   for (const auto& k : c.checks) {
