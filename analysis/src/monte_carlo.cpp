@@ -208,8 +208,7 @@ class Study {
         }
         const double frac = t / o_.t_end * (kEnvelopePoints - 1);
         const long e = std::lround(frac);
-        if (std::abs(frac - static_cast<double>(e)) * o_.t_end / (kEnvelopePoints - 1) <
-                0.5 * dt &&
+        if (std::abs(frac - static_cast<double>(e)) * o_.t_end / (kEnvelopePoints - 1) < 0.5 * dt &&
             envelope_times_.size() == static_cast<std::size_t>(e))
           envelope_times_.push_back(t);
         if (t >= o_.t_end) break;
@@ -430,10 +429,10 @@ class Study {
       try {
         if (!out) throw core::IoError(trials_path.string() + ": write failed");
         out.close();
-        outcome = writeStudyReport(
-            base_, o_, done,
-            {wall_time_, threads_, ranks_,
-             o_.path == MonteCarloPath::Ensemble ? "ensemble" : "per_trial"});
+        outcome =
+            writeStudyReport(base_, o_, done,
+                             {wall_time_, threads_, ranks_,
+                              o_.path == MonteCarloPath::Ensemble ? "ensemble" : "per_trial"});
         end_message = {{"trials_done", outcome.trials_done},
                        {"trials_failed", outcome.trials_failed},
                        {"complete", outcome.complete},
@@ -534,18 +533,18 @@ class Study {
         if (o_.path == MonteCarloPath::Ensemble) {
           run->ensemble_master =
               core::recordEnsembleMaster(*run->system, *d.master, o_.t_end, o_.simulation);
-          run->log = o_.control == NegativeControl::HoldClosed
-                         ? core::heldClosedFrom(run->ensemble_master.log, o_.hold_contact,
-                                                o_.hold_from)
-                         : run->ensemble_master.log;
+          run->log =
+              o_.control == NegativeControl::HoldClosed
+                  ? core::heldClosedFrom(run->ensemble_master.log, o_.hold_contact, o_.hold_from)
+                  : run->ensemble_master.log;
           core::EnsembleOptions eo;
           eo.requested_times = requested_;
           eo.sync_tolerance = o_.sync_tolerance;
           eo.rate_floor = kRateFloor;
           eo.slave = slaveOptions();
           eo.simulation = o_.simulation;
-          run->ensemble = std::make_unique<core::EnsembleSlaves>(
-              *run->system, run->ensemble_master, run->log, o_.t_end, std::move(eo));
+          run->ensemble = std::make_unique<core::EnsembleSlaves>(*run->system, run->ensemble_master,
+                                                                 run->log, o_.t_end, std::move(eo));
           const std::lock_guard<std::mutex> lock(master_mutex_);
           masters_[static_cast<std::size_t>(g)] = std::move(run);
           return;

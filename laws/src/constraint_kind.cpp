@@ -5,7 +5,9 @@
 
 namespace impactkit::laws {
 
-std::string toString(ConstraintKind kind) { return std::string(enumName(kind)); }
+std::string toString(ConstraintKind kind) {
+  return std::string(enumName(kind));
+}
 
 std::vector<bool> chiGeneratedByGap(const Eigen::Ref<const Eigen::VectorXd>& g,
                                     double gap_tolerance) {

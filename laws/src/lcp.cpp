@@ -223,7 +223,9 @@ double solveLcpRaw(int m, const double* A, Eigen::Index lda, const double* q, do
 
 }  // namespace detail
 
-std::string toString(LcpMethod method) { return std::string(enumName(method)); }
+std::string toString(LcpMethod method) {
+  return std::string(enumName(method));
+}
 
 void solveLcp(const Eigen::Ref<const Eigen::MatrixXd>& A,
               const Eigen::Ref<const Eigen::VectorXd>& q, LcpSolution& out,

@@ -326,57 +326,60 @@ BOOST_AUTO_TEST_CASE(ensemble_path_agrees_with_the_per_trial_exact_path) {
   // equal (the grid definition on both paths; it could differ by one grid step only where the
   // exact crossing lies within rounding of a grid point, which none of these does).
   for (const bool damped : {false, true}) {
-  std::map<std::string, std::map<int, json>> by_path;
-  for (const auto path : {analysis::MonteCarloPath::Ensemble, analysis::MonteCarloPath::PerTrial}) {
-    const std::string name = path == analysis::MonteCarloPath::Ensemble ? "ens" : "per";
-    const auto dir = scratch("path_" + name);
-    auto o = baseOptions(dir);
-    o.trials = 12;
-    o.t_end = damped ? 60.0 : 30.0;
-    o.box.assign(4, {-1.0, 1.0});
-    o.simulation.integrator.kind = core::IntegratorKind::Exact;
-    o.path = path;
-    o.threads = 2;
-    (void)analysis::runMonteCarlo(damped ? wellDamped() : core::doubleMassExample(), o);
-    std::ifstream in(dir / "summary.json");
-    BOOST_TEST(json::parse(in)["run"]["path"] ==
-               (path == analysis::MonteCarloPath::Ensemble ? "ensemble" : "per_trial"));
-    by_path[name] = trialLines(dir);
-    fs::remove_all(dir);
-  }
-  const auto& e = by_path["ens"];
-  const auto& p = by_path["per"];
-  BOOST_TEST(e.size() == 12u);
-  BOOST_TEST(p.size() == 12u);
-  for (const auto& [i, a] : e) {
-    const json& b = p.at(i);
-    BOOST_TEST(a["status"] == "ok");
-    BOOST_TEST(b["status"] == "ok");
-    // Every field of the per-trial line is there.
-    for (const auto& item : b.items()) BOOST_TEST(a.contains(item.key()), "trial " << i << " " << item.key());
-    BOOST_TEST(a["slave_q0"] == b["slave_q0"]);
-    BOOST_TEST(a["slave_u0"] == b["slave_u0"]);
-    const double v0 = b["V0"];
-    BOOST_TEST(close(a["V0"], b["V0"], v0), "trial " << i);
-    BOOST_TEST(close(a["V_end"], b["V_end"], v0), "trial " << i);
-    for (const auto& [t, v] : b["V_at"].items())
-      BOOST_TEST(close(a["V_at"][t], v, v0), "trial " << i << " V(" << t << ")");
-    BOOST_TEST(a["V_envelope"].size() == b["V_envelope"].size());
-    for (std::size_t k = 0; k < b["V_envelope"].size(); ++k)
-      BOOST_TEST(std::abs(a["V_envelope"][k].get<double>() - b["V_envelope"][k].get<double>()) <=
-                     1e-10 * std::abs(b["V_envelope"][k].get<double>()) + 1e-14,
-                 "trial " << i << " envelope " << k);
-    BOOST_TEST(a["sync_time"] == b["sync_time"], "trial " << i);
-    BOOST_TEST(a["impacts"] == b["impacts"], "trial " << i);
-    BOOST_TEST(a["inadmissible_impacts"] == b["inadmissible_impacts"]);
-    BOOST_TEST(a["max_V_increase_relative"].get<double>() <= 1e-9);
-    // rate: the same rule over the ensemble's requested instants, not every grid instant.
-    BOOST_TEST(a["rate"].is_null() == b["rate"].is_null());
-    if (!b["rate"].is_null())
-      BOOST_TEST(std::abs(a["rate"].get<double>() - b["rate"].get<double>()) <=
-                 0.1 * std::abs(b["rate"].get<double>()), "trial " << i);
-    if (damped) BOOST_TEST(!b["sync_time"].is_null());
-  }
+    std::map<std::string, std::map<int, json>> by_path;
+    for (const auto path :
+         {analysis::MonteCarloPath::Ensemble, analysis::MonteCarloPath::PerTrial}) {
+      const std::string name = path == analysis::MonteCarloPath::Ensemble ? "ens" : "per";
+      const auto dir = scratch("path_" + name);
+      auto o = baseOptions(dir);
+      o.trials = 12;
+      o.t_end = damped ? 60.0 : 30.0;
+      o.box.assign(4, {-1.0, 1.0});
+      o.simulation.integrator.kind = core::IntegratorKind::Exact;
+      o.path = path;
+      o.threads = 2;
+      (void)analysis::runMonteCarlo(damped ? wellDamped() : core::doubleMassExample(), o);
+      std::ifstream in(dir / "summary.json");
+      BOOST_TEST(json::parse(in)["run"]["path"] ==
+                 (path == analysis::MonteCarloPath::Ensemble ? "ensemble" : "per_trial"));
+      by_path[name] = trialLines(dir);
+      fs::remove_all(dir);
+    }
+    const auto& e = by_path["ens"];
+    const auto& p = by_path["per"];
+    BOOST_TEST(e.size() == 12u);
+    BOOST_TEST(p.size() == 12u);
+    for (const auto& [i, a] : e) {
+      const json& b = p.at(i);
+      BOOST_TEST(a["status"] == "ok");
+      BOOST_TEST(b["status"] == "ok");
+      // Every field of the per-trial line is there.
+      for (const auto& item : b.items())
+        BOOST_TEST(a.contains(item.key()), "trial " << i << " " << item.key());
+      BOOST_TEST(a["slave_q0"] == b["slave_q0"]);
+      BOOST_TEST(a["slave_u0"] == b["slave_u0"]);
+      const double v0 = b["V0"];
+      BOOST_TEST(close(a["V0"], b["V0"], v0), "trial " << i);
+      BOOST_TEST(close(a["V_end"], b["V_end"], v0), "trial " << i);
+      for (const auto& [t, v] : b["V_at"].items())
+        BOOST_TEST(close(a["V_at"][t], v, v0), "trial " << i << " V(" << t << ")");
+      BOOST_TEST(a["V_envelope"].size() == b["V_envelope"].size());
+      for (std::size_t k = 0; k < b["V_envelope"].size(); ++k)
+        BOOST_TEST(std::abs(a["V_envelope"][k].get<double>() - b["V_envelope"][k].get<double>()) <=
+                       1e-10 * std::abs(b["V_envelope"][k].get<double>()) + 1e-14,
+                   "trial " << i << " envelope " << k);
+      BOOST_TEST(a["sync_time"] == b["sync_time"], "trial " << i);
+      BOOST_TEST(a["impacts"] == b["impacts"], "trial " << i);
+      BOOST_TEST(a["inadmissible_impacts"] == b["inadmissible_impacts"]);
+      BOOST_TEST(a["max_V_increase_relative"].get<double>() <= 1e-9);
+      // rate: the same rule over the ensemble's requested instants, not every grid instant.
+      BOOST_TEST(a["rate"].is_null() == b["rate"].is_null());
+      if (!b["rate"].is_null())
+        BOOST_TEST(std::abs(a["rate"].get<double>() - b["rate"].get<double>()) <=
+                       0.1 * std::abs(b["rate"].get<double>()),
+                   "trial " << i);
+      if (damped) BOOST_TEST(!b["sync_time"].is_null());
+    }
   }
 }
 

@@ -66,8 +66,7 @@ BOOST_AUTO_TEST_CASE(lookup_is_exact) {
 }
 
 BOOST_AUTO_TEST_CASE(known_list_is_generated_from_the_table) {
-  BOOST_TEST(laws::enumNameList<laws::LcpMethod>() ==
-             "automatic, enumeration, principal-pivoting");
+  BOOST_TEST(laws::enumNameList<laws::LcpMethod>() == "automatic, enumeration, principal-pivoting");
   BOOST_TEST(laws::enumNameList<laws::ImpactLawKind>(", ", " or ") == "newton or poisson");
   BOOST_TEST(laws::enumNameList<laws::ConstraintKind>(", ", " or ") ==
              "kinematic, switched-kinematic or geometric");

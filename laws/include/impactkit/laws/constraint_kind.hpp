@@ -21,10 +21,10 @@ enum class ConstraintKind {
 
 /// The names of ConstraintKind (enum_names.hpp).
 constexpr auto enumNames(ConstraintKind) {
-  return std::array{EnumName<ConstraintKind>{ConstraintKind::Kinematic, "kinematic"},
-                    EnumName<ConstraintKind>{ConstraintKind::SwitchedKinematic,
-                                             "switched-kinematic"},
-                    EnumName<ConstraintKind>{ConstraintKind::Geometric, "geometric"}};
+  return std::array{
+      EnumName<ConstraintKind>{ConstraintKind::Kinematic, "kinematic"},
+      EnumName<ConstraintKind>{ConstraintKind::SwitchedKinematic, "switched-kinematic"},
+      EnumName<ConstraintKind>{ConstraintKind::Geometric, "geometric"}};
 }
 
 [[nodiscard]] std::string toString(ConstraintKind kind);
