@@ -589,8 +589,9 @@ void writeAccuracyStudy(const std::filesystem::path& dir,
       script += fmt::format("set title {} noenhanced\n", gnuplotString(title));
       // A family is drawn in a panel when it has a number there: a run without events (a short
       // t_end) has no event-time error at all, and gnuplot refuses a plot of NaN only.
-      auto value = [col](const AccuracyRow& r) {
-        return col == 2 ? r.event_time_error : r.state_error;
+      const bool event_panel = col == 2;  // (a structured binding: clang 14 cannot capture it)
+      auto value = [event_panel](const AccuracyRow& r) {
+        return event_panel ? r.event_time_error : r.state_error;
       };
       std::vector<std::size_t> drawn;
       for (std::size_t i = 0; i < order.size(); ++i) {
