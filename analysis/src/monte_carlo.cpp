@@ -156,17 +156,7 @@ class EnergyTrack {
   }
 
  private:
-  struct Fit {  // least squares of y = a + b t
-    double n = 0, st = 0, sy = 0, stt = 0, sty = 0;
-    void add(double t, double y) {
-      n += 1;
-      st += t;
-      sy += y;
-      stt += t * t;
-      sty += t * y;
-    }
-    [[nodiscard]] double slope() const { return (n * sty - st * sy) / (n * stt - st * st); }
-  };
+  using Fit = core::EnergyRateFit;  // least squares of log V = a + b t, as the ensemble fits
   double t_end_, dt_, sync_tol_;
   long count_ = 0;
   double V0_ = 0, prev_ = 0, V_end_ = 0, max_increase_ = 0, max_increase_t_ = 0;
