@@ -2,12 +2,15 @@
 #include <boost/test/unit_test.hpp>
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "impactkit/analysis/measurement_model.hpp"
 #include "impactkit/core/engine/master_simulation.hpp"
@@ -437,4 +440,127 @@ BOOST_AUTO_TEST_CASE(a_missed_impact_changes_V_by_the_masters_impulse_on_the_err
              "largest increase between missed impacts " << worst << " V0 at t = " << worst_t);
   BOOST_TEST_MESSAGE("largest increase between missed impacts " << worst
                                                                 << " V0 at t = " << worst_t);
+}
+
+// Spurious impacts (docs/robustness.md): the slave's impulse Lambda_s acts on the error alone,
+// M (u_s+ - u_s-) = W Lambda_s, so v+ = v- - M^-1 W Lambda_s, e unchanged, and
+//   Delta V = -gamma_e^T Lambda_s + 1/2 Lambda_s^T G Lambda_s,   gamma_e = W^T v-.
+// Elsewhere V does not increase (Theorem 1: same chi for master and slave).
+BOOST_AUTO_TEST_CASE(a_spurious_impact_changes_V_by_the_slaves_impulse_on_the_error) {
+  const core::LinearLagrangianSystem sys(core::doubleMassExample());
+  const auto& d = sys.description();
+  const double T = 100.0;
+  auto opt = exactOptions();
+  const auto truth = core::simulateMaster(sys, *d.master, T, opt).log;
+  analysis::MeasurementModel m;
+  m.false_rate = 0.1;  // about 10 spurious impacts in 100 s
+  const auto c = analysis::corruptEventLog(truth, m, 6, T);
+  std::vector<double> spurious;
+  for (const auto& r : c.records)
+    if (r.fate == EventFate::Spurious) spurious.push_back(r.t_measured);
+  std::sort(spurious.begin(), spurious.end());
+  BOOST_TEST_REQUIRE(spurious.size() >= 3u);
+  // A spurious instant inside one of the master's closed intervals (Close .. Open on some
+  // contact) meets a slave clutch that may be on: the slave's impact set is then larger than the
+  // reported contact. The identity holds for those too (it needs only the jump); the impact-law
+  // cross-check below is made where every master contact is open.
+  std::vector<std::pair<double, double>> closed;
+  {
+    std::vector<double> since(static_cast<std::size_t>(truth.contacts()), -1.0);
+    for (const auto& e : truth.events()) {
+      const auto k = static_cast<std::size_t>(e.contact);
+      if (e.kind == EventKind::Close) since[k] = e.t;
+      if (e.kind == EventKind::Open && since[k] >= 0.0) {
+        closed.emplace_back(since[k], e.t);
+        since[k] = -1.0;
+      }
+    }
+    for (const double s : since)
+      if (s >= 0.0) closed.emplace_back(s, T);
+  }
+  opt.extra_output_times = spurious;
+  std::map<double, core::Sample> master_grid;
+  core::RunHooks mh;
+  mh.on_sample = [&](const core::Sample& s) {
+    if (s.kind == core::SampleKind::Grid) master_grid.insert_or_assign(s.t, s);
+  };
+  const auto again = core::simulateMaster(sys, *d.master, T, opt, mh);
+  BOOST_TEST_REQUIRE(again.log.toCsv() == truth.toCsv());
+  std::map<double, core::Sample> before, after, slave_grid;
+  core::RunHooks sh;
+  sh.on_sample = [&](const core::Sample& s) {
+    if (s.kind == core::SampleKind::BeforeEvent) before.insert_or_assign(s.t, s);
+    if (s.kind == core::SampleKind::AfterEvent) after.insert_or_assign(s.t, s);
+    if (s.kind == core::SampleKind::Grid) slave_grid.insert_or_assign(s.t, s);
+  };
+  (void)core::simulateSlave(sys, c.measured, *d.slave, T, opt, {}, sh);
+
+  const Eigen::MatrixXd& G = sys.delassus();
+  int positive = 0, law_checked = 0;
+  double worst_residual = 0.0;
+  for (const double t : spurious) {
+    BOOST_TEST_REQUIRE(before.contains(t));
+    BOOST_TEST_REQUIRE(after.contains(t));
+    BOOST_TEST_REQUIRE(master_grid.contains(t));
+    const auto& bs = before.at(t);
+    const auto& as = after.at(t);
+    const auto& ms = master_grid.at(t);
+    const Eigen::VectorXd Lambda =
+        sys.delassusFactor().solve(sys.W().transpose() * (as.u_s - bs.u_s));
+    BOOST_TEST((sys.massInverseW() * Lambda - (as.u_s - bs.u_s)).norm() <=
+               1e-12 * (1.0 + (as.u_s - bs.u_s).norm()));
+    bool open = true;
+    for (const auto& [a, b] : closed) open = open && !(t >= a && t <= b);
+    if (open) {
+      int contact = -1;
+      for (const auto& e : c.measured.events())
+        if (e.t == t && e.kind == EventKind::Impact) contact = e.contact;
+      BOOST_TEST_REQUIRE(contact >= 0);
+      const auto outcome =
+          laws::applyImpactLaw(sys.impactLaw(), G, sys.constraintVelocity(bs.u_s, t),
+                               laws::ContactSet(std::vector<int>{contact}));
+      // As for the missed impact: the law's impulse against the recorded jump (the slave's
+      // post-impact clutch projection, contact_velocity_tolerance 1e-10, and round-off).
+      BOOST_TEST((outcome.Lambda - Lambda).norm() <= 1e-9 * (1e-300 + Lambda.norm()));
+      ++law_checked;
+    }
+    const Eigen::VectorXd v_minus = ms.u_m - bs.u_s, v_plus = ms.u_m - as.u_s;
+    const double V_minus = sys.incrementalEnergy(ms.q_m - bs.q_s, v_minus);
+    const double V_plus = sys.incrementalEnergy(ms.q_m - as.q_s, v_plus);
+    const Eigen::VectorXd gamma_e = sys.W().transpose() * v_minus;
+    const double predicted = -gamma_e.dot(Lambda) + 0.5 * Lambda.dot(G * Lambda);
+    // Round-off of V+- (a few 1e-16 of V- + V+): 1e-12 bounds it, as for the missed impact.
+    BOOST_TEST(std::abs((V_plus - V_minus) - predicted) <= 1e-12 * (V_minus + V_plus),
+               "t = " << t << ": Delta V " << V_plus - V_minus << " predicted " << predicted
+                      << " V- " << V_minus);
+    positive += V_plus > V_minus;
+    worst_residual =
+        std::max(worst_residual, std::abs((V_plus - V_minus) - predicted) / (V_minus + V_plus));
+    BOOST_TEST_MESSAGE("spurious impact t = " << t << " V- = " << V_minus
+                                              << " Delta V = " << V_plus - V_minus);
+  }
+  BOOST_TEST(law_checked >= 1);
+  BOOST_TEST_MESSAGE(
+      positive << " of " << spurious.size() << " spurious impacts increased V; largest residual "
+               << worst_residual << " (V- + V+); impact law checked at " << law_checked);
+
+  // Elsewhere V does not increase: consecutive grid samples not straddling a spurious instant.
+  double V_prev = -1.0, t_prev = 0.0, worst = 0.0, worst_t = 0.0, V0 = -1.0;
+  for (const auto& [t, ms] : master_grid) {
+    if (!slave_grid.contains(t)) continue;
+    const auto& ss = slave_grid.at(t);
+    const double V = sys.incrementalEnergy(ms.q_m - ss.q_s, ms.u_m - ss.u_s);
+    if (V0 < 0.0) V0 = V;
+    bool straddles = false;
+    for (const double ts : spurious) straddles = straddles || (ts >= t_prev && ts <= t);
+    if (V_prev >= 0.0 && !straddles && (V - V_prev) / V0 > worst) {
+      worst = (V - V_prev) / V0;
+      worst_t = t;
+    }
+    V_prev = V;
+    t_prev = t;
+  }
+  // The tolerance of the missed-impact test: two separately integrated exact flows.
+  BOOST_TEST(worst <= 1e-12,
+             "largest increase between spurious impacts " << worst << " V0 at t = " << worst_t);
 }
