@@ -30,6 +30,11 @@ constexpr std::array kRows{
     FieldFlag{"observe", "slave.q0", "--slave-q0"},
     FieldFlag{"observe", "slave.u0", "--slave-u0"},
     FieldFlag{"observe", "slave_options.law", "--slave-law"},
+    FieldFlag{"observe", "slave_options.gating.kind", "--gating"},
+    FieldFlag{"observe", "slave_options.gating.ratio", "--gating-window"},
+    FieldFlag{"observe", "slave_options.gating.floor", "--gating-floor"},
+    FieldFlag{"observe", "slave_options.gating.memory", "--gating-memory"},
+    FieldFlag{"observe", "measurement.latency_compensation", "--latency-compensation"},
     // montecarlo (analysis::MonteCarloOptions).
     FieldFlag{"montecarlo", "monte_carlo.trials", "--trials"},
     FieldFlag{"montecarlo", "monte_carlo.threads", "--threads"},

@@ -4,6 +4,8 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "impactkit/analysis/measurement_model.hpp"
+#include "impactkit/core/engine/slave_simulation.hpp"
 #include "impactkit/core/model/validation.hpp"
 #include "interrupt.hpp"
 #include "run_options.hpp"
@@ -17,6 +19,11 @@ struct ObserveOptions {
   std::string events;
   std::string slave_q0, slave_u0;
   std::string slave_law;
+  double latency_compensation = 0.0;
+  std::string gating = "none";
+  double gating_window = 10.0;
+  double gating_floor = 0.0;
+  int gating_memory = 16;
 };
 
 int runObserve(ObserveOptions& o) {
@@ -28,6 +35,16 @@ int runObserve(ObserveOptions& o) {
   rq.mode = o.events.empty() ? analysis::RunMode::Observe : analysis::RunMode::ObserveLog;
   if (!o.slave_law.empty())
     rq.slave_options.law = laws::impactLawKindFromString(o.slave_law, "slave_options.law");
+  rq.slave_options.gating.kind = core::gatingKindFromString(o.gating);
+  rq.slave_options.gating.ratio = o.gating_window;
+  rq.slave_options.gating.floor = o.gating_floor;
+  rq.slave_options.gating.memory = o.gating_memory;
+  core::validateGating(rq.slave_options.gating, system);
+  // D's own check (analysis::compensateLatency's, on an empty log) before the pairing with
+  // --events.
+  (void)analysis::compensateLatency(core::EventLog(system.contacts()), o.latency_compensation);
+  if (o.latency_compensation != 0.0 && o.events.empty())
+    throw BadInput("--latency-compensation: needs --events (it shifts a measured log)");
   core::InitialState slave;
   if (d.slave) slave = *d.slave;
   if (!o.slave_q0.empty()) slave.q0 = parseVector(o.slave_q0, "--slave-q0");
@@ -55,6 +72,8 @@ int runObserve(ObserveOptions& o) {
     } catch (const core::EventLogError& e) {
       throw BadInput(std::string("--events: ") + e.what());
     }
+    log = analysis::compensateLatency(log, o.latency_compensation);
+    rq.latency_compensation = o.latency_compensation;
     rq.log = &log;
   } else {
     if (!d.master)
@@ -90,6 +109,19 @@ Runner addObserveCommand(CLI::App& app) {
   cmd->add_option(
       "--slave-law", o->slave_law,
       "Slave impact law: poisson | newton (default: the system's; newton is the negative control)");
+  cmd->add_option("--latency-compensation", o->latency_compensation,
+                  "With --events: apply each logged event at t - D (a known sensor latency D; "
+                  "instants before 0 at 0)");
+  cmd->add_option("--gating", o->gating,
+                  "none (the paper's observer, default) | window: apply a logged impact only if "
+                  "the slave's own gap is within the window (docs/robustness.md)");
+  cmd->add_option("--gating-window", o->gating_window,
+                  "Window ratio W: |g_s,i| <= W sqrt(2 c_i V_hat) + floor (default 10)");
+  cmd->add_option("--gating-floor", o->gating_floor,
+                  "Absolute part of the window, in the gap's units (default 0)");
+  cmd->add_option(
+      "--gating-memory", o->gating_memory,
+      "Applied impacts in the residual estimate V_hat, and of the warm-up (default 16)");
   return [o] { return runObserve(*o); };
 }
 

@@ -328,4 +328,16 @@ std::string recordCsv(const CorruptedLog& log) {
   return os.str();
 }
 
+core::EventLog compensateLatency(const core::EventLog& measured, double D) {
+  if (!(std::isfinite(D) && D >= 0.0))
+    throw laws::InputError("measurement.latency_compensation", "must be a finite number >= 0");
+  if (D == 0.0) return measured;
+  core::EventLog out(measured.contacts());
+  for (core::Event e : measured.events()) {
+    e.t = std::max(e.t - D, 0.0);
+    out.append(e);  // times stay non-decreasing, Close/Open pairing unchanged
+  }
+  return out;
+}
+
 }  // namespace impactkit::analysis

@@ -165,6 +165,8 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   report.system = rq.system_label;
   report.slave_law = laws::toString(rq.slave_options.law.value_or(system.impactLaw().kind));
   report.events_from_file = rq.mode == RunMode::ObserveLog;
+  report.gating = rq.slave_options.gating;
+  report.latency_compensation = rq.latency_compensation;
   core::SimulationOptions effective = rq.options;
   if (effective.integrator.max_step == 0.0)
     effective.integrator.max_step = core::automaticMaxStep(system);
@@ -238,6 +240,8 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   writeFileAtomically(events_path, out.result.log.toCsv());
   auto summary_json = summaryValue(system, out.result, out.summary, effective, report);
   summary_json["status"] = "complete";
+  if (rq.slave_options.gating.kind != core::GatingKind::None)
+    writeFileAtomically(rq.out_dir / "gate.csv", gateCsv(out.result.slave));
   writeFileAtomically(rq.out_dir / "summary.json", summary_json.dump(2) + "\n");
   if (rq.figure) {
     const FigureLayout layout = chooseLayout(system.dofs(), has_master, has_slave);

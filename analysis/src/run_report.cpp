@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "impactkit/analysis/atomic_file.hpp"
 #include "provenance.hpp"
@@ -84,6 +85,18 @@ nlohmann::json summaryValue(const core::LinearLagrangianSystem& system,
                                     ? nlohmann::json(result.slave.first_inadmissible_t)
                                     : nlohmann::json();
     s["worst_inadmissible_gamma_plus"] = result.slave.worst_inadmissible_gamma;
+    s["latency_compensation"] = report.latency_compensation;
+    nlohmann::json gate = {{"kind", core::toString(report.gating.kind)}};
+    if (report.gating.kind != core::GatingKind::None) {
+      gate["ratio"] = report.gating.ratio;
+      gate["floor"] = report.gating.floor;
+      gate["memory"] = report.gating.memory;
+      gate["accepted"] = result.slave.gate_accepted;
+      gate["rejected"] = result.slave.gate_rejected;
+      gate["moved"] = 0;   // not implemented (docs/robustness.md)
+      gate["filled"] = 0;  // not implemented (docs/robustness.md)
+    }
+    s["gating"] = gate;
     j["slave"] = s;
   }
   nlohmann::json first = nlohmann::json::array();
@@ -125,6 +138,22 @@ std::string summaryJson(const core::LinearLagrangianSystem& system,
                         const core::SimulationResult& result, const ObserverSummary& summary,
                         const core::SimulationOptions& options, const RunReport& report) {
   return summaryValue(system, result, summary, options, report).dump(2) + "\n";
+}
+
+std::string gateCsv(const core::SlaveReport& slave) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "t,contact,gap,window,decision\n";
+  for (const auto& d : slave.gate) {
+    os << d.t << ',' << d.contact << ',' << d.gap << ',';
+    if (std::isinf(d.window)) {
+      os << "inf";
+    } else {
+      os << d.window;
+    }
+    os << ',' << (d.accepted ? "accepted" : "rejected") << '\n';
+  }
+  return os.str();
 }
 
 void writeRunReport(const std::filesystem::path& dir, const core::LinearLagrangianSystem& system,

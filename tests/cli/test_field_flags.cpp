@@ -131,6 +131,19 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
   // observe: the slave of the flags, validated as the system's.
   for (const std::string f : {"slave.q0", "slave.u0", "slave_options.law"})
     out.emplace_back("observe", f);
+  // observe: the window gate and the latency compensation.
+  auto gate = [&](auto change) {
+    core::GatingOptions g;
+    g.kind = core::GatingKind::Window;
+    change(g);
+    out.emplace_back("observe", fieldOf([&] { core::validateGating(g, system); }));
+  };
+  gate([](auto& g) { g.ratio = 0.0; });
+  gate([](auto& g) { g.floor = -1.0; });
+  gate([](auto& g) { g.memory = 0; });
+  out.emplace_back("observe", fieldOf([] { (void)core::gatingKindFromString("x"); }));
+  out.emplace_back("observe",
+                   fieldOf([] { (void)analysis::compensateLatency(core::EventLog(1), -1.0); }));
   // montecarlo: analysis::MonteCarloOptions (runMonteCarlo validates before touching --out).
   auto mc = [&](auto change) {
     analysis::MonteCarloOptions o;

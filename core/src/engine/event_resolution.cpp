@@ -298,8 +298,12 @@ void HybridEngine::applyLogEntries(std::size_t first, std::size_t last,
   // completely inelastic impact (the Zeno cut): the slave's impacts of that sequence are
   // replaced the same way, so that a synchronised slave stays synchronised through the cut.
   laws::ImpactLaw law = slave_law_;
+  const std::vector<bool> rejected =
+      gated_ ? gateInstant(first, last) : std::vector<bool>(static_cast<std::size_t>(contacts_));
   for (std::size_t k = first; k < last; ++k) {
     const auto c = static_cast<std::size_t>(ev[k].contact);
+    if (rejected[c] && (ev[k].kind == EventKind::Impact || ev[k].kind == EventKind::Accumulation))
+      continue;     // the gate's rejection: the slave ignores this impact
     chi[c] = true;  // ... and at every instant with an event of contact i (g_i = 0)
     if (ev[k].kind == EventKind::Impact) impact = true;
     if (ev[k].kind == EventKind::Close) closes.push_back(ev[k].contact);
@@ -338,6 +342,44 @@ void HybridEngine::applyLogEntries(std::size_t first, std::size_t last,
     }
   }
   resolveSlaveClutches(released);
+}
+
+std::vector<bool> HybridEngine::gateInstant(std::size_t first, std::size_t last) {
+  // docs/robustness.md, "The gated observer": |g_s,i| <= ratio sqrt(2 c_i V_hat) + floor.
+  const auto& ev = eventLog().events();
+  const GatingOptions& g = setup_.slave_options.gating;
+  std::vector<bool> rejected(static_cast<std::size_t>(contacts_), false);
+  std::vector<bool> seen(static_cast<std::size_t>(contacts_), false);
+  slaveState(y_, q_s_, u_s_);
+  const Eigen::VectorXd gap = sys_.gap(q_s_, t_);
+  double V_hat = 0.0;
+  for (const double r : gate_rho2_) V_hat = std::max(V_hat, r);
+  const bool warm_up = static_cast<int>(gate_rho2_.size()) < g.memory;
+  std::vector<double> rho2;
+  for (std::size_t k = first; k < last; ++k) {
+    if (ev[k].kind != EventKind::Impact) continue;
+    const auto c = static_cast<std::size_t>(ev[k].contact);
+    if (seen[c]) continue;  // one decision per contact and instant
+    seen[c] = true;
+    const double ci = gate_c_(ev[k].contact);
+    const double window = warm_up ? std::numeric_limits<double>::infinity()
+                                  : g.ratio * std::sqrt(2.0 * ci * V_hat) + g.floor;
+    const bool accept = std::abs(gap(ev[k].contact)) <= window;
+    result_.slave.gate.push_back({t_, ev[k].contact, gap(ev[k].contact), window, accept});
+    if (accept) {
+      ++result_.slave.gate_accepted;
+      rho2.push_back(gap(ev[k].contact) * gap(ev[k].contact) / (2.0 * ci));
+    } else {
+      ++result_.slave.gate_rejected;
+      rejected[c] = true;
+    }
+  }
+  // The estimate takes this instant's residuals after all its decisions (one V_hat per instant).
+  for (const double r : rho2) {
+    gate_rho2_.push_back(r);
+    while (static_cast<int>(gate_rho2_.size()) > g.memory) gate_rho2_.pop_front();
+  }
+  return rejected;
 }
 
 void HybridEngine::resolveSlaveClutches(const std::vector<int>& released) {

@@ -1,5 +1,6 @@
 #include "engine/hybrid_engine.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -58,6 +59,13 @@ HybridEngine::HybridEngine(const LinearLagrangianSystem& system, const Simulatio
   if (opt_.integrator.max_step == 0.0) opt_.integrator.max_step = automaticMaxStep(sys_);
 
   slave_law_ = sys_.impactLaw();
+  validateGating(setup_.slave_options.gating, sys_);
+  gated_ = has_slave_ && setup_.slave_options.gating.kind == GatingKind::Window;
+  if (gated_) {
+    // c_i = W_i^T K^-1 W_i (K positive definite: validateGating), by a factorization of K.
+    const Eigen::MatrixXd KiW = Eigen::LLT<Eigen::MatrixXd>(sys_.K()).solve(sys_.W());
+    gate_c_ = (sys_.W().transpose() * KiW).diagonal();
+  }
   if (setup_.slave_options.law) slave_law_.kind = *setup_.slave_options.law;
 
   master_roots_ = has_master_ ? 2 * contacts_ : 0;

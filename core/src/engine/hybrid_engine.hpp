@@ -154,6 +154,13 @@ class HybridEngine {
   double slave_v_scale_ = 0.0;
   double slave_root_offset_ = 0.0;
   std::size_t log_cursor_ = 0;
+  // the window gate (SlaveOptions::gating): c_i = W_i^T K^-1 W_i and the residual estimates
+  // rho^2 of the last applied impacts
+  bool gated_ = false;
+  Eigen::VectorXd gate_c_;
+  std::deque<double> gate_rho2_;
+  /// The contacts whose logged impacts of entries [first, last) the gate rejects (recorded).
+  std::vector<bool> gateInstant(std::size_t first, std::size_t last);
   // Passes the new log entries to hooks_.on_event (the master's log as it grows; for a
   // slave-only run, the given log up to log_cursor_).
   EventPublisher events_;

@@ -1,2 +1,38 @@
-// simulateObserver and simulateSlave are defined with the engine (hybrid_engine.cpp).
+// simulateObserver and simulateSlave are defined with the engine (hybrid_engine.cpp); the gate's
+// options are here.
 #include "impactkit/core/engine/slave_simulation.hpp"
+
+#include <Eigen/Cholesky>
+#include <cmath>
+
+#include "impactkit/laws/errors.hpp"
+
+namespace impactkit::core {
+
+GatingKind gatingKindFromString(const std::string& name) {
+  if (name == "none") return GatingKind::None;
+  if (name == "window") return GatingKind::Window;
+  throw laws::InputError("slave_options.gating.kind",
+                         "unknown gating '" + name + "' (expected none or window)");
+}
+
+std::string toString(GatingKind kind) {
+  return kind == GatingKind::Window ? "window" : "none";
+}
+
+void validateGating(const GatingOptions& gating, const LinearLagrangianSystem& system) {
+  if (!(std::isfinite(gating.ratio) && gating.ratio > 0.0))
+    throw laws::InputError("slave_options.gating.ratio", "must be a finite number > 0");
+  if (!(std::isfinite(gating.floor) && gating.floor >= 0.0))
+    throw laws::InputError("slave_options.gating.floor", "must be a finite number >= 0");
+  if (gating.memory < 1) throw laws::InputError("slave_options.gating.memory", "must be >= 1");
+  if (gating.kind == GatingKind::Window) {
+    const Eigen::LLT<Eigen::MatrixXd> llt(system.K());
+    if (llt.info() != Eigen::Success)
+      throw laws::InputError("slave_options.gating.kind",
+                             "the window gate needs a positive definite stiffness K (its window "
+                             "is sqrt(2 V W_i^T K^-1 W_i))");
+  }
+}
+
+}  // namespace impactkit::core

@@ -1,4 +1,5 @@
 #include "impactkit/core/integrators/time_stepping.hpp"
+#include "impactkit/laws/errors.hpp"
 
 #include <Eigen/LU>
 #include <algorithm>
@@ -207,6 +208,9 @@ TimeStepper::TimeStepper(const LinearLagrangianSystem& system, const SimulationO
     throw std::invalid_argument("simulation: a slave-only run needs an event log");
   slave_law_ = sys_.impactLaw();
   if (slave_options_.law) slave_law_.kind = *slave_options_.law;
+  if (slave_options_.gating.kind != GatingKind::None)
+    throw laws::InputError("slave_options.gating.kind",
+                           "the time stepper has no gate (use the cvode or exact integrator)");
 
   result_.log = EventLog(contacts_);
   if (ext_log_ != nullptr) {

@@ -85,6 +85,17 @@ struct CorruptedLog {
                                            const MeasurementModel& model, std::uint64_t seed,
                                            double t_end);
 
+/// Latency compensation (observe --latency-compensation D): the measured log shifted by -D, every
+/// entry at max(t - D, 0), in the same order, contacts and kinds unchanged. The slave reads its
+/// log in order, so shifting the whole log before the run is the same as applying each event at
+/// its compensated instant: a compensated instant is never earlier than the slave's current time
+/// (the previous entry's instant) because t - D is non-decreasing in t (the rounding of t - D
+/// is monotone). An entry whose compensated instant falls before 0 (the slave's start) is
+/// applied at t = 0, from the slave's initial state (docs/robustness.md, "Latency
+/// compensation"). D = 0 returns the log unchanged (the same doubles). Throws
+/// laws::InputError("measurement.latency_compensation") unless D is finite and >= 0.
+[[nodiscard]] core::EventLog compensateLatency(const core::EventLog& measured, double D);
+
 /// The record as CSV: "true_index,detection,t_true,contact_true,kind,fate,t_measured,
 /// contact_measured", full precision, NaN as "nan".
 [[nodiscard]] std::string recordCsv(const CorruptedLog& log);

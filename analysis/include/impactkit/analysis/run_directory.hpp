@@ -36,6 +36,8 @@ struct RunRequest {
   double t_end = 0.0;
   core::SimulationOptions options;
   core::SlaveOptions slave_options;
+  /// The D the given log was shifted by (analysis::compensateLatency; reported in summary.json).
+  double latency_compensation = 0.0;
   std::filesystem::path out_dir;
   std::string system_label;
   bool figure = true;

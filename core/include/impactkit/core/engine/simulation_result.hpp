@@ -57,6 +57,15 @@ struct RunHooks {
   EventSink on_event;
 };
 
+/// One gate decision (one logged impact detection: contact and instant).
+struct GateDecision {
+  double t = 0.0;
+  int contact = 0;
+  double gap = 0.0;     ///< g_s,i(t), the slave's own gap at the measured instant
+  double window = 0.0;  ///< the window it was held against (+inf during the warm-up)
+  bool accepted = true;
+};
+
 /// Slave bookkeeping (empty for a master-only run).
 struct SlaveReport {
   long impacts = 0;               ///< slave impact instants (master impacts with chi = 1)
@@ -64,6 +73,9 @@ struct SlaveReport {
   long inadmissible_impacts = 0;  ///< post-impact gamma_s,i < 0 on a chi = 1 contact (Newton)
   double first_inadmissible_t = -1.0;
   double worst_inadmissible_gamma = 0.0;  ///< most negative such gamma_s,i+
+  /// The window gate's decisions (SlaveOptions::gating), in log order; empty without a gate.
+  std::vector<GateDecision> gate;
+  long gate_accepted = 0, gate_rejected = 0;
 };
 
 struct SimulationResult {

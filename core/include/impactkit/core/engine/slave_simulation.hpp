@@ -10,6 +10,7 @@
 ///  - the slave's own gap is not constrained.
 
 #include <optional>
+#include <string>
 
 #include "impactkit/core/engine/simulation_result.hpp"
 #include "impactkit/core/integrators/integrator_options.hpp"
@@ -19,6 +20,35 @@
 
 namespace impactkit::core {
 
+/// The gated observer (docs/robustness.md, "The gated observer"): which measured impacts the
+/// slave applies. None is the paper's observer (every logged impact applied, bit for bit).
+enum class GatingKind {
+  None,   ///< apply every logged impact (Section 7)
+  Window  ///< apply a logged impact on contact i only if |g_s,i| <= window (below)
+};
+
+/// "none" | "window"; throws laws::InputError("slave_options.gating.kind") otherwise.
+[[nodiscard]] GatingKind gatingKindFromString(const std::string& name);
+[[nodiscard]] std::string toString(GatingKind kind);
+
+/// The window gate. At a logged impact on contact i at t the slave's own gap g_s,i(t) is the
+/// master's gap (0 at a true impact) minus W_i^T e, and |W_i^T e| <= sqrt(2 c_i V) with
+/// c_i = W_i^T K^-1 W_i (eq. 47: 1/2 e^T K e <= V, Cauchy-Schwarz in the K metric). The slave
+/// does not know V; it estimates it from its own residuals: every applied impact gives
+/// rho^2 = g_s,i^2 / (2 c_i) <= V at that instant, and V_hat is the largest rho^2 of the last
+/// `memory` applied impacts (any contact). The impact is applied iff
+///     |g_s,i| <= ratio * sqrt(2 c_i V_hat) + floor,
+/// and always during the first `memory` applied impacts (warm-up: no estimate yet). Rejected:
+/// the impact and accumulation entries of that contact and instant are ignored by the slave
+/// (close/open entries are not gated: persistent contact is a level, not a pulse). Needs K
+/// positive definite (c_i > 0).
+struct GatingOptions {
+  GatingKind kind = GatingKind::None;
+  double ratio = 10.0;  ///< W: window / residual scale (dimensionless, > 0)
+  double floor = 0.0;   ///< absolute part of the window, in the gap's units (>= 0)
+  int memory = 16;      ///< applied impacts in the residual estimate V_hat (>= 1)
+};
+
 struct SlaveOptions {
   /// The slave's impact law; default: the system's (generalized Poisson in both examples).
   /// Newton is the negative control of Section 4.1: its post-impact velocities need not be
@@ -26,7 +56,14 @@ struct SlaveOptions {
   std::optional<laws::ImpactLawKind> law;
   /// gamma_s,i+ < -inadmissible_tolerance * (velocity scale) counts as inadmissible.
   double inadmissible_tolerance = 1e-9;
+  /// Which logged impacts the slave applies (default: all, the paper's observer). The exact and
+  /// CVODE engines only; the time stepper refuses a gate (slave_options.gating.kind).
+  GatingOptions gating;
 };
+
+/// Throws laws::InputError with a slave_options.gating.* field path for bad gate parameters or
+/// a stiffness matrix that is not positive definite under a window gate.
+void validateGating(const GatingOptions& gating, const LinearLagrangianSystem& system);
 
 /// Master and slave together (the observer of Section 7). The master runs exactly as
 /// simulateMaster runs it (same engine, nothing of the slave in its integrator), so its log and

@@ -1,0 +1,241 @@
+#define BOOST_TEST_MODULE analysis.gated_observer
+#include <boost/test/unit_test.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <vector>
+
+#include "impactkit/analysis/measurement_model.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
+#include "impactkit/core/engine/slave_simulation.hpp"
+#include "impactkit/core/examples/examples.hpp"
+#include "impactkit/laws/errors.hpp"
+
+// Latency compensation and the window gate (docs/robustness.md): a slave driven by a log
+// (core::simulateSlave), V (eq. 47) formed from the master's and the slave's grid samples.
+
+using namespace impactkit;
+using core::EventKind;
+
+namespace {
+
+core::SimulationOptions exactOptions() {
+  core::SimulationOptions o;
+  o.integrator.kind = core::IntegratorKind::Exact;
+  return o;
+}
+
+const core::LinearLagrangianSystem& doubleMass() {
+  static const core::LinearLagrangianSystem sys(core::doubleMassExample());
+  return sys;
+}
+
+using Grid = std::map<double, core::Sample>;
+
+Grid masterGrid(const core::LinearLagrangianSystem& sys, double T, core::EventLog* log) {
+  Grid g;
+  core::RunHooks h;
+  h.on_sample = [&](const core::Sample& s) {
+    if (s.kind == core::SampleKind::Grid) g.insert_or_assign(s.t, s);
+  };
+  auto r = core::simulateMaster(sys, *sys.description().master, T, exactOptions(), h);
+  if (log != nullptr) *log = r.log;
+  return g;
+}
+
+struct SlaveRun {
+  Grid grid;
+  core::SimulationResult result;
+};
+
+SlaveRun slaveRun(const core::LinearLagrangianSystem& sys, const core::EventLog& log, double T,
+                  const core::SlaveOptions& so = {}) {
+  SlaveRun run;
+  core::RunHooks h;
+  h.on_sample = [&](const core::Sample& s) {
+    if (s.kind == core::SampleKind::Grid) run.grid.insert_or_assign(s.t, s);
+  };
+  run.result = core::simulateSlave(sys, log, *sys.description().slave, T, exactOptions(), so, h);
+  return run;
+}
+
+/// V(t) on the common grid.
+std::map<double, double> energy(const core::LinearLagrangianSystem& sys, const Grid& master,
+                                const Grid& slave) {
+  std::map<double, double> V;
+  for (const auto& [t, m] : master) {
+    const auto it = slave.find(t);
+    if (it == slave.end()) continue;
+    V[t] = sys.incrementalEnergy(m.q_m - it->second.q_s, m.u_m - it->second.u_s);
+  }
+  return V;
+}
+
+bool sameBits(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  return a.size() == b.size() &&
+         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+}
+
+core::SlaveOptions gated() {
+  core::SlaveOptions so;
+  so.gating.kind = core::GatingKind::Window;
+  return so;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(compensate_latency_shifts_back_and_clamps_at_zero) {
+  core::EventLog log(1);
+  log.append({0.25, 0, EventKind::Impact, -1.0, 0.5});
+  log.append({1.0, 0, EventKind::Close, 0.0, 0.0});
+  log.append({1.5, 0, EventKind::Open, 0.0, 0.0});
+  const auto c = analysis::compensateLatency(log, 0.5);
+  BOOST_TEST_REQUIRE(c.size() == 3u);
+  BOOST_TEST(c.events()[0].t == 0.0);  // 0.25 - 0.5 < 0: applied at the slave's start
+  BOOST_TEST(c.events()[1].t == 0.5);
+  BOOST_TEST(c.events()[2].t == 1.0);
+  BOOST_TEST(analysis::compensateLatency(log, 0.0).toCsv() == log.toCsv());
+  BOOST_CHECK_THROW((void)analysis::compensateLatency(log, -1.0), laws::InputError);
+  BOOST_CHECK_THROW((void)analysis::compensateLatency(log, std::nan("")), laws::InputError);
+}
+
+// A constant latency d leaves a V floor (every impact of the slave late by d: a steady error);
+// compensating the known d gives back the noiseless slave. The compensated times (t + d) - d
+// differ from t by at most one rounding of each operation, |dt| <= 2 ulp(t) <= 6e-14 s at t <=
+// 200; the slave's error from such a shift is of order |gamma| dt in position, so its V differs
+// from the noiseless V by about 2 sqrt(V) |gamma| dt ~ 1e-18 here. The tolerance 1e-12 (V + 1e-12)
+// bounds that with margin and is far below the floor the latency leaves (measured: 1e-6).
+BOOST_AUTO_TEST_CASE(a_known_latency_removes_the_floor_it_leaves) {
+  const auto& sys = doubleMass();
+  const double T = 200.0, d = 1e-4;
+  core::EventLog truth;
+  const Grid master = masterGrid(sys, T, &truth);
+  analysis::MeasurementModel m;
+  m.latency = d;
+  const auto late = analysis::corruptEventLog(truth, m, 1, T + 1.0).measured;
+  const auto V0 = energy(sys, master, slaveRun(sys, truth, T).grid);
+  const auto Vd = energy(sys, master, slaveRun(sys, late, T).grid);
+  const auto Vc = energy(sys, master, slaveRun(sys, analysis::compensateLatency(late, d), T).grid);
+  BOOST_TEST_REQUIRE(V0.size() == Vc.size());
+  double worst = 0.0;
+  for (const auto& [t, v] : V0) {
+    const double diff = std::abs(Vc.at(t) - v);
+    BOOST_TEST(diff <= 1e-12 * (v + 1e-12),
+               "t = " << t << ": V " << v << " compensated " << Vc.at(t));
+    worst = std::max(worst, diff / (v + 1e-12));
+  }
+  const double t_last = V0.rbegin()->first;
+  BOOST_TEST_MESSAGE("V(" << t_last << "): noiseless " << V0.at(t_last) << ", latency " << d << " "
+                          << Vd.at(t_last) << ", compensated " << Vc.at(t_last)
+                          << "; largest relative difference " << worst);
+  // The floor: the uncompensated slave ends far above the noiseless one.
+  BOOST_TEST(Vd.at(t_last) > 100.0 * V0.at(t_last));
+}
+
+// With no noise the gate accepts every impact, and the run is the plain observer's bit for bit.
+BOOST_AUTO_TEST_CASE(without_noise_the_gate_accepts_everything_and_changes_nothing) {
+  for (const bool beam : {false, true}) {
+    const core::LinearLagrangianSystem sys(beam ? core::beamExample() : core::doubleMassExample());
+    const double T = beam ? 20.0 : 100.0;
+    const auto truth = core::simulateMaster(sys, *sys.description().master, T, exactOptions()).log;
+    const auto plain = slaveRun(sys, truth, T);
+    const auto gate = slaveRun(sys, truth, T, gated());
+    BOOST_TEST(gate.result.slave.gate_rejected == 0);
+    BOOST_TEST(gate.result.slave.gate_accepted > 10);
+    BOOST_TEST_REQUIRE(plain.grid.size() == gate.grid.size());
+    for (const auto& [t, s] : plain.grid) {
+      BOOST_TEST(sameBits(s.q_s, gate.grid.at(t).q_s), "t = " << t);
+      BOOST_TEST(sameBits(s.u_s, gate.grid.at(t).u_s), "t = " << t);
+    }
+    // The observer (master and slave together) with and without the gate: the same error state.
+    core::SlaveOptions so = gated();
+    const auto& d = sys.description();
+    const auto o_plain = core::simulateObserver(sys, *d.master, *d.slave, T, exactOptions());
+    const auto o_gate = core::simulateObserver(sys, *d.master, *d.slave, T, exactOptions(), so);
+    BOOST_TEST(o_gate.slave.gate_rejected == 0);
+    BOOST_TEST(sameBits(o_plain.final_state.e, o_gate.final_state.e));
+    BOOST_TEST(sameBits(o_plain.final_state.v, o_gate.final_state.v));
+    double worst_ratio = 0.0;  // how close an accepted impact came to the window
+    for (const auto& g : gate.result.slave.gate)
+      if (std::isfinite(g.window) && g.window > 0.0)
+        worst_ratio = std::max(worst_ratio, std::abs(g.gap) / g.window);
+    BOOST_TEST_MESSAGE((beam ? "beam" : "double mass")
+                       << ": " << gate.result.slave.gate_accepted
+                       << " impacts accepted, largest |g_s| / window " << worst_ratio);
+  }
+}
+
+// A spurious impact where the synchronised slave is far from the contact: the plain observer
+// applies it (V jumps), the gate rejects it (and the run stays the noiseless one).
+BOOST_AUTO_TEST_CASE(the_gate_rejects_a_spurious_impact_far_from_the_slaves_contact) {
+  const auto& sys = doubleMass();
+  // An instant in [150, 160] (the slave close to synchronised) where contact 0's gap of the
+  // master is large and it approaches the contact fast (the slave's impact law then gives an
+  // impulse: at gamma_s,0 >= 0 it would give none): the largest -gamma_0 with the gap above half
+  // its largest value there, on the output grid.
+  const double T = 200.0;
+  core::EventLog truth;
+  const Grid master = masterGrid(sys, T, &truth);
+  double g_max = 0.0;
+  for (const auto& [t, s] : master)
+    if (t >= 150.0 && t <= 160.0) g_max = std::max(g_max, sys.gap(s.q_m, t)(0));
+  double t_far = 0.0, g_far = -1.0, approach = 0.0;
+  for (const auto& [t, s] : master) {
+    if (t < 150.0 || t > 160.0) continue;
+    const double g = sys.gap(s.q_m, t)(0);
+    const double gamma = sys.constraintVelocity(s.u_m, t)(0);
+    if (g > 0.5 * g_max && -gamma > approach) {
+      approach = -gamma;
+      g_far = g;
+      t_far = t;
+    }
+  }
+  BOOST_TEST_REQUIRE(g_far > 0.0);
+  core::EventLog corrupted(truth.contacts());
+  bool added = false;
+  for (const auto& e : truth.events()) {
+    if (!added && e.t > t_far) {
+      corrupted.append({t_far, 0, EventKind::Impact, std::nan(""), std::nan("")});
+      added = true;
+    }
+    corrupted.append(e);
+  }
+  BOOST_TEST_REQUIRE(added);
+  const auto V0 = energy(sys, master, slaveRun(sys, truth, T).grid);
+  const auto Vp = energy(sys, master, slaveRun(sys, corrupted, T).grid);
+  const auto gate = slaveRun(sys, corrupted, T, gated());
+  const auto Vg = energy(sys, master, gate.grid);
+  BOOST_TEST(gate.result.slave.gate_rejected == 1);
+  const auto rejected = std::find_if(gate.result.slave.gate.begin(), gate.result.slave.gate.end(),
+                                     [](const core::GateDecision& g) { return !g.accepted; });
+  BOOST_TEST_REQUIRE((rejected != gate.result.slave.gate.end()));
+  BOOST_TEST(rejected->t == t_far);
+  BOOST_TEST(std::abs(rejected->gap) > rejected->window);
+  const double t_last = V0.rbegin()->first;
+  BOOST_TEST(Vp.at(t_last) > 1e3 * V0.at(t_last));  // the plain observer pays for it
+  // The gated slave stops at the rejected instant (the exact flow restarted there): its V equals
+  // the noiseless one up to the round-off of that restart; 1e-9 (V + 1e-12) bounds it.
+  for (const auto& [t, v] : V0)
+    BOOST_TEST(std::abs(Vg.at(t) - v) <= 1e-9 * (v + 1e-12), "t = " << t);
+  BOOST_TEST_MESSAGE("spurious impact at t = " << t_far << " (g_s " << rejected->gap << ", window "
+                                               << rejected->window << "): V(" << t_last
+                                               << ") plain " << Vp.at(t_last) << ", gated "
+                                               << Vg.at(t_last) << ", noiseless " << V0.at(t_last));
+}
+
+BOOST_AUTO_TEST_CASE(gate_options_are_validated) {
+  const auto& sys = doubleMass();
+  core::GatingOptions g;
+  g.ratio = 0.0;
+  BOOST_CHECK_THROW(core::validateGating(g, sys), laws::InputError);
+  g = {};
+  g.floor = -1.0;
+  BOOST_CHECK_THROW(core::validateGating(g, sys), laws::InputError);
+  g = {};
+  g.memory = 0;
+  BOOST_CHECK_THROW(core::validateGating(g, sys), laws::InputError);
+  BOOST_CHECK_THROW((void)core::gatingKindFromString("median"), laws::InputError);
+  BOOST_TEST((core::gatingKindFromString("window") == core::GatingKind::Window));
+}
