@@ -252,6 +252,46 @@ with open(path("systems", "beam.yaml")) as f:
     for line in f:
         if line.startswith("W:"):  # `impactkit example` writes W as one JSON-compatible flow list
             beam_W = "(" + ", ".join(f"{row[0]:.4g}" for row in json.loads(line[2:])) + ")"
+# Beyond the paper: imperfect collision measurements (docs/robustness.md). V (eq. 47) from the
+# master's and the slave's grid rows of trajectory.csv, M and K from systems/double-mass.yaml.
+def flow_matrix_of(system_file, key):
+    with open(path(system_file)) as f:
+        for line in f:
+            if line.startswith(key + ":"):
+                return json.loads(line[len(key) + 1:])
+    raise KeyError(key)
+
+def grid_rows(step):
+    return {float(r["t"]): r for r in read_trajectory(os.path.join(step, "trajectory.csv"))
+            if r["kind"] == "grid"}
+
+def energy_at_end(master_step, slave_step):
+    Mm, Km = flow_matrix_of("systems/double-mass.yaml", "M"), flow_matrix_of("systems/double-mass.yaml", "K")
+    m, s = grid_rows(master_step), grid_rows(slave_step)
+    t = max(set(m) & set(s))
+    f = len(Mm)
+    e = [float(m[t][f"q_m{i + 1}"]) - float(s[t][f"q_s{i + 1}"]) for i in range(f)]
+    v = [float(m[t][f"u_m{i + 1}"]) - float(s[t][f"u_s{i + 1}"]) for i in range(f)]
+    quad = lambda A, x: sum(x[i] * A[i][j] * x[j] for i in range(f) for j in range(f))
+    return t, 0.5 * quad(Mm, v) + 0.5 * quad(Km, e)
+
+t_r, V_clean = energy_at_end("robustness-master", "robustness-clean")
+_, V_late = energy_at_end("robustness-master", "robustness-late")
+_, V_comp = energy_at_end("robustness-master", "robustness-compensated")
+claim("robustness.latency_compensated", "robustness-compensated",
+      "a constant latency leaves a V floor that --latency-compensation removes",
+      "V(end) compensated = noiseless to 1e-12 relative; latency V(end) > 100 x noiseless",
+      f"V({g(t_r)}): noiseless {g(V_clean)}, latency 1e-4 {g(V_late)}, compensated {g(V_comp)}",
+      abs(V_comp - V_clean) <= 1e-12 * (V_clean + 1e-12) and V_late > 100 * V_clean)
+_, V_plain = energy_at_end("robustness-master", "robustness-plain")
+_, V_gated = energy_at_end("robustness-master", "robustness-gated")
+gate = load("robustness-gated/summary.json")["slave"]["gating"]
+claim("robustness.gate_spurious", "robustness-gated",
+      "the window gate against spurious impacts (false rate 0.05/s, seed 1)",
+      "reported (docs/robustness.md: the gate rejects spurious impacts far from the slave's contact)",
+      f"V({g(t_r)}): plain {g(V_plain)}, gated {g(V_gated)}, noiseless {g(V_clean)}; "
+      f"{gate['rejected']} rejected, {gate['accepted']} accepted", None)
+
 ok = sum(1 for c in claims if c["status"] == "as expected")
 notok = [c for c in claims if c["status"] == "NOT as expected"]
 reported = sum(1 for c in claims if c["status"] == "reported")
@@ -386,6 +426,21 @@ for step in ["check-double-mass", "check-beam", "check-counter-case"]:
       f"[log](logs/{step}.log).")
     A("")
 A(table("check."))
+A("")
+A("## Beyond the paper: imperfect collision measurements")
+A("")
+A("The master's log corrupted by `impactkit measure`, the slave replayed from it by `observe --events` "
+  "(docs/robustness.md): the paper's observer against the window gate, a latency against its "
+  "compensation. V from the two trajectory.csv files.")
+A("")
+for step in ["robustness-master", "robustness-measure-false", "robustness-measure-latency",
+             "robustness-clean", "robustness-plain", "robustness-gated", "robustness-late",
+             "robustness-compensated"]:
+    A(cmd(step))
+    A("")
+A(files("robustness-gated", ["summary.json", "trajectory.csv", "gate.csv"]))
+A("")
+A(table("robustness."))
 A("")
 A("## Commands, exit codes and times")
 A("")

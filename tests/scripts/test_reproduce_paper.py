@@ -149,7 +149,10 @@ def main():
             check(c["command"] in index, f"command of {c['id']} not in index.md: {c['command']}")
         for name, st in claims["steps"].items():
             m = re.search(r"--out (\S+)", st["command"])
-            check(m is not None and os.path.isdir(os.path.join(out, m.group(1))),
+            # A directory, or a file for `measure` (its --out is the measured log).
+            check(m is not None and (os.path.isdir(os.path.join(out, m.group(1))) or
+                                     (name.startswith("robustness-measure") and
+                                      os.path.isfile(os.path.join(out, m.group(1))))),
                   f"step {name}: its --out directory is missing")
 
         # --- independent re-derivations from the raw files ---
