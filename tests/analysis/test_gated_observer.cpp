@@ -239,3 +239,81 @@ BOOST_AUTO_TEST_CASE(gate_options_are_validated) {
   BOOST_CHECK_THROW((void)core::gatingKindFromString("median"), laws::InputError);
   BOOST_TEST((core::gatingKindFromString("window") == core::GatingKind::Window));
 }
+
+// Small-jitter slope (docs/robustness.md, "Expected small-noise slopes"): each impact applied
+// delta t off its true instant leaves an error linear in delta t, so the V floor grows as
+// sigma^2: slope 2 of log V_floor against log sigma. V_floor: the median of V over the last
+// third of the run (grid samples), per (sigma, seed); the slope is the least-squares fit of
+// log10 V_floor on log10 sigma over every (sigma, seed), and the tolerance is the fit's own 95 %
+// confidence interval, t_{0.975, n-2} se(slope).
+namespace {
+
+struct SlopeFit {
+  double slope = 0.0, half_width = 0.0;
+};
+
+SlopeFit fitSlope(const std::vector<double>& x, const std::vector<double>& y) {
+  const auto n = static_cast<double>(x.size());
+  double mx = 0.0, my = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    mx += x[i] / n;
+    my += y[i] / n;
+  }
+  double sxx = 0.0, sxy = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sxx += (x[i] - mx) * (x[i] - mx);
+    sxy += (x[i] - mx) * (y[i] - my);
+  }
+  const double b = sxy / sxx, a = my - b * mx;
+  double ssr = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) ssr += std::pow(y[i] - a - b * x[i], 2);
+  const double se = std::sqrt(ssr / (n - 2.0) / sxx);
+  // Student's t, 97.5 % quantile, for the n - 2 = 7 degrees of freedom of 3 levels x 3 seeds.
+  const double t975 = 2.3646;
+  return {b, t975 * se};
+}
+
+SlopeFit jitterSlope(const core::LinearLagrangianSystem& sys, double T, double* noiseless) {
+  core::EventLog truth;
+  const Grid master = masterGrid(sys, T, &truth);
+  auto floorOf = [&](const core::EventLog& log) {
+    const auto V = energy(sys, master, slaveRun(sys, log, T).grid);
+    std::vector<double> tail;
+    for (const auto& [t, v] : V)
+      if (t >= 2.0 * T / 3.0) tail.push_back(v);
+    std::nth_element(tail.begin(), tail.begin() + static_cast<long>(tail.size() / 2), tail.end());
+    return tail[tail.size() / 2];
+  };
+  *noiseless = floorOf(truth);
+  std::vector<double> x, y;
+  for (const double sigma : {1e-5, 1e-4, 1e-3}) {
+    for (const std::uint64_t seed : {1u, 2u, 3u}) {
+      analysis::MeasurementModel m;
+      m.jitter = sigma;
+      x.push_back(std::log10(sigma));
+      y.push_back(std::log10(floorOf(analysis::corruptEventLog(truth, m, seed, T).measured)));
+      BOOST_TEST_MESSAGE("sigma " << sigma << " seed " << seed << ": V floor "
+                                  << std::pow(10.0, y.back()));
+    }
+  }
+  BOOST_TEST_REQUIRE(x.size() == 9u);
+  return fitSlope(x, y);
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(the_V_floor_grows_as_sigma_squared) {
+  for (const bool beam : {false, true}) {
+    const core::LinearLagrangianSystem sys(beam ? core::beamExample() : core::doubleMassExample());
+    // Long enough that the noiseless V is far below the smallest floor (measured: double mass
+    // 300 s, beam 600 s).
+    const double T = beam ? 600.0 : 300.0;
+    double noiseless = 0.0;
+    const SlopeFit fit = jitterSlope(sys, T, &noiseless);
+    BOOST_TEST_MESSAGE((beam ? "beam" : "double mass")
+                       << ": slope " << fit.slope << " +- " << fit.half_width
+                       << " (95 %), noiseless floor " << noiseless);
+    BOOST_TEST(std::abs(fit.slope - 2.0) <= fit.half_width);
+    BOOST_TEST(fit.half_width < 0.5);  // the fit says something
+  }
+}
