@@ -1,16 +1,42 @@
 # The impactkit executable: main.cpp over impactkit_cli, a static library of every other
 # cli/*.cpp (one file per subcommand plus shared plumbing), which the tests of the CLI's own
 # units (tests/cli/test_field_flags.cpp) link as well. Not installed, not part of the API.
+# certify and check run in the plugin impactkit-certify.so (cli/plugin/*.cpp, proofs_plugin.hpp),
+# next to the executable: the executable itself does not link Ipopt, GLPK or LAPACK, so that a
+# simulate or observe process maps only the libraries it uses (docs/benchmarks.md, "Start-up").
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM sources ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(impactkit_cli STATIC ${sources})
 target_include_directories(impactkit_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
-target_link_libraries(impactkit_cli PUBLIC impactkit::proofs_checks impactkit::analysis impactkit::core
-  impactkit::laws CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt PRIVATE impactkit_warnings)
+target_link_libraries(impactkit_cli PUBLIC impactkit::analysis impactkit::core
+  impactkit::laws CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt ${CMAKE_DL_LIBS}
+  PRIVATE impactkit_warnings)
+# The options of certify and check hold CheckSuiteOptions (plain data): headers only.
+target_include_directories(impactkit_cli PUBLIC
+  $<TARGET_PROPERTY:impactkit_checks,INTERFACE_INCLUDE_DIRECTORIES>
+  $<TARGET_PROPERTY:impactkit_certification,INTERFACE_INCLUDE_DIRECTORIES>)
 if(IMPACTKIT_WITH_MPI)  # montecarlo_mpi.cpp: `mpirun -n R impactkit montecarlo ...`
   target_link_libraries(impactkit_cli PUBLIC MPI::MPI_CXX)
   target_compile_definitions(impactkit_cli PRIVATE IMPACTKIT_WITH_MPI=1)
 endif()
 add_executable(impactkit ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 target_link_libraries(impactkit PRIVATE impactkit_cli impactkit_warnings)
+# The plugin resolves the executable's cli_support symbols (BadInput, setPhase, Progress, ...):
+# one copy of the CLI's state. --as-needed: no DT_NEEDED entry for a library nothing calls.
+set_target_properties(impactkit PROPERTIES ENABLE_EXPORTS ON)
+target_link_options(impactkit PRIVATE -Wl,--as-needed)
 install(TARGETS impactkit RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+file(GLOB plugin_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plugin/*.cpp)
+add_library(impactkit_certify_plugin MODULE ${plugin_sources})
+set_target_properties(impactkit_certify_plugin PROPERTIES PREFIX "" OUTPUT_NAME impactkit-certify
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+target_include_directories(impactkit_certify_plugin PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+  ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(impactkit_certify_plugin PRIVATE impactkit::proofs_checks impactkit::analysis
+  impactkit::core impactkit::laws CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
+  impactkit_warnings)
+add_dependencies(impactkit impactkit_certify_plugin)
+# Next to the executable, where proofsPluginSymbol looks (the directory of /proc/self/exe); its
+# RUNPATH $ORIGIN/../lib finds the toolkit's libraries as the executable's does.
+install(TARGETS impactkit_certify_plugin LIBRARY DESTINATION ${CMAKE_INSTALL_BINDIR})

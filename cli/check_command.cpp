@@ -1,59 +1,14 @@
-// impactkit check: every claim of the paper checked on one system, in one report.
+// impactkit check: every claim of the paper checked on one system, in one report. The options
+// are defined here; the run is in the certification plugin (plugin/check_run.cpp,
+// cli/proofs_plugin.hpp), loaded only when check runs.
 
-#include <fmt/format.h>
-
-#include <cmath>
-#include <iostream>
 #include <memory>
-#include <sstream>
 
 #include "cli_support.hpp"
 #include "commands.hpp"
-#include "impactkit/analysis/atomic_file.hpp"
-#include "impactkit/proofs_checks/check_suite.hpp"
-#include "progress.hpp"
+#include "proofs_plugin.hpp"
 
 namespace impactkit::cli {
-namespace {
-
-struct CheckOptions {
-  SystemSource source;
-  proofs_checks::CheckSuiteOptions suite;
-  std::string only;
-  std::string out;
-  bool quiet = false;
-};
-
-int runCheck(CheckOptions& o) {
-  const auto system = o.source.load();
-  if (!(o.suite.t_end > 0) || !std::isfinite(o.suite.t_end))
-    throw BadInput("--t-end: must be a positive number");
-  if (o.suite.samples < 1) throw BadInput("--samples: must be >= 1");
-  checkOutOption(o.out);
-  o.suite.out = o.out;
-  o.suite.only.clear();
-  if (!o.only.empty()) {
-    std::stringstream ss(o.only);
-    std::string item;
-    while (std::getline(ss, item, ',')) o.suite.only.push_back(item);
-  }
-  analysis::prepareOutputDirectory(o.suite.out, proofs_checks::checkSuiteFiles());
-  std::vector<proofs_checks::CheckResult> results;
-  {
-    Progress progress("check", "checks", o.quiet);
-    o.suite.on_progress = progress.sink();
-    results = proofs_checks::runCheckSuite(system, o.suite);
-  }
-  proofs_checks::writeCheckReport(system, o.suite, results);
-  bool failed = false;
-  for (const auto& r : results) {
-    std::cout << fmt::format("{:<22} {}\n", r.name, proofs_checks::toString(r.status));
-    failed = failed || r.status == proofs_checks::CheckStatus::Fail;
-  }
-  return failed ? kCheckFailed : kOk;
-}
-
-}  // namespace
 
 Runner addCheckCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand(
@@ -71,7 +26,13 @@ Runner addCheckCommand(CLI::App& app) {
   cmd->add_option("--out", o->out, "Output directory (report.md, report.json, pictures)")
       ->required();
   cmd->add_flag("--quiet", o->quiet, "No progress on stderr");
-  return [o] { return runCheck(*o); };
+  cmd->add_flag("--force", o->force,
+                "Run although the observer run's estimated output (above 1 GiB) or work (above "
+                "1e8 integrator steps) exceeds the limits of docs/simulation.md");
+  return [o] {
+    const auto run = reinterpret_cast<CheckEntry>(proofsPluginSymbol("impactkit_run_check"));
+    return run(*o);
+  };
 }
 
 }  // namespace impactkit::cli

@@ -1,8 +1,10 @@
 #include "cli_support.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+
 #include <cmath>
 #include <string_view>
 
@@ -42,6 +44,14 @@ void SystemSource::addOptions(CLI::App& app) {
   auto* ex = app.add_option("--example", example, "Built-in example: double-mass | beam");
   sys->excludes(ex);
   ex->excludes(sys);
+  app.add_option("--max-file-size", max_file_mib,
+                 "Largest --system file read [MiB], in (0, 4096] (docs/system-file.md: about 15 MB "
+                 "for f = 500)")
+      ->capture_default_str();
+  app.add_option("--max-dofs", max_dofs,
+                 "Largest number of degrees of freedom f accepted, in 1..100000 (load and "
+                 "factorisation grow as f^2..f^3: 8.5 s at f = 500, docs/system-file.md)")
+      ->capture_default_str();
   addVariantOptions(app);
 }
 
@@ -108,7 +118,18 @@ core::SystemDescription SystemSource::loadDescription() const {
     return core::beamExample(p);
   }
   // core::SystemFileError names the file and line; an unknown example is field "example".
-  if (!file.empty()) return core::readSystemFile(file);
+  if (!(max_file_mib > 0.0 && max_file_mib <= kMaxFileSizeMiB)) {
+    throw BadInput(fmt::format("--max-file-size: {:g} (must be in (0, {:g}] MiB)", max_file_mib,
+                               kMaxFileSizeMiB));
+  }
+  if (max_dofs < 1 || max_dofs > kMaxDofsOption) {
+    throw BadInput(fmt::format("--max-dofs: {} (must be in 1..{})", max_dofs, kMaxDofsOption));
+  }
+  if (!file.empty()) {
+    return core::readSystemFile(
+        file, static_cast<std::uintmax_t>(std::floor(max_file_mib * 1024.0 * 1024.0)),
+        "--max-file-size raises it");
+  }
   return core::exampleByName(example);
 }
 
@@ -120,7 +141,16 @@ core::LinearLagrangianSystem SystemSource::load() const {
 core::LinearLagrangianSystem SystemSource::build(core::SystemDescription d) const {
   setPhase("validating and factorising the system");
   try {
-    return core::LinearLagrangianSystem(std::move(d));
+    if (d.dofs() > max_dofs) {
+      // Before validation: the limit is the CLI's option (core names ValidationOptions::max_dofs).
+      throw BadInput(fmt::format(
+          "{}: M: {} degrees of freedom, above the limit of {} (--max-dofs raises it; the load "
+          "and factorisation grow as f^2..f^3, docs/system-file.md)",
+          file.empty() ? "example " + example : file, d.dofs(), max_dofs));
+    }
+    core::ValidationOptions validation;
+    validation.max_dofs = max_dofs;
+    return core::LinearLagrangianSystem(std::move(d), validation);
   } catch (const core::ValidationError& e) {
     throw BadInput((file.empty() ? "example " + example : file) + ": " + e.what());
   }

@@ -10,7 +10,9 @@
 #include <string_view>
 #include <vector>
 
+#include "impactkit/core/io/system_file.hpp"
 #include "impactkit/core/model/linear_lagrangian_system.hpp"
+#include "impactkit/core/model/validation.hpp"
 #include "impactkit/laws/errors.hpp"
 
 namespace impactkit::cli {
@@ -52,6 +54,11 @@ class BadInput : public laws::InputError {
   using laws::InputError::InputError;
 };
 
+/// The largest --max-file-size [MiB] and --max-dofs: beyond them yaml-cpp's ~100 bytes per entry
+/// and the dense f x f factorisations need more memory than a workstation has.
+inline constexpr double kMaxFileSizeMiB = 4096.0;
+inline constexpr int kMaxDofsOption = 100000;
+
 /// --system FILE | --example NAME, mutually exclusive, one required.
 struct SystemSource {
   std::string file;
@@ -60,6 +67,10 @@ struct SystemSource {
   std::string beam_stop;             ///< --beam-stop fixed|moving (beam only)
   std::optional<int> beam_modes;     ///< --modes N (beam only; none: the default, 3)
   std::optional<int> beam_contacts;  ///< --contacts m (beam only; none: the default, 1)
+  /// --max-file-size MiB: the largest system file read (default core::kMaxSystemFileBytes, 32).
+  double max_file_mib = static_cast<double>(core::kMaxSystemFileBytes) / (1024.0 * 1024.0);
+  /// --max-dofs F: the largest f validated (default core::ValidationOptions::max_dofs, 500).
+  int max_dofs = core::ValidationOptions{}.max_dofs;
   /// The beam variant options given, as on the command line (" --node 1 --modes 10"), or "".
   [[nodiscard]] std::string variantString() const;
   void addOptions(CLI::App& app);

@@ -11,6 +11,7 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
+#include "impactkit/analysis/run_estimate.hpp"
 #include "impactkit/core/model/validation.hpp"
 #include "interrupt.hpp"
 #include "montecarlo_mpi.hpp"
@@ -56,7 +57,15 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   o.run.check();
   const auto system = o.run.source.loadDescription();
   // Every trial is one observer run over t_end (the master's runs are shared).
-  checkRunLimits(o.run.source.build(system), o.run.t_end, o.run.sim, true, true, o.run.force);
+  {
+    const auto built = o.run.source.build(system);
+    checkRunLimits(built, o.run.t_end, o.run.sim, true, true, o.run.force);
+    // The study as a whole: trials x the work of a trial, and trials.jsonl.
+    if (!o.run.force && o.trials >= 1) {
+      analysis::checkStudyLimits(analysis::estimateRun(built, o.run.t_end, o.run.sim, true, true),
+                                 o.trials, built.dofs());
+    }
+  }
   analysis::MonteCarloOptions mc;
   mc.trials = o.trials;
   mc.t_end = o.run.t_end;

@@ -30,7 +30,7 @@ foreach(src IN LISTS test_sources)
   if(module STREQUAL "proofs_checks" AND unit IN_LIST impactkit_check_units)
     set(libs impactkit::checks)
   elseif(module STREQUAL "cli" AND unit IN_LIST impactkit_cli_units)
-    set(libs impactkit_cli)
+    set(libs impactkit_cli impactkit::proofs_checks)  # the test throws from the libraries too
   elseif(DEFINED impactkit_test_libs_${module})
     set(libs ${impactkit_test_libs_${module}})
   else()

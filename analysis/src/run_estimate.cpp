@@ -52,4 +52,31 @@ void checkRunLimits(const RunEstimate& e, const core::SimulationOptions& options
   }
 }
 
+double trialLineBytes(int dofs) {
+  constexpr double kEnvelope = 101.0;  // trial_store.hpp's kEnvelopePoints
+  constexpr double kScalars = 30.0;
+  constexpr double kKeys = 400.0;
+  return kBytesPerCsvValue * (kEnvelope + 4.0 * dofs + kScalars) + kKeys;
+}
+
+void checkStudyLimits(const RunEstimate& per_trial, double trials, int dofs,
+                      const StudyLimits& limits) {
+  const double steps = trials * per_trial.steps;
+  if (!(steps <= limits.max_trial_steps)) {
+    throw RunTooLarge(
+        "monte_carlo.trials, t_end",
+        fmt::format("the study needs at least {:g} trials x {:.3g} integrator steps = {:.3g} "
+                    "steps (estimate), above the limit of {:.3g} steps for a study",
+                    trials, per_trial.steps, steps, limits.max_trial_steps));
+  }
+  const double bytes = trials * trialLineBytes(dofs);
+  if (!(bytes <= limits.max_output_bytes)) {
+    throw RunTooLarge(
+        "monte_carlo.trials",
+        fmt::format("trials.jsonl would hold {:g} trials x {:.0f} bytes = {:.3g} bytes "
+                    "(estimate), above the limit of {:.3g} bytes",
+                    trials, trialLineBytes(dofs), bytes, limits.max_output_bytes));
+  }
+}
+
 }  // namespace impactkit::analysis

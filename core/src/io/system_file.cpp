@@ -371,10 +371,11 @@ std::string readBoundedFile(const std::filesystem::path& path, std::uintmax_t ma
   return text;
 }
 
-SystemDescription readSystemFile(const std::filesystem::path& path, std::uintmax_t max_bytes) {
+SystemDescription readSystemFile(const std::filesystem::path& path, std::uintmax_t max_bytes,
+                                 const std::string& limit_name) {
   std::string text;
   try {
-    text = readBoundedFile(path, max_bytes, "system file", "kMaxSystemFileBytes");
+    text = readBoundedFile(path, max_bytes, "system file", limit_name);
   } catch (const std::runtime_error& e) {
     throw SystemFileError(e.what());
   }

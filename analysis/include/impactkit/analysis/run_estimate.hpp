@@ -41,6 +41,27 @@ class RunTooLarge : public laws::InputError {
   using laws::InputError::InputError;
 };
 
+/// A Monte-Carlo study as a whole (docs/montecarlo.md, "Limits of a study"): each trial is within
+/// RunLimits, yet 10^9 trials of it need not be.
+struct StudyLimits {
+  /// trials x integrator steps per trial: 1e10 (the per-trial exact path does ~1e5 steps per
+  /// CPU second, the ensemble ~1e7: hours to days of wall time at the limit).
+  double max_trial_steps = 1e10;
+  /// trials.jsonl: 1 GiB (the estimate of trialLineBytes per trial).
+  double max_output_bytes = 1024.0 * 1024.0 * 1024.0;
+};
+
+/// Bytes of one trials.jsonl line in the estimate, an upper bound: kBytesPerCsvValue for each of
+/// the 101 envelope values, the 4f numbers of the slave's initial state and of the parameters,
+/// 30 scalar fields and the requested V instants, plus 400 bytes of keys (measured: ~2,960 bytes
+/// for the double mass, f = 2).
+[[nodiscard]] double trialLineBytes(int dofs);
+
+/// Throws RunTooLarge (field "monte_carlo.trials, t_end") saying the estimate and the limit
+/// unless `trials` trials of `per_trial` are within `limits`.
+void checkStudyLimits(const RunEstimate& per_trial, double trials, int dofs,
+                      const StudyLimits& limits = {});
+
 /// The estimate of one run of `system` over [0, t_end] with `options`; has_master / has_slave
 /// as in the run (the columns of trajectory.csv: t, kind, q, u, g of each, V and V_i).
 [[nodiscard]] RunEstimate estimateRun(const core::LinearLagrangianSystem& system, double t_end,

@@ -37,9 +37,11 @@ inline constexpr std::uintmax_t kMaxSystemFileBytes = std::uintmax_t{32} << 20;
                                           const std::string& limit_name);
 
 /// Reads and parses a file; throws SystemFileError if it is missing, unreadable, not a regular
-/// file or larger than max_bytes.
-[[nodiscard]] SystemDescription readSystemFile(const std::filesystem::path& path,
-                                               std::uintmax_t max_bytes = kMaxSystemFileBytes);
+/// file or larger than max_bytes (`limit_name` names the limit in that message, e.g. the option
+/// that sets it).
+[[nodiscard]] SystemDescription readSystemFile(
+    const std::filesystem::path& path, std::uintmax_t max_bytes = kMaxSystemFileBytes,
+    const std::string& limit_name = "kMaxSystemFileBytes");
 
 /// Writes a description as system-file YAML (every number in its shortest round-trip form, so that
 /// parseSystemFile(formatSystemFile(d)) reproduces d exactly).

@@ -1,0 +1,68 @@
+// impactkit check, the run (in the plugin impactkit-certify.so, cli/proofs_plugin.hpp): every
+// claim of the paper checked on one system, in one report.
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <iostream>
+#include <sstream>
+
+#include "cli_support.hpp"
+#include "impactkit/analysis/atomic_file.hpp"
+#include "impactkit/analysis/run_estimate.hpp"
+#include "impactkit/core/integrators/integrator_options.hpp"
+#include "impactkit/proofs_checks/check_suite.hpp"
+#include "progress.hpp"
+#include "proofs_plugin.hpp"
+
+namespace impactkit::cli {
+namespace {
+
+int runCheck(CheckOptions& o) {
+  const auto system = o.source.load();
+  if (!(o.suite.t_end > 0) || !std::isfinite(o.suite.t_end))
+    throw BadInput("--t-end: must be a positive number");
+  if (o.suite.samples < 1) throw BadInput("--samples: must be >= 1");
+  // The largest run of the suite is the observer (master and slave over t_end, trajectory.csv on
+  // the default grid): analysis::RunLimits as simulate and observe apply them, --force beyond.
+  if (!o.force) {
+    try {
+      analysis::checkRunLimits(
+          analysis::estimateRun(system, o.suite.t_end, core::SimulationOptions{}, true, true),
+          core::SimulationOptions{});
+    } catch (const analysis::RunTooLarge& e) {
+      // check has no --dt-output or --max-step: the horizon is the one option that sets it.
+      throw analysis::RunTooLarge("t_end", e.message() + " (the observer run of the suite)");
+    }
+  }
+  checkOutOption(o.out);
+  o.suite.out = o.out;
+  o.suite.only.clear();
+  if (!o.only.empty()) {
+    std::stringstream ss(o.only);
+    std::string item;
+    while (std::getline(ss, item, ',')) o.suite.only.push_back(item);
+  }
+  analysis::prepareOutputDirectory(o.suite.out, proofs_checks::checkSuiteFiles());
+  std::vector<proofs_checks::CheckResult> results;
+  {
+    Progress progress("check", "checks", o.quiet);
+    o.suite.on_progress = progress.sink();
+    results = proofs_checks::runCheckSuite(system, o.suite);
+  }
+  proofs_checks::writeCheckReport(system, o.suite, results);
+  bool failed = false;
+  for (const auto& r : results) {
+    std::cout << fmt::format("{:<22} {}\n", r.name, proofs_checks::toString(r.status));
+    failed = failed || r.status == proofs_checks::CheckStatus::Fail;
+  }
+  return failed ? kCheckFailed : kOk;
+}
+
+}  // namespace
+}  // namespace impactkit::cli
+
+extern "C" __attribute__((visibility("default"))) int impactkit_run_check(
+    impactkit::cli::CheckOptions& o) {
+  return impactkit::cli::runCheck(o);
+}
