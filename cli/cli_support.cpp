@@ -10,6 +10,7 @@
 
 #include "impactkit/core/examples/examples.hpp"
 #include "impactkit/core/io/system_file.hpp"
+#include "interrupt.hpp"
 
 namespace impactkit::cli {
 
@@ -82,6 +83,7 @@ std::string SystemSource::variantString() const {
 
 core::SystemDescription SystemSource::loadDescription() const {
   setPhase("loading the system");
+  const LoadPhase interruptible;
   if (file.empty() && example.empty())
     throw BadInput("one of --system FILE or --example NAME is required");
   if (const std::string variant = variantString(); !variant.empty() && example != "beam") {
@@ -140,6 +142,7 @@ core::LinearLagrangianSystem SystemSource::load() const {
 
 core::LinearLagrangianSystem SystemSource::build(core::SystemDescription d) const {
   setPhase("validating and factorising the system");
+  const LoadPhase interruptible;
   try {
     if (d.dofs() > max_dofs) {
       // Before validation: the limit is the CLI's option (core names ValidationOptions::max_dofs).

@@ -15,6 +15,18 @@ namespace impactkit::cli {
 /// is the one piece of process-wide state of the toolkit: a signal handler can reach no other.
 [[nodiscard]] const std::atomic<bool>& installInterruptHandlers();
 
+/// While alive (the system's loading, parsing, validation and factorisations: yaml-cpp's parse of
+/// a large file is one call of many seconds that polls nothing, and nothing is written yet), a
+/// SIGINT/SIGTERM ends the process at once: one line on stderr, exit 128 + signo. Installs the
+/// handlers. Nests; only on the main thread.
+class LoadPhase {
+ public:
+  LoadPhase();
+  ~LoadPhase();
+  LoadPhase(const LoadPhase&) = delete;
+  LoadPhase& operator=(const LoadPhase&) = delete;
+};
+
 /// The signal that set the flag (SIGINT, SIGTERM), 0 if none arrived.
 [[nodiscard]] int interruptSignal();
 

@@ -170,12 +170,12 @@ void ObserverRecorder::operator()(const core::Sample& s) {
   std::string& line = buffer_;
   // Formatted straight into the line buffer: no temporary string per number.
   auto out = std::back_inserter(line);
-  fmt::format_to(out, "{:.17g},{}", s.t,
+  fmt::format_to(out, "{},{}", s.t,
                  s.kind == core::SampleKind::Grid          ? "grid"
                  : s.kind == core::SampleKind::BeforeEvent ? "pre"
                                                            : "post");
   auto put = [&](const Eigen::VectorXd& x) {
-    for (Eigen::Index i = 0; i < x.size(); ++i) fmt::format_to(out, ",{:.17g}", x(i));
+    for (Eigen::Index i = 0; i < x.size(); ++i) fmt::format_to(out, ",{}", x(i));
   };
   if (has_master_) {
     put(s.q_m);
@@ -188,7 +188,7 @@ void ObserverRecorder::operator()(const core::Sample& s) {
   if (has_master_) put(sys_.gap(s.q_m, s.t));
   if (has_slave_) put(sys_.gap(s.q_s, s.t));
   if (sum_.has_error) {
-    fmt::format_to(out, ",{:.17g}", V);
+    fmt::format_to(out, ",{}", V);
     put(Vi_);
   }
   line += '\n';

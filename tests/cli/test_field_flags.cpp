@@ -151,6 +151,16 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
     o.hold_contact = 7;
   });
   out.emplace_back("montecarlo", fieldOf([] { (void)analysis::parseParameterRange("x", 2); }));
+  // montecarlo: the study as a whole (analysis::checkStudyLimits), its work and trials.jsonl.
+  {
+    const core::LinearLagrangianSystem dm(core::doubleMassExample());
+    const auto per_trial = analysis::estimateRun(dm, 200.0, core::SimulationOptions{}, true, true);
+    out.emplace_back("montecarlo",
+                     fieldOf([&] { analysis::checkStudyLimits(per_trial, 1e9, dm.dofs()); }));
+    const auto short_trial = analysis::estimateRun(dm, 1.0, core::SimulationOptions{}, true, true);
+    out.emplace_back("montecarlo",
+                     fieldOf([&] { analysis::checkStudyLimits(short_trial, 1e8, dm.dofs()); }));
+  }
   for (const std::string f : {"monte_carlo.out", "monte_carlo.resume"})
     out.emplace_back("montecarlo", f);  // thrown once the study reads its directory
   // accuracy: the sweep, the request, and each configuration's SimulationOptions.
@@ -189,6 +199,8 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
                      (void)pc::runCheckSuite(
                          core::LinearLagrangianSystem(core::doubleMassExample()), o);
                    }));
+  // check: the observer run's RunLimits, rethrown on the horizon (cli/plugin/check_run.cpp).
+  out.emplace_back("check", "t_end");
   out.emplace_back("certify", fieldOf([] {
                      (void)pc::certificationDomainFromString("x", "certification.domain");
                    }));

@@ -13,6 +13,8 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -63,6 +65,23 @@ int waitExit(pid_t pid, int seconds) {
   return -1;
 }
 
+/// True once the process `pid` catches `signo` (its handler installed: /proc/PID/status, SigCgt),
+/// waiting at most `seconds`: the signal is then sent into the phase under test, never into the
+/// process's start-up (where the default disposition would kill it).
+bool waitForHandler(pid_t pid, int signo, int seconds) {
+  for (int k = 0; k < seconds * 100; ++k) {
+    std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+    std::string line;
+    while (std::getline(status, line)) {
+      if (line.rfind("SigCgt:", 0) != 0) continue;
+      const unsigned long long mask = std::stoull(line.substr(7), nullptr, 16);
+      if ((mask >> (signo - 1)) & 1ULL) return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
 double lastTime(const std::string& csv) {
   const auto end = csv.find_last_of('\n', csv.size() - 2);
   return std::stod(csv.substr(end + 1));
@@ -78,9 +97,16 @@ void interruptObserve(int signo, const std::string& name) {
                err);
   BOOST_TEST_REQUIRE(pid > 0);
   const auto csv_path = out / "trajectory.csv";
-  for (int k = 0; k < 1200 && (!fs::exists(csv_path) || newlines(csv_path) <= 100); ++k)
+  // The signal goes in once the trajectory has passed the first impact (t = 3.117 s; the grid
+  // is 0.01 s, so 500 lines reach t >= 4.9 s): events.csv then holds it whatever the scheduler
+  // does between this poll and the kill. (Waiting for 100 lines, t >= 1 s, flaked under load:
+  // a signal at t < 3.117 s left events.csv with its header only.)
+  constexpr std::size_t kLinesPastFirstImpact = 500;
+  for (int k = 0;
+       k < 1200 && (!fs::exists(csv_path) || newlines(csv_path) <= kLinesPastFirstImpact); ++k)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  BOOST_TEST_REQUIRE(newlines(csv_path) > 100u, "the run wrote its first lines");
+  BOOST_TEST_REQUIRE(newlines(csv_path) > kLinesPastFirstImpact, "the run passed t = 4.9 s");
+  BOOST_TEST_REQUIRE(waitForHandler(pid, signo, 60), "the run polls the signal");
   BOOST_TEST_REQUIRE(::kill(pid, signo) == 0);
   const int status = waitExit(pid, 60);
   BOOST_TEST_REQUIRE(status != -1, "the run ended after " << name);
@@ -96,7 +122,7 @@ void interruptObserve(int signo, const std::string& name) {
   std::size_t lines = 0;
   std::string problem;
   BOOST_TEST(wholeCsv(csv, lines, problem), problem);
-  BOOST_TEST(lines > 100u);
+  BOOST_TEST(lines > kLinesPastFirstImpact);
   const auto summary = readJson(out / "summary.json");
   BOOST_TEST(summary["status"] == "interrupted");
   BOOST_TEST(summary["command"] == "observe");
@@ -109,7 +135,7 @@ void interruptObserve(int signo, const std::string& name) {
   const std::string events = readText(out / "events.csv");
   std::size_t event_lines = 0;
   BOOST_TEST(wholeCsv(events, event_lines, problem), problem);
-  BOOST_TEST(event_lines >= 2u, "the double mass has impacts within the first seconds");
+  BOOST_TEST(event_lines >= 2u, "the first impact, t = 3.117 s, is before the signal");
   BOOST_TEST(summary["events_streamed"].get<std::size_t>() + 1 == event_lines);
   fs::remove_all(dir);
 }
@@ -122,4 +148,51 @@ BOOST_AUTO_TEST_CASE(sigint_stops_observe_cleanly) {
 
 BOOST_AUTO_TEST_CASE(sigterm_stops_observe_cleanly) {
   interruptObserve(SIGTERM, "SIGTERM");
+}
+
+// Issue 14: a large system file is parsed by one yaml-cpp call of seconds that polls nothing; a
+// signal then must still end the run at once (cli/interrupt.hpp, LoadPhase). The f = 500 beam
+// (2.3 MB of YAML) takes seconds to load; the bound below only guards against a hang.
+BOOST_AUTO_TEST_CASE(signal_while_loading_a_large_system_ends_the_run) {
+  const auto dir = scratchDirectory("interrupt_load");
+  const auto big = dir / "beam500.yaml";
+  {
+    const auto r = runCli("example beam --modes 500");
+    BOOST_TEST_REQUIRE(r.exit_code == 0, r.err);
+    std::ofstream(big) << r.out;
+  }
+  for (const int signo : {SIGTERM, SIGINT}) {
+    for (const std::string command : {"impact", "observe"}) {
+      const auto err = dir / "stderr.txt";
+      const std::vector<std::string> args =
+          command == "impact"
+              ? std::vector<std::string>{"impact", "--system", big.string(), "--gamma-minus", "-1"}
+              : std::vector<std::string>{"observe",
+                                         "--system",
+                                         big.string(),
+                                         "--t-end",
+                                         "1",
+                                         "--integrator",
+                                         "exact",
+                                         "--no-figure",
+                                         "--quiet",
+                                         "--out",
+                                         (dir / "run").string()};
+      const pid_t pid = startCli(args, err);
+      BOOST_TEST_REQUIRE(pid > 0);
+      BOOST_TEST_REQUIRE(waitForHandler(pid, signo, 30), command << ": catches the signal");
+      BOOST_TEST_REQUIRE(::kill(pid, signo) == 0);
+      const int status = waitExit(pid, 30);
+      BOOST_TEST_REQUIRE(status != -1, command << ": ended after the signal");
+      BOOST_TEST(WIFEXITED(status), command << ": exited (not killed by the signal)");
+      BOOST_TEST(WEXITSTATUS(status) == 128 + signo, command);
+      const std::string message = readText(err);
+      BOOST_TEST(lineCount(message) == 1, message);
+      BOOST_TEST(message.find(signo == SIGTERM ? "SIGTERM" : "SIGINT") != std::string::npos,
+                 message);
+      BOOST_TEST(message.find("while loading") != std::string::npos, message);
+      BOOST_TEST(!fs::exists(dir / "run" / "summary.json"), "nothing was written");
+    }
+  }
+  fs::remove_all(dir);
 }

@@ -47,8 +47,9 @@ struct StudyLimits {
   /// trials x integrator steps per trial: 1e10 (the per-trial exact path does ~1e5 steps per
   /// CPU second, the ensemble ~1e7: hours to days of wall time at the limit).
   double max_trial_steps = 1e10;
-  /// trials.jsonl: 1 GiB (the estimate of trialLineBytes per trial).
-  double max_output_bytes = 1024.0 * 1024.0 * 1024.0;
+  /// trials.jsonl: 16 GiB (the estimate of trialLineBytes per trial; the 10^6-trial double-mass
+  /// study of docs/benchmarks.md writes ~3 GB).
+  double max_output_bytes = 16.0 * 1024.0 * 1024.0 * 1024.0;
 };
 
 /// Bytes of one trials.jsonl line in the estimate, an upper bound: kBytesPerCsvValue for each of
