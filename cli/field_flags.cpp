@@ -70,6 +70,28 @@ constexpr std::array kRows{
     FieldFlag{"accuracy", "integrator.atol", "--atol-factor"},
     FieldFlag{"accuracy", "integrator.time_stepping.step", "--steps"},
     FieldFlag{"accuracy", "dt_output", "--horizon-dt"},
+    // lyapunov (analysis::LyapunovOptions, LyapunovStudyOptions, ObserverExponentOptions, and the
+    // tangent's own check of its master run, core::validateTangentOptions).
+    FieldFlag{"lyapunov", "lyapunov.transient", "--transient"},
+    FieldFlag{"lyapunov", "lyapunov.exponents", "--exponents"},
+    FieldFlag{"lyapunov", "lyapunov.renormalise", "--renormalise"},
+    FieldFlag{"lyapunov", "lyapunov.windows", "--windows"},
+    FieldFlag{"lyapunov", "lyapunov.finite_time_intervals", "--ft-intervals"},
+    FieldFlag{"lyapunov", "lyapunov.histogram_bins", "--bins"},
+    FieldFlag{"lyapunov", "lyapunov.capture_rank_tolerance", "--capture-tol"},
+    FieldFlag{"lyapunov", "lyapunov.checkpoint_every", "--checkpoint-every"},
+    FieldFlag{"lyapunov", "lyapunov.resume", "--resume"},
+    FieldFlag{"lyapunov", "lyapunov.montecarlo", "--montecarlo"},
+    FieldFlag{"lyapunov", "observer_exponent.transient", "--transient"},
+    FieldFlag{"lyapunov", "observer_exponent.interval", "--observer-interval"},
+    FieldFlag{"lyapunov", "observer_exponent.size", "--observer-size"},
+    FieldFlag{"lyapunov", "observer_exponent.windows", "--windows"},
+    FieldFlag{"lyapunov", "tangent.simulation.integrator.kind", "--integrator"},
+    FieldFlag{"lyapunov", "tangent.simulation.integrator.rtol", "--rtol"},
+    FieldFlag{"lyapunov", "tangent.simulation.integrator.atol", "--atol"},
+    FieldFlag{"lyapunov", "tangent.simulation.integrator.max_step", "--max-step"},
+    FieldFlag{"lyapunov", "tangent.simulation.zeno_velocity_tolerance", "--zeno-tolerance"},
+    FieldFlag{"lyapunov", "tangent.simulation.max_events_per_second", "--max-events-per-second"},
     // certify (proofs_checks::CertificationProblem's domain).
     FieldFlag{"certify", "certification.domain", "--domain"},
     // check (proofs_checks::CheckSuiteOptions).

@@ -50,6 +50,9 @@ const std::map<std::string, std::string>& verdicts() {
        "A configuration that fails is a row status in accuracy.csv, not an error: "
        "exit 0."},
       {"example", "Exit 0; 4 when stdout cannot be written."},
+      {"lyapunov",
+       "Exit 0; 130/143 when interrupted (checkpoint.json keeps the work, --resume continues); 3 "
+       "when the master run or its tangent fails."},
       {"measure",
        "Exit 0; 2 for a bad model, log or system; 3 when the master run fails; 4 when a file "
        "cannot be written."},
@@ -129,6 +132,7 @@ int main(int argc, char** argv) {
   runners["check"] = addCheckCommand(app);
   runners["accuracy"] = addAccuracyCommand(app);
   runners["measure"] = addMeasureCommand(app);
+  runners["lyapunov"] = addLyapunovCommand(app);
   for (const auto& [name, verdict] : verdicts())
     app.get_subcommand(name)->footer(std::string(kExitCodes) + "\n" + verdict);
   return checkStdout(runCommand(app, runners, argc, argv));

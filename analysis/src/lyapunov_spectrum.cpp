@@ -179,6 +179,7 @@ bool LyapunovSpectrum::step(TangentStepper& stepper) {
       }
     }
     sum_log_det_ += adv.log_det_saltation;
+    trace_integral_ += adv.trace_integral;
     summed_events_ += adv.events;
     // Finite-time largest exponent over blocks of finite_time_intervals intervals.
     ft_sum_ += logs(0);
@@ -252,6 +253,8 @@ LyapunovResult LyapunovSpectrum::result() const {
   r.sum = r.exponents.sum();  // -inf if one is (no +inf can occur)
   r.kaplan_yorke = kaplanYorkeDimension(r.exponents);
   r.sum_log_det_saltation = sum_log_det_;
+  r.trace_integral = trace_integral_;
+  r.liouville_sum = (trace_integral_ + sum_log_det_) / d;
   r.events = events_;
   r.summed_events = summed_events_;
   r.captures = captures_;
@@ -302,6 +305,7 @@ nlohmann::json LyapunovSpectrum::state() const {
   s["killed_at"] = vec(killed_at_);
   s["killed_window"] = killed_window_;
   s["sum_log_det"] = number(sum_log_det_);
+  s["trace_integral"] = trace_integral_;
   s["events"] = events_;
   s["summed_events"] = summed_events_;
   s["captures"] = captures_;
@@ -340,6 +344,7 @@ void LyapunovSpectrum::restore(const nlohmann::json& s) {
     killed_at_ = vec(s.at("killed_at"));
     killed_window_ = s.at("killed_window").get<std::vector<int>>();
     sum_log_det_ = fromNumber(s.at("sum_log_det"));
+    trace_integral_ = s.at("trace_integral").get<double>();
     events_ = s.at("events").get<std::size_t>();
     summed_events_ = s.at("summed_events").get<std::size_t>();
     captures_ = s.at("captures").get<std::size_t>();

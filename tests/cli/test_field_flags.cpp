@@ -17,6 +17,7 @@
 #include "field_flags.hpp"
 #include "impactkit/analysis/accuracy_study.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
+#include "impactkit/analysis/lyapunov_study.hpp"
 #include "impactkit/analysis/measurement_model.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
 #include "impactkit/analysis/run_directory.hpp"
@@ -69,6 +70,7 @@ struct Cli {
     (void)cli::addCheckCommand(app);
     (void)cli::addAccuracyCommand(app);
     (void)cli::addMeasureCommand(app);
+    (void)cli::addLyapunovCommand(app);
   }
   /// True when every ", "-separated flag of `flags` is an option of `command`.
   bool knows(const std::string& command, const std::string& flags) {
@@ -124,7 +126,7 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
     limits.push_back(fieldOf(
         [&] { analysis::checkRunLimits(analysis::estimateRun(system, 1e5, o, true, true), o); }));
   }
-  for (const std::string command : {"simulate", "observe", "montecarlo"}) {
+  for (const std::string command : {"simulate", "observe", "montecarlo", "lyapunov"}) {
     for (const auto& f : simulation) out.emplace_back(command, f);
     for (const auto& f : limits) out.emplace_back(command, f);
   }
@@ -197,6 +199,37 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
   for (const std::string command : {"impact", "certify"})
     out.emplace_back(command,
                      fieldOf([] { (void)laws::impactLawKindFromString("x", "impact_law.kind"); }));
+  // lyapunov: analysis::LyapunovOptions, ObserverExponentOptions, the study's own options and the
+  // tangent's master run (integrator kinds other than exact).
+  auto lya = [&](auto change) {
+    analysis::LyapunovOptions o;
+    o.t_end = 100.0;
+    change(o);
+    out.emplace_back("lyapunov", fieldOf([&] { o.check(4); }));
+  };
+  lya([](auto& o) { o.transient = -1.0; });
+  lya([](auto& o) { o.t_end = 0.0; });
+  lya([](auto& o) { o.exponents = 9; });
+  lya([](auto& o) { o.renormalise = 0.0; });
+  lya([](auto& o) { o.windows = 1; });
+  lya([](auto& o) { o.finite_time_intervals = 0; });
+  lya([](auto& o) { o.histogram_bins = 0; });
+  lya([](auto& o) { o.capture_rank_tolerance = 2.0; });
+  auto obs = [&](auto change) {
+    analysis::ObserverExponentOptions o;
+    o.t_end = 100.0;
+    change(o);
+    out.emplace_back("lyapunov", fieldOf([&] { o.check(); }));
+  };
+  obs([](auto& o) { o.transient = -1.0; });
+  obs([](auto& o) { o.interval = 0.0; });
+  obs([](auto& o) { o.size = 0.5; });
+  obs([](auto& o) { o.windows = 1; });
+  // core::validateTangentOptions (tangent_propagator.hpp): --integrator cvode or timestep.
+  out.emplace_back("lyapunov", "tangent.simulation.integrator.kind");
+  for (const std::string f :
+       {"lyapunov.checkpoint_every", "lyapunov.resume", "lyapunov.montecarlo"})
+    out.emplace_back("lyapunov", f);  // thrown by runLyapunovStudy (options, --out, a study)
   // measure: every parameter of the measurement model, and the horizon.
   auto meas = [&](auto change, int contacts = 2) {
     analysis::MeasurementModel m;
@@ -266,8 +299,8 @@ BOOST_AUTO_TEST_CASE(every_thrown_path_maps_to_a_flag_of_its_command) {
 
 BOOST_AUTO_TEST_CASE(every_row_names_a_flag_that_exists) {
   Cli c;
-  const std::vector<std::string> commands{"impact",     "certify", "simulate", "observe",
-                                          "montecarlo", "check",   "accuracy", "measure"};
+  const std::vector<std::string> commands{"impact", "certify",  "simulate", "observe", "montecarlo",
+                                          "check",  "accuracy", "measure",  "lyapunov"};
   for (const auto& row : cli::fieldFlags()) {
     const std::string flag(row.flag);
     if (!row.command.empty()) {

@@ -49,6 +49,8 @@ struct TangentAdvance {
   bool capture = false;    ///< a capture into persistent contact (a singular saltation matrix)
   /// sum of log|det S| over the advance's saltation matrices (-infinity with a capture).
   double log_det_saltation = 0.0;
+  /// int tr(A) dt over the advance's smooth phases (A the (q, u) generator of each mode).
+  double trace_integral = 0.0;
 };
 
 /// The tangent dynamics the spectrum needs: one trajectory, carried forward in time, and an n x k
@@ -104,6 +106,10 @@ struct LyapunovResult {
   double sum = 0.0;               ///< sum of the exponents (-inf if one is)
   double kaplan_yorke = 0.0;
   double sum_log_det_saltation = 0.0;  ///< over the summed horizon (-inf with a capture)
+  double trace_integral = 0.0;         ///< int tr(A) dt over the summed horizon
+  /// Liouville: (trace_integral + sum_log_det_saltation) / (t_end - T_0), what `sum` must equal
+  /// when k = n (det Phi = exp(int tr A) prod det S).
+  double liouville_sum = 0.0;
   std::size_t events = 0, summed_events = 0, captures = 0;
   std::vector<double> finite_time;  ///< finite-time largest exponents (finite ones)
   std::size_t finite_time_minus_inf = 0;
@@ -153,7 +159,7 @@ class LyapunovSpectrum {
   std::vector<bool> killed_;
   std::vector<double> killed_at_;
   std::vector<int> killed_window_;
-  double sum_log_det_ = 0.0;
+  double sum_log_det_ = 0.0, trace_integral_ = 0.0;
   std::size_t events_ = 0, summed_events_ = 0, captures_ = 0;
   double ft_sum_ = 0.0, ft_duration_ = 0.0;
   int ft_count_ = 0;
