@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "engine/hybrid_engine.hpp"
@@ -123,6 +124,7 @@ bool HybridEngine::handleRoots() {
       }
     }
   }
+  notifyFlowed();  // the smooth phase up to this instant (after any move back to a crossing)
   if (gap_roots.empty() && lambda_roots.empty() && slave_hits.empty() && slave_released.empty()) {
     return false;
   }
@@ -157,6 +159,21 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
   }
   if (J.empty()) return;
   const double v_unit = master_v_scale_ > 0.0 ? master_v_scale_ : 1.0;
+  // The record of this instant for an observer of the master (the tangent dynamics).
+  std::optional<MasterEventRecord> record;
+  if (setup_.observer != nullptr) {
+    record.emplace();
+    record->t = t_;
+    record->q_minus = q;
+    record->u_minus = u;
+    record->stuck_before = master_stuck_;
+    record->gap_roots = gap_roots;
+    record->lambda_roots = lambda_roots;
+    record->closed = J;
+    record->gamma_minus = gamma;
+    record->velocity_scale = v_unit;
+    record->law = sys_.impactLaw();
+  }
   for (int i : J) {
     if (!master_stuck_[static_cast<std::size_t>(i)] &&
         gamma(i) < -opt_.contact_velocity_tolerance * v_unit) {
@@ -201,6 +218,12 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
     if (!cut.empty())
       cut_outcome = laws::applyImpactLaw(law, sys_.delassus(), gamma, Jset, opt_.lcp);
     const laws::ImpactOutcome& out = cut.empty() ? full : cut_outcome;
+    if (record) {
+      record->impacting = I;
+      record->cut = cut;
+      record->law = law;
+      record->outcome = out;
+    }
     const Eigen::VectorXd du = sys_.massInverseW() * out.Lambda;
     double discarded = 0.0;
     if (!cut.empty()) {
@@ -250,6 +273,7 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
       P.push_back(i);
     }
   }
+  if (record) record->candidates = P;
   std::vector<bool> stuck(static_cast<std::size_t>(contacts_), false);
   const laws::ContactSet Pset(P);
   if (!P.empty()) {
@@ -286,6 +310,12 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
     }
   }
   master_stuck_ = stuck;
+  if (record) {
+    record->q_plus = y_.head(f_);
+    record->u_plus = y_.segment(f_, f_);
+    record->stuck_after = master_stuck_;
+    setup_.observer->event(*record);
+  }
 }
 
 void HybridEngine::applyLogEntries(std::size_t first, std::size_t last,

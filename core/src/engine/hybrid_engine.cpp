@@ -72,7 +72,7 @@ HybridEngine::HybridEngine(const LinearLagrangianSystem& system, const Simulatio
       y_.segment(2 * f_, f_) = setup_.master->q0 - setup_.slave->q0;
       y_.segment(3 * f_, f_) = setup_.master->u0 - setup_.slave->u0;
     }
-    master_v_scale_ = sys_.constraintVelocity(setup_.master->u0, 0.0).cwiseAbs().maxCoeff();
+    master_v_scale_ = sys_.constraintVelocity(setup_.master->u0, setup_.t0).cwiseAbs().maxCoeff();
   } else {
     y_.head(f_) = setup_.slave->q0;
     y_.segment(f_, f_) = setup_.slave->u0;
@@ -542,10 +542,46 @@ void HybridEngine::progress() {
 void HybridEngine::begin(double t_end, const RunHooks& hooks) {
   if (!std::isfinite(t_end) || !(t_end > 0.0))
     throw std::invalid_argument("t_end: must be finite and > 0");
-  hooks_ = hooks;
+  if (setup_.t0 != 0.0) throw std::logic_error("engine: a run from t0 != 0 has no schedule");
   result_.t_end = t_end;
   schedule_ = OutputSchedule(t_end, opt_.dt_output, opt_.extra_output_times);
-  t_ = 0.0;
+  start(hooks);
+  emit(SampleKind::Grid);  // the schedule's first instant, t = 0
+  progress();
+  schedule_.advance();
+}
+
+void HybridEngine::beginUnscheduled(const RunHooks& hooks) {
+  if (!std::isfinite(setup_.t0)) throw std::invalid_argument("t0: must be finite");
+  if (replay_ || !has_master_ || has_slave_)
+    throw std::logic_error("engine: an unscheduled run is a master-only run");
+  start(hooks);
+}
+
+bool HybridEngine::advanceToward(double target) {
+  if (!(target >= t_)) throw std::logic_error("engine: advanceToward into the past");
+  if (target == t_) return true;
+  double tret = t_;
+  const auto status = integ_->advance(target, tret, y_);
+  if (status == CvodeIntegrator::Status::ReachedOutput) {
+    t_ = target;
+    notifyFlowed();
+    return true;
+  }
+  if (status != CvodeIntegrator::Status::Root)
+    throw std::logic_error("engine: unexpected stop of a master-only run");
+  t_ = tret;
+  if (handleRoots()) {
+    startPhase();
+    return false;
+  }
+  if (exact_ == nullptr && t_ > phase_start_ && anyRootExactlyZero()) startPhase();
+  return t_ >= target;
+}
+
+void HybridEngine::start(const RunHooks& hooks) {
+  hooks_ = hooks;
+  t_ = setup_.t0;
   const auto& ev = result_.log.events();
   if (replay_) {
     replayStart();
@@ -563,9 +599,6 @@ void HybridEngine::begin(double t_end, const RunHooks& hooks) {
   }
   publishEvents();
   startPhase();
-  emit(SampleKind::Grid);  // the schedule's first instant, t = 0
-  progress();
-  schedule_.advance();
 }
 
 bool HybridEngine::step() {
@@ -586,6 +619,7 @@ bool HybridEngine::step() {
   const auto status = integ_->advance(target, tret, y_);
   if (status == CvodeIntegrator::Status::ReachedOutput) {
     t_ = target;
+    notifyFlowed();
     emit(SampleKind::Grid);
     progress();
     if (schedule_.isEnd(target)) return false;

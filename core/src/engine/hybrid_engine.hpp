@@ -56,7 +56,40 @@ struct MasterTrack {
   std::function<void(double t)> extend;
 };
 
+/// What the master's event resolution did at one instant (resolveMaster), for the tangent
+/// dynamics (core/src/tangent): the states before and after, the stuck sets, the roots that
+/// fired, the closed and impacting sets, the law as applied (restitution 0 on cut contacts) and
+/// its outcome.
+struct MasterEventRecord {
+  double t = 0.0;
+  Eigen::VectorXd q_minus, u_minus, q_plus, u_plus;
+  std::vector<bool> stuck_before, stuck_after;
+  std::vector<int> gap_roots, lambda_roots;
+  std::vector<int> closed;      // J: the impact's closed set (stuck, gap roots, g <= gap_tolerance)
+  std::vector<int> impacting;   // I: closed contacts with gamma_i- < -tolerance
+  std::vector<int> cut;         // contacts whose restitution the Zeno / small-rebound cut zeroed
+  std::vector<int> candidates;  // P: closed with gamma = 0 after the impact
+  laws::ImpactLaw law;          // as applied
+  laws::ImpactOutcome outcome;  // empty unless impacting is non-empty
+  Eigen::VectorXd gamma_minus;  // m
+  double velocity_scale = 1.0;  // the run's velocity unit at the event
+};
+
+/// A consumer of the master's smooth phases and events (the tangent propagator). flowed(t):
+/// the master has followed the flow of its current mode (the stuck set before the next event)
+/// up to t; event(r): an event instant was resolved.
+class MasterObserver {
+ public:
+  virtual ~MasterObserver() = default;
+  virtual void flowed(double t) = 0;
+  virtual void event(const MasterEventRecord& record) = 0;
+};
+
 struct EngineSetup {
+  /// Start time of the run (0 for every run of simulateMaster / Observer / Slave). A run with
+  /// t0 != 0 is driven by beginUnscheduled / advanceToward (no output schedule).
+  double t0 = 0.0;
+  MasterObserver* observer = nullptr;  // master-only runs
   std::optional<InitialState> master;
   std::optional<InitialState> slave;
   const EventLog* external_log = nullptr;  // slave-only runs
@@ -73,6 +106,15 @@ class HybridEngine {
   void begin(double t_end, const RunHooks& hooks);
   bool step();
   SimulationResult finish();
+  /// A run without an output schedule (or samples): begin at setup.t0, then advanceToward(t)
+  /// as often as needed; advanceToward stops at t (returns true) or after an event instant
+  /// (returns false, time() is the instant). The engine and its event resolution are the ones
+  /// run() uses.
+  void beginUnscheduled(const RunHooks& hooks);
+  bool advanceToward(double target);
+  [[nodiscard]] double time() const { return t_; }
+  [[nodiscard]] const Eigen::VectorXd& engineState() const { return y_; }
+  [[nodiscard]] const std::vector<bool>& masterStuck() const { return master_stuck_; }
   /// The run's event log so far (the master's for a replay engine).
   [[nodiscard]] const EventLog& eventLog() const {
     return replay_ ? *setup_.track->log : result_.log;
@@ -170,6 +212,10 @@ class HybridEngine {
   // the run loop (begin/step/finish)
   OutputSchedule schedule_;
   void progress();
+  void start(const RunHooks& hooks);
+  void notifyFlowed() {
+    if (setup_.observer != nullptr) setup_.observer->flowed(t_);
+  }
 };
 
 }  // namespace impactkit::core::detail

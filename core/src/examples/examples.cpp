@@ -28,6 +28,23 @@ SystemDescription doubleMassExample(const DoubleMassParameters& p) {
   return s;
 }
 
+SystemDescription impactOscillatorExample(const ImpactOscillatorParameters& p) {
+  SystemDescription s;
+  s.name = "impact-oscillator";
+  s.M = Eigen::MatrixXd::Constant(1, 1, p.m);
+  s.C = Eigen::MatrixXd::Constant(1, 1, p.c);
+  s.K = Eigen::MatrixXd::Constant(1, 1, p.k);
+  s.W = Eigen::MatrixXd::Constant(1, 1, -1.0);  // g = g_r - q
+  s.g_r = Eigen::VectorXd::Constant(1, p.g_r);
+  s.forcing = HarmonicSignal(1, {Harmonic{Eigen::VectorXd::Constant(1, p.F), p.omega, 0.0}});
+  s.gap_offset = HarmonicSignal(1);
+  s.impact_law = {laws::ImpactLawKind::Newton, Eigen::VectorXd::Constant(1, p.restitution)};
+  s.allow_undamped = p.c == 0.0;
+  s.master = InitialState{Eigen::VectorXd::Zero(1), Eigen::VectorXd::Zero(1)};
+  s.slave = InitialState{Eigen::VectorXd::Constant(1, -0.2), Eigen::VectorXd::Constant(1, 0.3)};
+  return s;
+}
+
 SystemDescription beamExample(const BeamParameters& p) {
   if (p.node != 1 && p.node != 2) {
     throw std::invalid_argument("beam: node must be 1 or 2 (the interior nodes of mode 3)");
@@ -92,13 +109,15 @@ SystemDescription beamExample(const BeamParameters& p) {
 }
 
 std::vector<std::string> exampleNames() {
-  return {"double-mass", "beam"};
+  return {"double-mass", "beam", "impact-oscillator"};
 }
 
 SystemDescription exampleByName(const std::string& name) {
   if (name == "double-mass") return doubleMassExample();
   if (name == "beam") return beamExample();
-  throw laws::InputError("example", "unknown example '" + name + "' (known: double-mass, beam)");
+  if (name == "impact-oscillator") return impactOscillatorExample();
+  throw laws::InputError(
+      "example", "unknown example '" + name + "' (known: double-mass, beam, impact-oscillator)");
 }
 
 }  // namespace impactkit::core

@@ -1,45 +1,325 @@
+// The tangent of the master's event-driven flow map (tangent_propagator.hpp, docs/tangent.md):
+// a consumer of the engine's smooth phases and event records (detail::MasterObserver).
+
 #include "impactkit/core/tangent/tangent_propagator.hpp"
 
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include "engine/hybrid_engine.hpp"
 #include "impactkit/laws/errors.hpp"
 
 namespace impactkit::core {
 
-struct TangentPropagator::Impl {
+namespace {
+
+std::string flagNames(unsigned flags) {
+  std::string s;
+  auto add = [&](unsigned bit, const char* name) {
+    if ((flags & bit) == 0) return;
+    if (!s.empty()) s += ", ";
+    s += name;
+  };
+  add(kTangentGrazing, "grazing");
+  add(kTangentSimultaneous, "simultaneous impacts");
+  add(kTangentLcpDegenerate, "degenerate LCP active set");
+  return s;
+}
+
+bool isIn(const std::vector<int>& v, int i) {
+  return std::find(v.begin(), v.end(), i) != v.end();
+}
+
+Eigen::VectorXd joinState(const Eigen::VectorXd& q, const Eigen::VectorXd& u) {
+  Eigen::VectorXd x(q.size() + u.size());
+  x << q, u;
+  return x;
+}
+
+}  // namespace
+
+void validateTangentOptions(const TangentOptions& options) {
+  try {
+    validateSimulationOptions(options.simulation);
+  } catch (const laws::InputError& e) {
+    throw laws::InputError("tangent.simulation." + e.field(), e.message());
+  }
+  if (options.simulation.integrator.kind != IntegratorKind::Exact) {
+    throw laws::InputError("tangent.simulation.integrator.kind",
+                           "the tangent dynamics needs the exact integrator ('exact')");
+  }
+  auto check = [](double v, const char* name) {
+    if (!std::isfinite(v) || v < 0.0)
+      throw laws::InputError(std::string("tangent.") + name, "must be finite and >= 0");
+  };
+  check(options.grazing_tolerance, "grazing_tolerance");
+  check(options.degeneracy_tolerance, "degeneracy_tolerance");
+  check(options.simultaneity_tolerance, "simultaneity_tolerance");
+  check(options.coupling_tolerance, "coupling_tolerance");
+}
+
+struct TangentPropagator::Impl final : detail::MasterObserver {
+  Impl(const LinearLagrangianSystem& system, const TangentOptions& options)
+      : sys(system), opt(options), f(system.dofs()), n(2 * system.dofs()) {}
+
+  const LinearLagrangianSystem& sys;
+  TangentOptions opt;
+  int f = 0, n = 0;
+  std::unique_ptr<detail::HybridEngine> engine;
+  std::map<std::vector<bool>, std::unique_ptr<ModeFlow>> modes;
+  std::vector<bool> stuck;       // the current mode
+  double t_tangent = 0.0;        // time up to which the tangent has been propagated
+  Eigen::MatrixXd* Q = nullptr;  // the tangent being advanced (advanceTo)
+  Eigen::MatrixXd pending;       // the saltation of the start instant, before the first advance
+  bool has_pending = false;
+  bool fresh = true;  // no advanceTo yet
   Eigen::VectorXd x;
-  double t = 0.0;
   TangentStep step;
+  double trace_since_event = 0.0;
+  double last_impact_t = -std::numeric_limits<double>::infinity();
+  std::vector<int> last_impact_contacts;
+
+  const ModeFlow& mode(const std::vector<bool>& mask) {
+    auto it = modes.find(mask);
+    if (it == modes.end())
+      it = modes.emplace(mask, std::make_unique<ModeFlow>(sys, laws::ContactSet::fromMask(mask)))
+               .first;
+    return *it->second;
+  }
+
+  void apply(const Eigen::MatrixXd& S) {
+    if (Q != nullptr) {
+      *Q = S * *Q;
+    } else {
+      pending = has_pending ? Eigen::MatrixXd(S * pending) : S;
+      has_pending = true;
+    }
+  }
+
+  void flowed(double t) override {
+    const double tau = t - t_tangent;
+    if (tau > 0.0) {
+      const ModeFlow& m = mode(stuck);
+      // The (q, u) block of e^{A tau}: the harmonic states of z are not perturbed.
+      const Eigen::MatrixXd Phi = m.transition(tau).topLeftCorner(n, n);
+      apply(Phi);
+      const double tr = m.generator().topLeftCorner(n, n).trace() * tau;
+      step.trace_integral += tr;
+      trace_since_event += tr;
+    }
+    t_tangent = t;
+  }
+
+  [[nodiscard]] bool coupled(int i, int j) const {
+    const Eigen::MatrixXd& G = sys.delassus();
+    return std::abs(G(i, j)) > opt.coupling_tolerance * std::sqrt(G(i, i) * G(j, j));
+  }
+
+  void event(const detail::MasterEventRecord& r) override {
+    t_tangent = r.t;
+    TangentEvent ev;
+    ev.t = r.t;
+    ev.trace_integral_before = trace_since_event;
+    trace_since_event = 0.0;
+    for (int i = 0; i < sys.contacts(); ++i) {
+      const auto ii = static_cast<std::size_t>(i);
+      if (!r.stuck_before[ii] && r.stuck_after[ii]) ev.captured.push_back(i);
+      if (r.stuck_before[ii] && !r.stuck_after[ii]) ev.opened.push_back(i);
+    }
+    const Eigen::VectorXd x_minus = joinState(r.q_minus, r.u_minus);
+    const Eigen::VectorXd x_plus = joinState(r.q_plus, r.u_plus);
+    const ModeFlow& before = mode(r.stuck_before);
+    const ModeFlow& after = mode(r.stuck_after);
+    Eigen::MatrixXd S = Eigen::MatrixXd::Identity(n, n);
+    unsigned flags = kTangentDifferentiable;
+    if (!r.impacting.empty()) {
+      ev.contacts = r.impacting;
+      for (int i : r.impacting) {
+        if (-r.gamma_minus(i) < opt.grazing_tolerance * r.velocity_scale) flags |= kTangentGrazing;
+      }
+      for (int i : r.gap_roots) {
+        if (!isIn(r.impacting, i)) flags |= kTangentGrazing;  // a touch without an impact
+      }
+      // Impacts at one instant (or nearly) on contacts G couples: their order matters.
+      if (r.impacting.size() > 1) flags |= kTangentSimultaneous;
+      if (r.t - last_impact_t < opt.simultaneity_tolerance) {
+        for (int i : r.impacting)
+          for (int j : last_impact_contacts)
+            if (i != j && coupled(i, j)) flags |= kTangentSimultaneous;
+      }
+      // A closed contact that is neither impacting nor stuck (g <= gap_tolerance at this
+      // instant) and takes impulse: a simultaneous impact in disguise.
+      for (int j : r.closed) {
+        if (isIn(r.impacting, j) || r.stuck_before[static_cast<std::size_t>(j)]) continue;
+        if (r.outcome.Lambda(j) != 0.0) flags |= kTangentSimultaneous;
+      }
+      const laws::ContactSet J(r.closed);
+      const ImpactJacobian jac =
+          impactLawJacobian(r.law, sys.delassus(), r.gamma_minus, J, r.outcome,
+                            opt.degeneracy_tolerance, r.velocity_scale);
+      flags |= jac.flags;
+      // Contacts captured must be ones the impact left at rest by the law (restitution 0 as
+      // applied); any other closure is a grazing one (gamma+ ~ 0 only because gamma- ~ 0).
+      for (int c : ev.captured) {
+        if (!isIn(r.impacting, c) || r.law.restitution(c) != 0.0) flags |= kTangentGrazing;
+      }
+      const int guard = r.impacting.front();
+      if ((flags & kTangentGrazing) != 0 && std::abs(r.gamma_minus(guard)) == 0.0) {
+        S.setIdentity();  // hdot = 0: (T1) has no value
+      } else if (after.stuck().contains(guard)) {
+        S = captureSaltation(sys, r.t, x_minus, x_plus, jac, guard, before, after);
+      } else {
+        S = impactSaltation(sys, r.t, x_minus, x_plus, jac, guard, before, after);
+      }
+      ev.kind = ev.captured.empty() ? TangentEventKind::Impact : TangentEventKind::Capture;
+      last_impact_t = r.t;
+      last_impact_contacts = r.impacting;
+    } else if (!r.lambda_roots.empty() && !ev.opened.empty()) {
+      ev.contacts = r.lambda_roots;
+      int guard = -1;
+      for (int i : r.lambda_roots)
+        if (isIn(ev.opened, i)) guard = i;
+      if (guard < 0) guard = ev.opened.front();
+      if (r.lambda_roots.size() > 1 || ev.opened.size() > 1) flags |= kTangentSimultaneous;
+      if (!ev.captured.empty()) flags |= kTangentGrazing;
+      if (!r.gap_roots.empty()) flags |= kTangentGrazing;
+      // The rate of lambda_i against its natural bound |force row| |A z|.
+      const Eigen::VectorXd z = before.augment(r.q_minus, r.u_minus, r.t);
+      int row = 0;
+      for (int a = 0; a < before.stuck().size(); ++a)
+        if (before.stuck()[a] == guard) row = a;
+      const double bound = before.forceRows().row(row).norm() * (before.generator() * z).norm();
+      double hdot = 0.0;
+      S = Eigen::MatrixXd::Identity(n, n);
+      try {
+        S = openingSaltation(sys, r.t, x_minus, guard, before, after, &hdot);
+      } catch (const laws::NumericalError&) {
+        flags |= kTangentGrazing;
+      }
+      if (!(std::abs(hdot) > opt.grazing_tolerance * bound)) flags |= kTangentGrazing;
+      ev.kind = TangentEventKind::Opening;
+    } else {
+      // No impact and no opening: a touch of a gap without impact velocity, a contact force
+      // that reached zero and stays, or the start instant. Nothing to differentiate unless the
+      // mode changed or a guard fired (flagged then).
+      ev.contacts = r.gap_roots;
+      ev.kind = TangentEventKind::Other;
+      if (!r.gap_roots.empty() || !r.lambda_roots.empty() || !ev.captured.empty() ||
+          !ev.opened.empty())
+        flags |= kTangentGrazing;
+    }
+    ev.flags = flags;
+    ev.det_S = S.partialPivLu().determinant();
+    ev.log_abs_det_S = ev.kind == TangentEventKind::Capture
+                           ? -std::numeric_limits<double>::infinity()
+                           : std::log(std::abs(ev.det_S));
+    if (flags != kTangentDifferentiable &&
+        opt.on_nondifferentiable == NonDifferentiableAction::Throw) {
+      std::ostringstream os;
+      os.precision(17);
+      os << "tangent: the flow map is not differentiable at the event at t = " << r.t << " ("
+         << flagNames(flags) << ")";
+      throw laws::NumericalError(os.str());
+    }
+    apply(S);
+    if (opt.keep_saltation_matrices) ev.S = std::move(S);
+    stuck = r.stuck_after;
+    step.sum_log_abs_det_S += ev.log_abs_det_S;
+    step.captured = step.captured || ev.capture();
+    step.flags |= ev.flags;
+    step.events.push_back(std::move(ev));
+  }
 };
 
-void validateTangentOptions(const TangentOptions&) {}
-
-TangentPropagator::TangentPropagator(const LinearLagrangianSystem&, const Eigen::VectorXd&, double,
-                                     const TangentOptions&)
-    : impl_(std::make_unique<Impl>()) {
-  throw laws::NumericalError("tangent: not implemented yet");
+TangentPropagator::TangentPropagator(const LinearLagrangianSystem& system,
+                                     const Eigen::VectorXd& x0, double t0,
+                                     const TangentOptions& options)
+    : impl_(std::make_unique<Impl>(system, options)) {
+  validateTangentOptions(options);
+  const int f = system.dofs();
+  if (x0.size() != 2 * f)
+    throw laws::InputError("x0", "expected 2f = " + std::to_string(2 * f) + " entries (q, u)");
+  if (!x0.allFinite()) throw laws::InputError("x0", "must be finite");
+  if (!std::isfinite(t0)) throw laws::InputError("t0", "must be finite");
+  detail::EngineSetup setup;
+  setup.t0 = t0;
+  setup.observer = impl_.get();
+  setup.master = InitialState{x0.head(f), x0.tail(f)};
+  impl_->stuck.assign(static_cast<std::size_t>(system.contacts()), false);
+  impl_->t_tangent = t0;
+  impl_->step.t_from = impl_->step.t_to = t0;
+  impl_->engine =
+      std::make_unique<detail::HybridEngine>(system, options.simulation, std::move(setup));
+  impl_->engine->beginUnscheduled({});
+  impl_->x = impl_->engine->engineState().head(2 * f);
 }
+
 TangentPropagator::~TangentPropagator() = default;
 TangentPropagator::TangentPropagator(TangentPropagator&&) noexcept = default;
 TangentPropagator& TangentPropagator::operator=(TangentPropagator&&) noexcept = default;
-void TangentPropagator::advanceTo(double, Eigen::MatrixXd&) {}
+
+void TangentPropagator::advanceTo(double t, Eigen::MatrixXd& Q) {
+  Impl& p = *impl_;
+  if (Q.rows() != p.n)
+    throw laws::InputError("Q", "expected 2f = " + std::to_string(p.n) + " rows");
+  if (!std::isfinite(t) || t < p.engine->time())
+    throw laws::InputError("t", "must be finite and >= the propagator's time");
+  // A new step; the first one keeps the start instant's events (resolved in the constructor).
+  if (!p.fresh) p.step = TangentStep{};
+  p.fresh = false;
+  p.step.t_from = p.engine->time();
+  if (p.has_pending) {
+    Q = p.pending * Q;
+    p.has_pending = false;
+  }
+  p.Q = &Q;
+  struct Release {
+    Impl& p;
+    ~Release() { p.Q = nullptr; }
+  } release{p};
+  while (!p.engine->advanceToward(t)) {
+  }
+  p.step.t_to = p.engine->time();
+  p.x = p.engine->engineState().head(p.n);
+}
+
 const Eigen::VectorXd& TangentPropagator::state() const {
   return impl_->x;
 }
 double TangentPropagator::time() const {
-  return impl_->t;
+  return impl_->engine->time();
 }
 int TangentPropagator::dimension() const {
-  return static_cast<int>(impl_->x.size());
+  return impl_->n;
 }
 const TangentStep& TangentPropagator::lastStep() const {
   return impl_->step;
 }
 bool TangentPropagator::inPersistentContact() const {
-  return false;
+  const auto& s = impl_->engine->masterStuck();
+  return std::any_of(s.begin(), s.end(), [](bool b) { return b; });
 }
 
-FundamentalMatrixResult fundamentalMatrix(const LinearLagrangianSystem&, const Eigen::VectorXd&,
-                                          double, double, const TangentOptions&) {
-  throw laws::NumericalError("tangent: not implemented yet");
+FundamentalMatrixResult fundamentalMatrix(const LinearLagrangianSystem& system,
+                                          const Eigen::VectorXd& x0, double t0, double t1,
+                                          const TangentOptions& options) {
+  if (!std::isfinite(t1) || !(t1 > t0)) throw laws::InputError("t1", "must be finite and > t0");
+  TangentPropagator p(system, x0, t0, options);
+  Eigen::MatrixXd Phi = Eigen::MatrixXd::Identity(p.dimension(), p.dimension());
+  p.advanceTo(t1, Phi);
+  FundamentalMatrixResult r;
+  r.x1 = p.state();
+  r.Phi = std::move(Phi);
+  const TangentStep& s = p.lastStep();
+  r.events = s.events;
+  r.sum_log_abs_det_S = s.sum_log_abs_det_S;
+  r.trace_integral = s.trace_integral;
+  r.flags = s.flags;
+  return r;
 }
 
 }  // namespace impactkit::core

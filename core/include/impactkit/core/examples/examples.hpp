@@ -53,7 +53,24 @@ inline constexpr int kMaxBeamModes = 500;
 inline constexpr int kMaxBeamContacts = 64;
 [[nodiscard]] SystemDescription beamExample(const BeamParameters& p = {});
 
-/// The built-in example names ("double-mass", "beam").
+/// The single-DOF forced impact oscillator, the field's canonical system (docs/tangent.md):
+///     m q'' + c q' + k q = F cos(omega t),   g = g_r - q >= 0  (one rigid stop at q = g_r),
+/// W = -1, generalized Newton law (for one contact Newton and Poisson coincide) with
+/// restitution e. The defaults have a stable period-1 orbit with one impact per forcing period
+/// T = 2 pi / omega (its Floquet multipliers are checked against a closed form in
+/// tests/core/test_tangent_oscillator.cpp); the initial state lies in its basin.
+struct ImpactOscillatorParameters {
+  double m = 1.0;            // kg
+  double k = 1.0;            // N/m
+  double c = 0.1;            // Ns/m
+  double F = 1.0;            // N
+  double omega = 2.5;        // rad/s
+  double g_r = 0.05;         // m, the stop's distance from the spring's rest position
+  double restitution = 0.8;  // Newton
+};
+[[nodiscard]] SystemDescription impactOscillatorExample(const ImpactOscillatorParameters& p = {});
+
+/// The built-in example names ("double-mass", "beam", "impact-oscillator").
 [[nodiscard]] std::vector<std::string> exampleNames();
 /// The example with default parameters; throws std::invalid_argument naming the unknown name.
 [[nodiscard]] SystemDescription exampleByName(const std::string& name);
