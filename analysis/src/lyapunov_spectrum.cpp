@@ -47,6 +47,17 @@ Eigen::VectorXd fromNumbers(const nlohmann::json& a) {
 
 }  // namespace
 
+Eigen::MatrixXd initialBasis(int n, int k) {
+  // Entries of a fixed quasi-random matrix (sin of incommensurate arguments), orthonormalised:
+  // generic, so that no column starts inside an invariant subspace the dynamics never leaves (a
+  // coordinate basis would: the beam's mode 3 is decoupled from a support at its node).
+  Eigen::MatrixXd X(n, k);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < k; ++j) X(i, j) = std::sin(1.0 + 0.7548776662 * (i + 1) + 0.5698402910 * (j + 1) * (j + 2) + 0.1 * i * j);
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(X);
+  return qr.householderQ() * Eigen::MatrixXd::Identity(n, k);
+}
+
 void LyapunovOptions::check(int dimension) const {
   auto bad = [](const std::string& field, const std::string& message) {
     return laws::InputError(field, message);
@@ -110,7 +121,7 @@ LyapunovSpectrum::LyapunovSpectrum(const LyapunovOptions& options, int dimension
   k_ = o_.exponents == 0 ? n_ : o_.exponents;
   total_ = o_.intervals();
   in_transient_ = o_.transient > 0;
-  Q_ = Eigen::MatrixXd::Identity(n_, k_);
+  Q_ = initialBasis(n_, k_);
   sums_ = Eigen::VectorXd::Zero(k_);
   window_sums_ = Eigen::MatrixXd::Zero(k_, o_.windows);
   window_start_.assign(static_cast<std::size_t>(o_.windows), kNaN);

@@ -182,21 +182,22 @@ BOOST_AUTO_TEST_CASE(a_capture_gives_minus_infinity_not_nan) {
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(3, 3);
   A.diagonal() << 0.2, -0.3, -1.0;
   analysis::LyapunovOptions o;
-  o.t_end = 50.0;
+  o.transient = 60.0;  // the generic Q_0 aligns with the axes to exp(-0.5 * 60) ~ 1e-13
+  o.t_end = 120.0;
   o.renormalise = 0.5;
-  CapturingStepper s(A, 27.3);
+  CapturingStepper s(A, 97.3);
   const auto r = run(o, s);
   BOOST_CHECK_SMALL(r.exponents(0) - 0.2, 1e-12);
   BOOST_CHECK_SMALL(r.exponents(1) + 0.3, 1e-12);
   BOOST_CHECK(std::isinf(r.exponents(2)) && r.exponents(2) < 0);
   BOOST_CHECK(r.killed[2]);
-  BOOST_CHECK_CLOSE(r.killed_at[2], 27.5, 1e-12);  // the end of the interval that held it
+  BOOST_CHECK_CLOSE(r.killed_at[2], 97.5, 1e-12);  // the end of the interval that held it
   BOOST_CHECK(std::isinf(r.sum) && r.sum < 0);
   BOOST_CHECK_EQUAL(r.captures, 1u);
-  // Windows of 5 s: the sixth (25..30) and later are -inf, the earlier ones finite.
+  // Windows of 6 s from t = 60: the seventh (96..102) and later are -inf, the earlier finite.
   for (int w = 0; w < 10; ++w) {
     BOOST_CHECK(!std::isnan(r.windows(2, w)));
-    BOOST_CHECK_EQUAL(std::isinf(r.windows(2, w)), w >= 5);
+    BOOST_CHECK_EQUAL(std::isinf(r.windows(2, w)), w >= 6);
   }
   BOOST_CHECK_CLOSE(r.kaplan_yorke, 1.0 + 0.2 / 0.3, 1e-9);
 }

@@ -3,7 +3,7 @@
 /// \brief LyapunovSpectrum: the Lyapunov exponents of a trajectory by QR re-orthonormalisation of
 /// its tangent map (Benettin et al. 1980, Shimada and Nagashima 1979).
 ///
-/// An n x k orthonormal basis Q_0 (the first k columns of the identity) is carried along the
+/// An n x k orthonormal basis Q_0 (initialBasis: generic, fixed) is carried along the
 /// trajectory by the tangent map Phi(t_{j+1}, t_j) (flow phases and the saltation matrices of the
 /// events between them, from a TangentStepper) and re-orthonormalised every `renormalise` seconds
 /// by a Householder QR (Eigen::HouseholderQR, no Gram-Schmidt):
@@ -117,6 +117,11 @@ struct LyapunovResult {
   std::vector<std::size_t> histogram_counts;
   double finite_time_duration = 0.0;  ///< finite_time_intervals * renormalise
 };
+
+/// Q_0: the orthonormalised (Householder QR) columns of a fixed quasi-random n x k matrix. Generic
+/// on purpose: a coordinate basis can start inside an invariant subspace that the dynamics never
+/// leaves (a mode decoupled from every contact), whose exponents would then come out of order.
+[[nodiscard]] Eigen::MatrixXd initialBasis(int n, int k);
 
 /// The Kaplan-Yorke dimension of exponents (sorted here into decreasing order first).
 [[nodiscard]] double kaplanYorkeDimension(const Eigen::VectorXd& exponents);
