@@ -125,8 +125,25 @@ BOOST_AUTO_TEST_CASE(double_mass_example_parameters) {
   BOOST_TEST(d.K.isApprox(K));
   BOOST_TEST(d.forcing.value(0.0).isApprox(Eigen::Vector2d(0, 5)));
   BOOST_TEST((d.impact_law.kind == impactkit::laws::ImpactLawKind::Poisson));
-  BOOST_TEST(exampleNames().size() == 2u);
+  BOOST_TEST(exampleNames().size() == 3u);
   BOOST_CHECK_THROW((void)exampleByName("triple-mass"), std::invalid_argument);
+}
+
+BOOST_AUTO_TEST_CASE(impact_oscillator_is_the_documented_system) {
+  // m q'' + c q' + k q = F cos(omega t), g = g_r - q >= 0, Newton with restitution e.
+  const ImpactOscillatorParameters p;
+  const auto d = exampleByName("impact-oscillator");
+  BOOST_TEST(d.name == "impact-oscillator");
+  BOOST_TEST(d.M(0, 0) == p.m);
+  BOOST_TEST(d.C(0, 0) == p.c);
+  BOOST_TEST(d.K(0, 0) == p.k);
+  BOOST_TEST(d.W(0, 0) == -1.0);
+  BOOST_TEST(d.g_r(0) == p.g_r);
+  BOOST_TEST(d.forcing.value(0.0)(0) == p.F);
+  BOOST_TEST((d.impact_law.kind == impactkit::laws::ImpactLawKind::Newton));
+  BOOST_TEST(d.impact_law.restitution(0) == p.restitution);
+  const LinearLagrangianSystem sys(d);  // validates, the initial states admissible
+  BOOST_TEST(sys.gap(d.master->q0, 0.0)(0) > 0.0);
 }
 
 // ---------------------------------------------------------------------------------------------

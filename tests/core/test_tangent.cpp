@@ -121,3 +121,78 @@ BOOST_AUTO_TEST_CASE(three_coupled_contacts_newton_and_poisson_match_finite_diff
   for (auto kind : {laws::ImpactLawKind::Newton, laws::ImpactLawKind::Poisson})
     checkAgainstFiniteDifferences(withLaw(chainThreeContacts(), kind), 15.0, 3, 3);
 }
+
+BOOST_AUTO_TEST_CASE(without_contacts_phi_is_the_free_flight_exponential) {
+  // The chain with its stops out of reach: Phi = e^{A t} with A = [0 I; -M^-1 K  -M^-1 C],
+  // built here from M, C, K and exponentiated through A's eigendecomposition (V e^{Lambda t}
+  // V^-1), independent of ModeFlow's generator and of the Pade exponential.
+  core::SystemDescription d = chainThreeContacts();
+  d.g_r = Eigen::Vector3d::Constant(1e3);
+  const core::LinearLagrangianSystem sys(d);
+  const double t1 = 7.3;
+  const core::FundamentalMatrixResult r =
+      core::fundamentalMatrix(sys, initialState(d), 0.0, t1, testOptions());
+  BOOST_TEST(r.events.size() == 0u);
+  const Eigen::MatrixXd Minv = d.M.inverse();
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(6, 6);
+  A.topRightCorner(3, 3).setIdentity();
+  A.bottomLeftCorner(3, 3) = -Minv * d.K;
+  A.bottomRightCorner(3, 3) = -Minv * d.C;
+  const Eigen::EigenSolver<Eigen::MatrixXd> es(A);
+  const Eigen::MatrixXcd V = es.eigenvectors();
+  const Eigen::VectorXcd expLambda = (es.eigenvalues() * t1).array().exp();
+  const Eigen::MatrixXd expected = (V * expLambda.asDiagonal() * V.inverse()).real();
+  BOOST_TEST(relativeError(r.Phi, expected) <= 1e-10);
+  BOOST_TEST(std::abs(r.trace_integral - A.trace() * t1) <= 1e-12);
+  // The propagator in pieces gives the same product.
+  core::TangentPropagator p(sys, initialState(d), 0.0, testOptions());
+  Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(6, 6);
+  for (double t : {1.0, 2.5, 2.5, 7.3}) p.advanceTo(t, Q);
+  BOOST_TEST(relativeError(Q, expected) <= 1e-10);
+  BOOST_TEST(p.time() == t1);
+}
+
+BOOST_AUTO_TEST_CASE(liouville_det_phi_is_exp_trace_integral_times_saltation_dets) {
+  // Without captures: det Phi = exp(int tr A dt) prod det S_k. Independently of the tangent's
+  // bookkeeping: tr A = -tr(M^-1 C) in free flight, and for an impact of one contact on its
+  // own (Newton or Poisson, free flight before and after) det S = e_i^2 (docs/tangent.md:
+  // det R_x = -e_i, h_x R_x^-1 (F+ - R_x F-) / gamma- = gamma+/gamma- - 1 = -e_i - 1).
+  for (const auto& d0 :
+       {core::impactOscillatorExample(), core::doubleMassExample(), chainThreeContacts()}) {
+    for (auto kind : {laws::ImpactLawKind::Newton, laws::ImpactLawKind::Poisson}) {
+      const core::SystemDescription d = withLaw(d0, kind);
+      BOOST_TEST_CONTEXT(d.name << " " << laws::toString(kind)) {
+        const core::LinearLagrangianSystem sys(d);
+        const double t1 = 15.0;
+        const core::FundamentalMatrixResult r =
+            core::fundamentalMatrix(sys, initialState(d), 0.0, t1, testOptions());
+        BOOST_TEST(r.differentiable());
+        double log_det_expected = -(d.M.inverse() * d.C).trace() * t1;
+        double sum_from_log = 0.0, trace_from_log = 0.0;
+        for (const auto& e : r.events) {
+          if (e.kind == core::TangentEventKind::Other && e.t == 0.0) {
+            // The start instant of the double mass (g_1(0) = 0, gamma_1(0) > 0: it leaves).
+            BOOST_TEST(e.det_S == 1.0);
+            continue;
+          }
+          BOOST_TEST_INFO("event at t = " << e.t << ", flags " << core::tangentFlagNames(e.flags));
+          BOOST_TEST(toString(e.kind) == "impact");
+          BOOST_REQUIRE(e.contacts.size() == 1u);
+          const double ei = d.impact_law.restitution(e.contacts.front());
+          log_det_expected += 2.0 * std::log(ei);
+          BOOST_TEST(std::abs(e.det_S - ei * ei) <= 1e-12);
+          sum_from_log += e.log_abs_det_S;
+          trace_from_log += e.trace_integral_before;
+        }
+        const double log_det = std::log(std::abs(r.Phi.partialPivLu().determinant()));
+        BOOST_TEST(std::abs(log_det - log_det_expected) <= 1e-9);
+        BOOST_TEST(std::abs(log_det - (r.trace_integral + r.sum_log_abs_det_S)) <= 1e-9);
+        BOOST_TEST(std::abs(sum_from_log - r.sum_log_abs_det_S) <= 1e-12);
+        // The phases' trace integrals from the event log plus the tail after the last event.
+        const double t_last = r.events.empty() ? 0.0 : r.events.back().t;
+        const double tail = -(d.M.inverse() * d.C).trace() * (t1 - t_last);
+        BOOST_TEST(std::abs(trace_from_log + tail - r.trace_integral) <= 1e-12);
+      }
+    }
+  }
+}

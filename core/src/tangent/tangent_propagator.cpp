@@ -15,9 +15,11 @@
 
 namespace impactkit::core {
 
-namespace {
+std::string toString(TangentEventKind kind) {
+  return std::string(laws::enumName(kind));
+}
 
-std::string flagNames(unsigned flags) {
+std::string tangentFlagNames(unsigned flags) {
   std::string s;
   auto add = [&](unsigned bit, const char* name) {
     if ((flags & bit) == 0) return;
@@ -29,6 +31,8 @@ std::string flagNames(unsigned flags) {
   add(kTangentLcpDegenerate, "degenerate LCP active set");
   return s;
 }
+
+namespace {
 
 bool isIn(const std::vector<int>& v, int i) {
   return std::find(v.begin(), v.end(), i) != v.end();
@@ -222,7 +226,7 @@ struct TangentPropagator::Impl final : detail::MasterObserver {
       std::ostringstream os;
       os.precision(17);
       os << "tangent: the flow map is not differentiable at the event at t = " << r.t << " ("
-         << flagNames(flags) << ")";
+         << tangentFlagNames(flags) << ")";
       throw laws::NumericalError(os.str());
     }
     apply(S);

@@ -11,12 +11,15 @@
 /// event's saltation matrix (saltation.hpp). Liouville: det Phi = exp(int tr A_xx dt) prod det S_k.
 
 #include <Eigen/Core>
+#include <array>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "impactkit/core/integrators/integrator_options.hpp"
 #include "impactkit/core/model/linear_lagrangian_system.hpp"
 #include "impactkit/core/tangent/saltation.hpp"
+#include "impactkit/laws/enum_names.hpp"
 
 namespace impactkit::core {
 
@@ -66,6 +69,17 @@ enum class TangentEventKind {
   Other     ///< an engine instant without a differentiable reset (a grazing touch, a closure
             ///< without impact): S from (T1) where it applies, identity otherwise; flagged
 };
+
+/// The names of TangentEventKind (laws/enum_names.hpp): "impact", "capture", "opening", "other".
+constexpr auto enumNames(TangentEventKind) {
+  using N = laws::EnumName<TangentEventKind>;
+  return std::array{N{TangentEventKind::Impact, "impact"}, N{TangentEventKind::Capture, "capture"},
+                    N{TangentEventKind::Opening, "opening"}, N{TangentEventKind::Other, "other"}};
+}
+[[nodiscard]] std::string toString(TangentEventKind kind);
+/// "grazing, simultaneous impacts, degenerate LCP active set" for the TangentFlag bits set
+/// (empty for kTangentDifferentiable).
+[[nodiscard]] std::string tangentFlagNames(unsigned flags);
 
 /// One event instant of the master as the tangent saw it.
 struct TangentEvent {
