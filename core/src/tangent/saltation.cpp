@@ -3,8 +3,10 @@
 #include "impactkit/core/tangent/saltation.hpp"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "impactkit/laws/errors.hpp"
 
@@ -41,7 +43,7 @@ Eigen::VectorXd modeVectorField(const ModeFlow& mode, const Eigen::VectorXd& x, 
 ImpactJacobian impactLawJacobian(const laws::ImpactLaw& law, const Eigen::MatrixXd& G,
                                  const Eigen::VectorXd& gamma_minus, const laws::ContactSet& closed,
                                  const laws::ImpactOutcome& outcome, double degeneracy_tolerance,
-                                 double velocity_scale) {
+                                 double velocity_scale, const std::vector<int>& held) {
   ImpactJacobian jac;
   jac.closed = closed;
   const int k = closed.size();
@@ -53,18 +55,22 @@ ImpactJacobian impactLawJacobian(const laws::ImpactLaw& law, const Eigen::Matrix
   }
   const double threshold = degeneracy_tolerance * velocity_scale;
   // The active set of the LCP 0 <= z ⊥ w >= 0 (packed over J): z_a > 0 (compared in velocity
-  // units, G_aa z_a against w_a); a pair with both members below the threshold is degenerate.
-  auto activeSet = [&](const Eigen::VectorXd& z, const Eigen::VectorXd& w) {
-    std::vector<int> A;
+  // units, G_aa z_a against w_a); pairs with both members below the threshold are degenerate.
+  auto activeSet = [&](const Eigen::VectorXd& z, const Eigen::VectorXd& w,
+                       std::vector<int>& degenerate) {
+    std::vector<bool> A(static_cast<std::size_t>(k), false);
     for (int a = 0; a < k; ++a) {
       const double zs = std::abs(G_JJ(a, a) * z(a));
-      if (zs <= threshold && std::abs(w(a)) <= threshold) jac.flags |= kTangentLcpDegenerate;
-      if (zs > std::abs(w(a))) A.push_back(a);
+      if (zs <= threshold && std::abs(w(a)) <= threshold) degenerate.push_back(a);
+      A[static_cast<std::size_t>(a)] = zs > std::abs(w(a));
     }
     return A;
   };
   // X with X_A = -G_AA^-1 rhs_A (rows A), zero rows elsewhere: the LCP's solution map.
-  auto solveOn = [&](const std::vector<int>& A, const Eigen::MatrixXd& rhs) {
+  auto solveOn = [&](const std::vector<bool>& mask, const Eigen::MatrixXd& rhs) {
+    std::vector<int> A;
+    for (int a = 0; a < k; ++a)
+      if (mask[static_cast<std::size_t>(a)]) A.push_back(a);
     Eigen::MatrixXd X = Eigen::MatrixXd::Zero(k, rhs.cols());
     if (A.empty()) return X;
     const auto s = static_cast<Eigen::Index>(A.size());
@@ -88,22 +94,49 @@ ImpactJacobian impactLawJacobian(const laws::ImpactLaw& law, const Eigen::Matrix
   };
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(k, k);
   const Eigen::MatrixXd onePlusE = (Eigen::VectorXd::Ones(k) + e).asDiagonal();
+  // D for given active sets (Newton: first only; Poisson: compression, expansion).
+  auto jacobianFor = [&](const std::vector<bool>& A1, const std::vector<bool>& A2) {
+    if (law.kind == laws::ImpactLawKind::Newton) return Eigen::MatrixXd(solveOn(A1, onePlusE));
+    const Eigen::MatrixXd D_C = solveOn(A1, I);
+    const Eigen::MatrixXd dq = I + G_JJ * onePlusE * D_C;
+    return Eigen::MatrixXd(onePlusE * D_C + solveOn(A2, dq));
+  };
+  std::vector<int> deg1, deg2;
+  std::vector<bool> A1, A2;
   if (law.kind == laws::ImpactLawKind::Newton) {
     // xi_J = G_JJ Lambda_J + (I + E) gamma-_J (eq. 12).
     const Eigen::VectorXd z = packed(outcome.Lambda);
     const Eigen::VectorXd w = packed(outcome.gamma_plus) + e.cwiseProduct(packed(gamma_minus));
-    jac.D = solveOn(activeSet(z, w), onePlusE);
+    A1 = activeSet(z, w, deg1);
   } else {
-    // Compression (eq. 13): Lambda^C_J solves the LCP (G_JJ, gamma-_J).
+    // Compression (eq. 13): Lambda^C_J solves the LCP (G_JJ, gamma-_J). Expansion (eq. 14):
+    // z = Lambda^E_J - E Lambda^C_J solves the LCP (G_JJ, q_J), q_J = gamma^C_J + G_JJ E
+    // Lambda^C_J, so dq = I + G_JJ (I + E) D_C.
     const Eigen::VectorXd zc = packed(outcome.Lambda_C);
-    const Eigen::VectorXd wc = packed(outcome.gamma_C);
-    const Eigen::MatrixXd D_C = solveOn(activeSet(zc, wc), I);
-    // Expansion (eq. 14): z = Lambda^E_J - E Lambda^C_J solves the LCP (G_JJ, q_J),
-    // q_J = gamma^C_J + G_JJ E Lambda^C_J, so dq = I + G_JJ (I + E) D_C.
+    A1 = activeSet(zc, packed(outcome.gamma_C), deg1);
     const Eigen::VectorXd ze = packed(outcome.Lambda_E) - e.cwiseProduct(zc);
-    const Eigen::VectorXd we = packed(outcome.gamma_plus);
-    const Eigen::MatrixXd dq = I + G_JJ * onePlusE * D_C;
-    jac.D = onePlusE * D_C + solveOn(activeSet(ze, we), dq);
+    A2 = activeSet(ze, packed(outcome.gamma_plus), deg2);
+  }
+  jac.D = jacobianFor(A1, A2);
+  // A degenerate pair matters only if the other branch (the contact in or out of the active
+  // set) gives another linearisation on the admissible perturbations: dgamma-_a = 0 for the
+  // contacts `held` at gamma = 0 (persistent contact before the impact).
+  Eigen::MatrixXd admissible = I;
+  for (int a = 0; a < k; ++a)
+    if (std::find(held.begin(), held.end(), closed[a]) != held.end()) admissible(a, a) = 0.0;
+  const double scale = std::max(1.0, (jac.D * admissible).cwiseAbs().maxCoeff());
+  auto differs = [&](const Eigen::MatrixXd& other) {
+    return ((other - jac.D) * admissible).cwiseAbs().maxCoeff() > 1e-12 * scale;
+  };
+  for (int a : deg1) {
+    std::vector<bool> T = A1;
+    T[static_cast<std::size_t>(a)] = !T[static_cast<std::size_t>(a)];
+    if (differs(jacobianFor(T, A2))) jac.flags |= kTangentLcpDegenerate;
+  }
+  for (int a : deg2) {
+    std::vector<bool> T = A2;
+    T[static_cast<std::size_t>(a)] = !T[static_cast<std::size_t>(a)];
+    if (differs(jacobianFor(A1, T))) jac.flags |= kTangentLcpDegenerate;
   }
   return jac;
 }

@@ -77,6 +77,7 @@ struct TangentPropagator::Impl final : detail::MasterObserver {
   std::map<std::vector<bool>, std::unique_ptr<ModeFlow>> modes;
   std::vector<bool> stuck;       // the current mode
   double t_tangent = 0.0;        // time up to which the tangent has been propagated
+  double t_start = 0.0;          // t0
   Eigen::MatrixXd* Q = nullptr;  // the tangent being advanced (advanceTo)
   Eigen::MatrixXd pending;       // the saltation of the start instant, before the first advance
   bool has_pending = false;
@@ -162,9 +163,12 @@ struct TangentPropagator::Impl final : detail::MasterObserver {
         if (r.outcome.Lambda(j) != 0.0) flags |= kTangentSimultaneous;
       }
       const laws::ContactSet J(r.closed);
+      std::vector<int> held;
+      for (int j : r.closed)
+        if (r.stuck_before[static_cast<std::size_t>(j)]) held.push_back(j);
       const ImpactJacobian jac =
           impactLawJacobian(r.law, sys.delassus(), r.gamma_minus, J, r.outcome,
-                            opt.degeneracy_tolerance, r.velocity_scale);
+                            opt.degeneracy_tolerance, r.velocity_scale, held);
       flags |= jac.flags;
       // Contacts captured must be ones the impact left at rest by the law (restitution 0 as
       // applied); any other closure is a grazing one (gamma+ ~ 0 only because gamma- ~ 0).
@@ -210,10 +214,14 @@ struct TangentPropagator::Impl final : detail::MasterObserver {
       // No impact and no opening: a touch of a gap without impact velocity, a contact force
       // that reached zero and stays, or the start instant. Nothing to differentiate unless the
       // mode changed or a guard fired (flagged then).
+      // The start instant (the engine's resolution of x0 at t0) is the domain's edge, not an
+      // event: a start in persistent contact restricts the tangent to the constraint manifold
+      // (S = I there), and is not flagged.
       ev.contacts = r.gap_roots;
       ev.kind = TangentEventKind::Other;
-      if (!r.gap_roots.empty() || !r.lambda_roots.empty() || !ev.captured.empty() ||
-          !ev.opened.empty())
+      const bool start = r.gap_roots.empty() && r.lambda_roots.empty() && r.t == t_start;
+      if (!start && (!r.gap_roots.empty() || !r.lambda_roots.empty() || !ev.captured.empty() ||
+                     !ev.opened.empty()))
         flags |= kTangentGrazing;
     }
     ev.flags = flags;
@@ -255,6 +263,7 @@ TangentPropagator::TangentPropagator(const LinearLagrangianSystem& system,
   setup.master = InitialState{x0.head(f), x0.tail(f)};
   impl_->stuck.assign(static_cast<std::size_t>(system.contacts()), false);
   impl_->t_tangent = t0;
+  impl_->t_start = t0;
   impl_->step.t_from = impl_->step.t_to = t0;
   impl_->engine =
       std::make_unique<detail::HybridEngine>(system, options.simulation, std::move(setup));

@@ -11,6 +11,7 @@
 /// before and after. Every function below is (T1) with the event's R, h and fields.
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "impactkit/core/integrators/mode_flow.hpp"
 #include "impactkit/core/model/linear_lagrangian_system.hpp"
@@ -59,12 +60,17 @@ struct ImpactJacobian {
 
 /// \brief dLambda_J/dgamma-_J of the law at (gamma-, outcome) with the active sets fixed (see
 /// ImpactJacobian). `velocity_scale` (> 0) makes the degeneracy test relative: a pair (z_a, w_a)
-/// is degenerate if both |w_a| and |G_aa z_a| are below degeneracy_tolerance * velocity_scale.
+/// is degenerate if both |w_a| and |G_aa z_a| are below degeneracy_tolerance * velocity_scale;
+/// it is flagged only if the other branch (a in or out of the active set) changes D on the
+/// admissible perturbations (dgamma-_a = 0 for the contacts `held` in persistent contact
+/// before the impact: a stuck contact that G does not couple to the impact is degenerate but
+/// harmless).
 [[nodiscard]] ImpactJacobian impactLawJacobian(const laws::ImpactLaw& law, const Eigen::MatrixXd& G,
                                                const Eigen::VectorXd& gamma_minus,
                                                const laws::ContactSet& closed,
                                                const laws::ImpactOutcome& outcome,
-                                               double degeneracy_tolerance, double velocity_scale);
+                                               double degeneracy_tolerance, double velocity_scale,
+                                               const std::vector<int>& held = {});
 
 /// \brief Impact saltation, Newton or Poisson, on a closed set J with guard g_i, (T1) with
 /// h = g_i = W_i^T q + g_r,i + r_i(t), h_x = (W_i^T, 0), hdot = gamma_i- = W_i^T u- + r_i'(t),
