@@ -39,7 +39,8 @@ std::string oneLine(std::string_view message) {
 
 void SystemSource::addOptions(CLI::App& app) {
   auto* sys = app.add_option("--system", file, "System file (YAML or JSON, docs/system-file.md)");
-  auto* ex = app.add_option("--example", example, "Built-in example: double-mass | beam");
+  auto* ex = app.add_option("--example", example,
+                            "Built-in example: double-mass | beam | impact-oscillator");
   sys->excludes(ex);
   ex->excludes(sys);
   addVariantOptions(app);

@@ -13,12 +13,13 @@
 namespace impactkit::cli {
 
 Runner addExampleCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "example",
-      "Print a built-in example (double-mass | beam) as a system file; without a name, list them");
+  auto* cmd = app.add_subcommand("example",
+                                 "Print a built-in example (double-mass | beam | "
+                                 "impact-oscillator) as a system file; without a name, list them");
   auto source = std::make_shared<SystemSource>();
-  cmd->add_option("name", source->example,
-                  "Example name: double-mass | beam (none: list the examples on stdout)");
+  cmd->add_option(
+      "name", source->example,
+      "Example name: double-mass | beam | impact-oscillator (none: list the examples on stdout)");
   source->addVariantOptions(*cmd);
   return [source] {
     if (source->example.empty()) {
