@@ -7,6 +7,7 @@
 #   integrators/  smooth phases: CVODE, the exact piecewise-LTI flow, the fixed-step time steppers
 #   engine/       the event-driven engine: event resolution, accumulations, the output schedule,
 #                 master / observer / slave runs
+#   tangent/      tangent dynamics: saltation matrices, the fundamental matrix, the propagator
 # Headers private to core live beside their sources and are included as "<group>/<name>.hpp".
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp)
 impactkit_add_library(core SOURCES ${sources}
