@@ -218,8 +218,13 @@ std::string figureScript(const LyapunovResult& r, const std::string& title, bool
   std::string plot = "plot ";
   for (int i = 0; i < curves; ++i) {
     if (i) plot += ", ";
-    plot +=
-        fmt::format("'running.csv' using 1:{} with lines lw 1.5 title 'lambda_{}'", i + 2, i + 1);
+    const auto iu = static_cast<std::size_t>(i);
+    // A lost exponent has no curve (its running estimate is -inf): the key says so.
+    const std::string name =
+        r.killed[iu] ? fmt::format("lambda_{} = -inf (capture, t = {:g})", i + 1, r.killed_at[iu])
+                     : fmt::format("lambda_{}", i + 1);
+    plot += fmt::format("'running.csv' using 1:{} with lines lw 1.5 title {}", i + 2,
+                        gnuplotString(name));
   }
   if (observer && std::isfinite(observer_exponent)) {
     plot += fmt::format(
