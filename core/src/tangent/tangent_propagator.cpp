@@ -11,6 +11,8 @@
 #include <sstream>
 
 #include "engine/hybrid_engine.hpp"
+#include "impactkit/core/engine/master_simulation.hpp"
+#include "impactkit/core/integrators/cvode_integrator.hpp"
 #include "impactkit/laws/errors.hpp"
 
 namespace impactkit::core {
@@ -52,9 +54,10 @@ void validateTangentOptions(const TangentOptions& options) {
   } catch (const laws::InputError& e) {
     throw laws::InputError("tangent.simulation." + e.field(), e.message());
   }
-  if (options.simulation.integrator.kind != IntegratorKind::Exact) {
-    throw laws::InputError("tangent.simulation.integrator.kind",
-                           "the tangent dynamics needs the exact integrator ('exact')");
+  if (options.simulation.integrator.kind == IntegratorKind::TimeStep) {
+    throw laws::InputError(
+        "tangent.simulation.integrator.kind",
+        "the tangent dynamics needs an event-driven integrator (exact or cvode)");
   }
   auto check = [](double v, const char* name) {
     if (!std::isfinite(v) || v < 0.0)
@@ -105,13 +108,57 @@ struct TangentPropagator::Impl final : detail::MasterObserver {
     }
   }
 
+  // The CVODE tangent: the variational equations dQ/dt = A_xx Q of the phase's mode integrated
+  // by CVODE (the engine's IntegratorOptions), one column after the other in one state vector.
+  std::unique_ptr<CvodeIntegrator> variational;
+  Eigen::Index variational_cols = 0;
+  Eigen::MatrixXd A_phase;
+
+  void integrateVariational(double t0, double t1, Eigen::MatrixXd& Y) {
+    const Eigen::Index k = Y.cols();
+    if (!variational || variational_cols != k) {
+      IntegratorOptions io = opt.simulation.integrator;
+      if (io.max_step == 0.0) io.max_step = automaticMaxStep(sys);
+      variational = std::make_unique<CvodeIntegrator>(
+          static_cast<int>(n * k), 0, io,
+          [this, k](double, const Eigen::Ref<const Eigen::VectorXd>& y,
+                    Eigen::Ref<Eigen::VectorXd> yd) {
+            const Eigen::Map<const Eigen::MatrixXd> Ym(y.data(), n, k);
+            Eigen::Map<Eigen::MatrixXd> Yd(yd.data(), n, k);
+            Yd.noalias() = A_phase * Ym;
+          },
+          [](double, const Eigen::Ref<const Eigen::VectorXd>&, Eigen::Ref<Eigen::VectorXd>) {});
+      variational_cols = k;
+    }
+    Eigen::VectorXd y = Eigen::Map<const Eigen::VectorXd>(Y.data(), Y.size());
+    variational->reinit(t0, y);
+    variational->setStopTime(t1);
+    double tret = t0;
+    const auto status = variational->advance(t1, tret, y);
+    if (status == CvodeIntegrator::Status::Root || tret != t1)
+      throw laws::NumericalError("tangent: the variational equations stopped before t1");
+    Y = Eigen::Map<const Eigen::MatrixXd>(y.data(), n, k);
+  }
+
   void flowed(double t) override {
     const double tau = t - t_tangent;
     if (tau > 0.0) {
       const ModeFlow& m = mode(stuck);
-      // The (q, u) block of e^{A tau}: the harmonic states of z are not perturbed.
-      const Eigen::MatrixXd Phi = m.transition(tau).topLeftCorner(n, n);
-      apply(Phi);
+      if (opt.simulation.integrator.kind == IntegratorKind::Cvode) {
+        A_phase = m.generator().topLeftCorner(n, n);
+        if (Q != nullptr) {
+          integrateVariational(t_tangent, t, *Q);
+        } else {
+          Eigen::MatrixXd Y = has_pending ? pending : Eigen::MatrixXd::Identity(n, n);
+          integrateVariational(t_tangent, t, Y);
+          pending = Y;
+          has_pending = true;
+        }
+      } else {
+        // The (q, u) block of e^{A tau}: the harmonic states of z are not perturbed.
+        const Eigen::MatrixXd Phi = m.transition(tau).topLeftCorner(n, n);
+        apply(Phi);
+      }
       const double tr = m.generator().topLeftCorner(n, n).trace() * tau;
       step.trace_integral += tr;
       trace_since_event += tr;

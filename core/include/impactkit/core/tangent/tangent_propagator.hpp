@@ -30,9 +30,12 @@ enum class NonDifferentiableAction {
 };
 
 struct TangentOptions {
-  /// The master run (integrator.kind: Exact, the exact tangent; Cvode is not supported by the
-  /// tangent yet and throws laws::InputError at "tangent.simulation.integrator.kind").
-  /// dt_output is not used (the propagator stops only where it is asked to and at events).
+  /// The master run. integrator.kind: Exact (default), the exact tangent: each phase's
+  /// e^{A_xx tau}; Cvode: the engine's CVODE run, and the variational equations
+  /// dPhi/dt = A_xx Phi of each phase integrated by CVODE with the same IntegratorOptions (the
+  /// cross-check of the exact tangent); TimeStep throws laws::InputError at
+  /// "tangent.simulation.integrator.kind". dt_output is not used (the propagator stops only
+  /// where it is asked to and at events).
   SimulationOptions simulation = [] {
     SimulationOptions s;
     s.integrator.kind = IntegratorKind::Exact;
