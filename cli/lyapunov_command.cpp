@@ -37,7 +37,7 @@ std::string exponentText(double x) {
 }
 
 int runLyapunovCommand(LyapunovCliOptions& o) {
-  // The tangent needs the exact flow: --integrator defaults to exact here.
+  // The exact tangent by default (--integrator cvode: the CVODE tangent, its cross-check).
   if (!o.integrator_given) o.run.integrator = "exact";
   o.run.check();
   const auto system = o.run.source.load();

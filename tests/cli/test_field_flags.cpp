@@ -225,7 +225,7 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
   obs([](auto& o) { o.interval = 0.0; });
   obs([](auto& o) { o.size = 0.5; });
   obs([](auto& o) { o.windows = 1; });
-  // core::validateTangentOptions (tangent_propagator.hpp): --integrator cvode or timestep.
+  // core::validateTangentOptions (tangent_propagator.hpp): --integrator timestep.
   out.emplace_back("lyapunov", "tangent.simulation.integrator.kind");
   for (const std::string f :
        {"lyapunov.checkpoint_every", "lyapunov.resume", "lyapunov.montecarlo"})

@@ -135,7 +135,7 @@ BOOST_AUTO_TEST_CASE(bad_input_names_its_flag) {
       {"--bins 0", "--bins:"},
       {"--checkpoint-every -1", "--checkpoint-every:"},
       {"--observer --observer-interval 0", "--observer-interval:"},
-      {"--integrator cvode", "--integrator:"},
+      {"--integrator timestep", "--integrator:"},
       {"--resume", "--resume:"},
   };
   for (const auto& [args, flag] : cases) {
