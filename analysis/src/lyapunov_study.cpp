@@ -237,7 +237,7 @@ std::string figureScript(const LyapunovResult& r, const std::string& title, bool
       "set title 'Finite-time largest exponent over {:g} s blocks ({} blocks)' noenhanced\n",
       r.finite_time_duration, r.finite_time.size());
   body += "set xlabel 'lambda_1 over a block (1/s)' noenhanced\nset ylabel 'blocks'\n";
-  body += "set style fill solid 0.5\nunset key\n";
+  body += "set style fill solid 0.5\nunset key\nset yrange [0:*]\n";
   if (r.finite_time.empty()) {
     body +=
         "set label 1 'no finite-time exponents (every block lost its direction)' at graph "
