@@ -106,7 +106,7 @@ BOOST_AUTO_TEST_CASE(every_help_states_the_exit_codes) {
 BOOST_AUTO_TEST_CASE(example_without_a_name_lists_the_examples) {
   const auto r = runCli("example");
   BOOST_TEST(r.exit_code == 0, r.err);
-  BOOST_TEST(r.out == "double-mass\nbeam\n");
+  BOOST_TEST(r.out == "double-mass\nbeam\nimpact-oscillator\n");
 }
 
 BOOST_AUTO_TEST_CASE(example_prints_every_variant_that_example_runs) {

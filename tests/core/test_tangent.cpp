@@ -196,3 +196,69 @@ BOOST_AUTO_TEST_CASE(liouville_det_phi_is_exp_trace_integral_times_saltation_det
     }
   }
 }
+
+BOOST_AUTO_TEST_CASE(propagator_in_pieces_equals_one_fundamental_matrix) {
+  // The stateful propagator (what a Lyapunov run uses) stepped through the impacts in pieces of
+  // 0.7 s gives the same product, the same events, and per-step logs that add up.
+  const core::SystemDescription d = core::doubleMassExample();
+  const core::LinearLagrangianSystem sys(d);
+  const double t1 = 12.0;
+  const core::FundamentalMatrixResult whole =
+      core::fundamentalMatrix(sys, initialState(d), 0.0, t1, testOptions());
+  core::TangentPropagator p(sys, initialState(d), 0.0, testOptions());
+  Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(4, 4);
+  std::size_t events = 0;
+  double trace = 0.0, logdet = 0.0;
+  for (double t = 0.7;; t = std::min(t + 0.7, t1)) {
+    p.advanceTo(t, Q);
+    BOOST_TEST(p.lastStep().t_to == t);
+    events += p.lastStep().events.size();
+    trace += p.lastStep().trace_integral;
+    logdet += p.lastStep().sum_log_abs_det_S;
+    BOOST_TEST(!p.lastStep().captured);
+    if (t == t1) break;
+  }
+  BOOST_TEST(relativeError(Q, whole.Phi) <= 1e-12);
+  BOOST_TEST(relativeError(p.state(), whole.x1) <= 1e-13);
+  BOOST_TEST(events == whole.events.size());
+  BOOST_TEST(std::abs(trace - whole.trace_integral) <= 1e-12);
+  BOOST_TEST(std::abs(logdet - whole.sum_log_abs_det_S) <= 1e-12);
+  // Two columns carried instead of the identity: Phi Q0.
+  core::TangentPropagator p2(sys, initialState(d), 0.0, testOptions());
+  Eigen::MatrixXd Q2(4, 2);
+  Q2 << 1, 0, 0, 1, 0.5, 0, 0, -0.5;
+  const Eigen::MatrixXd expected = whole.Phi * Q2;
+  p2.advanceTo(t1, Q2);
+  BOOST_TEST(relativeError(Q2, expected) <= 1e-12);
+}
+
+BOOST_AUTO_TEST_CASE(bad_input_is_reported_with_its_field) {
+  const core::LinearLagrangianSystem sys(core::doubleMassExample());
+  auto field = [](auto f) {
+    try {
+      f();
+    } catch (const laws::InputError& e) {
+      return e.field();
+    }
+    return std::string("(nothing thrown)");
+  };
+  const Eigen::VectorXd x0 = initialState(core::doubleMassExample());
+  BOOST_TEST(field([&] { (void)core::fundamentalMatrix(sys, Eigen::VectorXd::Zero(3), 0, 1); }) ==
+             "x0");
+  BOOST_TEST(field([&] { (void)core::fundamentalMatrix(sys, x0, 1.0, 1.0); }) == "t1");
+  core::TangentOptions o;
+  o.grazing_tolerance = -1.0;
+  BOOST_TEST(field([&] { (void)core::fundamentalMatrix(sys, x0, 0, 1, o); }) ==
+             "tangent.grazing_tolerance");
+  o = {};
+  o.simulation.integrator.kind = core::IntegratorKind::TimeStep;
+  BOOST_TEST(field([&] { (void)core::fundamentalMatrix(sys, x0, 0, 1, o); }) ==
+             "tangent.simulation.integrator.kind");
+  o = {};
+  o.simulation.integrator.rtol = -1.0;
+  BOOST_TEST(field([&] { (void)core::fundamentalMatrix(sys, x0, 0, 1, o); }) ==
+             "tangent.simulation.integrator.rtol");
+  core::TangentPropagator p(sys, x0, 0.0);
+  Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(3, 3);
+  BOOST_TEST(field([&] { p.advanceTo(1.0, Q); }) == "Q");
+}

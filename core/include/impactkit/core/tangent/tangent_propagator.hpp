@@ -43,8 +43,8 @@ struct TangentOptions {
   }();
   /// An impact with |gamma_i-| below grazing_tolerance times the run's velocity scale (the
   /// engine's: the largest impact velocity so far, or |gamma(0)|) is flagged kTangentGrazing;
-  /// so is an opening with |lambda_i'| below grazing_tolerance times the force-rate scale
-  /// |lambda_J'|_inf... (relative to the largest of the stuck set's rates and 1e-300).
+  /// so is an opening with |lambda_i'| <= grazing_tolerance |force row of i| |A z| (the natural
+  /// bound of lambda_i' = (force row) A z in the mode before).
   double grazing_tolerance = 1e-6;
   /// Complementarity pairs with both members below degeneracy_tolerance (relative, see
   /// impactLawJacobian) flag kTangentLcpDegenerate.
