@@ -74,6 +74,17 @@ constexpr std::array kRows{
     FieldFlag{"certify", "certification.domain", "--domain"},
     // check (proofs_checks::CheckSuiteOptions).
     FieldFlag{"check", "check_suite.only", "--only"},
+    // periodic (analysis::PeriodicOrbitOptions, PoincareMapOptions; the tangent's grazing
+    // tolerance is set from --grazing-velocity-tol).
+    FieldFlag{"periodic", "poincare.period_multiple", "--period-multiple"},
+    FieldFlag{"periodic", "periodic.tolerance", "--tolerance"},
+    FieldFlag{"periodic", "periodic.max_iterations", "--max-iterations"},
+    FieldFlag{"periodic", "periodic.grazing_gap_tolerance", "--grazing-gap-tol"},
+    FieldFlag{"periodic", "periodic.grazing_velocity_tolerance", "--grazing-velocity-tol"},
+    FieldFlag{"periodic", "tangent.grazing_tolerance", "--grazing-velocity-tol"},
+    FieldFlag{"periodic", "periodic.samples_per_period", "--samples"},
+    FieldFlag{"periodic", "periodic.transient", "--transient-periods"},
+    FieldFlag{"periodic", "periodic.x0", "--x0"},
 };
 
 std::string_view lookup(std::string_view command, std::string_view field) {

@@ -53,6 +53,10 @@ const std::map<std::string, std::string>& verdicts() {
       {"measure",
        "Exit 0; 2 for a bad model, log or system; 3 when the master run fails; 4 when a file "
        "cannot be written."},
+      {"periodic",
+       "Exit 0 with the orbit; 2 for bad input (a system without periodic forcing); 3 when "
+       "Newton fails or the orbit grazes (the last iterate and its residual in the message); "
+       "130/143 when interrupted."},
   };
   return v;
 }
@@ -129,6 +133,7 @@ int main(int argc, char** argv) {
   runners["check"] = addCheckCommand(app);
   runners["accuracy"] = addAccuracyCommand(app);
   runners["measure"] = addMeasureCommand(app);
+  runners["periodic"] = addPeriodicCommand(app);
   for (const auto& [name, verdict] : verdicts())
     app.get_subcommand(name)->footer(std::string(kExitCodes) + "\n" + verdict);
   return checkStdout(runCommand(app, runners, argc, argv));

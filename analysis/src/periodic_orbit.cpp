@@ -182,6 +182,15 @@ PeriodicOrbit findPeriodicOrbit(const StroboscopicMap& map, const Eigen::VectorX
   bool converged = false;
   const std::string where = "periodic (k = " + std::to_string(map.options().period_multiple) +
                             ", T = " + number(map.forcingPeriod()) + " s): ";
+  auto push = [&](const NewtonIterate& rec) {
+    history.push_back(rec);
+    if (options.on_iterate && !options.on_iterate(rec))
+      throw PeriodicOrbitError(PeriodicFailure::Interrupted,
+                               where + "interrupted after iteration " +
+                                   std::to_string(rec.iteration) + "; last iterate " +
+                                   vectorText(x) + ", residual " + number(rec.residual),
+                               x, rec.residual, history);
+  };
   for (int it = 0;; ++it) {
     core::FundamentalMatrixResult r = map.evaluate(x);
     const Eigen::VectorXd F = r.x1 - x;
@@ -257,7 +266,7 @@ PeriodicOrbit findPeriodicOrbit(const StroboscopicMap& map, const Eigen::VectorX
     const double scale = std::max(1.0, x.lpNorm<Eigen::Infinity>());
     if (step <= options.tolerance * scale) {  // at round-off: take it without a test
       record.lambda = 1.0;
-      history.push_back(record);
+      push(record);
       x += dx;
       converged = true;
       continue;
@@ -278,7 +287,7 @@ PeriodicOrbit findPeriodicOrbit(const StroboscopicMap& map, const Eigen::VectorX
       }
     }
     record.lambda = accepted ? lambda : 0.0;
-    history.push_back(record);
+    push(record);
     if (!accepted)
       throw PeriodicOrbitError(PeriodicFailure::NewtonFailed,
                                where +

@@ -92,7 +92,7 @@ BOOST_AUTO_TEST_CASE(version_flags_print_the_version) {
 
 BOOST_AUTO_TEST_CASE(every_help_states_the_exit_codes) {
   for (const std::string c : {"", "impact", "certify", "simulate", "observe", "example",
-                              "montecarlo", "check", "accuracy", "measure"}) {
+                              "montecarlo", "check", "accuracy", "measure", "periodic"}) {
     const auto r = runCli(c + " --help");
     BOOST_TEST(r.exit_code == 0, c);
     BOOST_TEST(r.out.find("Exit codes: 0 ok, 1 a check failed, 2 bad input, 3 numerical "

@@ -19,6 +19,7 @@
 #include "impactkit/analysis/gnuplot.hpp"
 #include "impactkit/analysis/measurement_model.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
+#include "impactkit/analysis/periodic_orbit.hpp"
 #include "impactkit/analysis/run_directory.hpp"
 #include "impactkit/analysis/run_estimate.hpp"
 #include "impactkit/core/examples/examples.hpp"
@@ -69,6 +70,7 @@ struct Cli {
     (void)cli::addCheckCommand(app);
     (void)cli::addAccuracyCommand(app);
     (void)cli::addMeasureCommand(app);
+    (void)cli::addPeriodicCommand(app);
   }
   /// True when every ", "-separated flag of `flags` is an option of `command`.
   bool knows(const std::string& command, const std::string& flags) {
@@ -216,6 +218,30 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
                    fieldOf([] { (void)analysis::corruptEventLog(core::EventLog(1), {}, 1, 0.0); }));
   out.emplace_back("measure",
                    fieldOf([] { (void)core::integratorKindFromString("x", "integrator.kind"); }));
+  // periodic: analysis::PeriodicOrbitOptions (with its PoincareMapOptions and TangentOptions),
+  // the transient and the guess.
+  auto per = [&](auto change) {
+    analysis::PeriodicOrbitOptions p;
+    change(p);
+    out.emplace_back("periodic", fieldOf([&] { analysis::validatePeriodicOrbitOptions(p); }));
+  };
+  per([](auto& p) { p.map.period_multiple = 0; });
+  per([](auto& p) { p.tolerance = 0.0; });
+  per([](auto& p) { p.max_iterations = 0; });
+  per([](auto& p) { p.grazing_gap_tolerance = -1.0; });
+  per([](auto& p) { p.grazing_velocity_tolerance = 0.0; });
+  per([](auto& p) { p.map.tangent.grazing_tolerance = -1.0; });
+  per([](auto& p) { p.samples_per_period = 2; });
+  {
+    const core::LinearLagrangianSystem osc(core::impactOscillatorExample());
+    const analysis::StroboscopicMap map(osc, {});
+    out.emplace_back("periodic", fieldOf([&] {
+                       (void)analysis::stroboscopicTransient(map, Eigen::Vector2d(0, 0), -1);
+                     }));
+    out.emplace_back("periodic", fieldOf([&] {
+                       (void)analysis::findPeriodicOrbit(map, Eigen::Vector3d(0, 0, 0));
+                     }));
+  }
   return out;
 }
 
@@ -266,8 +292,8 @@ BOOST_AUTO_TEST_CASE(every_thrown_path_maps_to_a_flag_of_its_command) {
 
 BOOST_AUTO_TEST_CASE(every_row_names_a_flag_that_exists) {
   Cli c;
-  const std::vector<std::string> commands{"impact",     "certify", "simulate", "observe",
-                                          "montecarlo", "check",   "accuracy", "measure"};
+  const std::vector<std::string> commands{"impact", "certify",  "simulate", "observe", "montecarlo",
+                                          "check",  "accuracy", "measure",  "periodic"};
   for (const auto& row : cli::fieldFlags()) {
     const std::string flag(row.flag);
     if (!row.command.empty()) {

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 #include <complex>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,15 @@ namespace impactkit::analysis {
 
 /// The default convergence tolerance of the shooting (in the state, relative to max(1, |x|)).
 inline constexpr double kPeriodicStateTolerance = 1e-12;
+
+/// One Newton iteration: |F|_inf at the iterate, the full step's |dx|_inf and the line
+/// search's lambda (0 for the last, converged, iterate).
+struct NewtonIterate {
+  int iteration = 0;
+  double residual = 0.0;
+  double step = 0.0;
+  double lambda = 0.0;
+};
 
 struct PeriodicOrbitOptions {
   PoincareMapOptions map;
@@ -44,19 +54,13 @@ struct PeriodicOrbitOptions {
   int samples_per_period = 1000;
   /// |Im mu| <= real_tolerance * max(1, |mu|): the multiplier is real.
   double real_tolerance = 1e-10;
+  /// Called after each Newton iteration (progress, interrupts): returning false stops the
+  /// shooting with PeriodicFailure::Interrupted. Empty: not called.
+  std::function<bool(const NewtonIterate&)> on_iterate;
 };
 
 /// Throws laws::InputError at "periodic.<member>" (and "poincare." / "tangent.").
 void validatePeriodicOrbitOptions(const PeriodicOrbitOptions& options);
-
-/// One Newton iteration: |F|_inf at the iterate, the full step's |dx|_inf and the line
-/// search's lambda (0 for the last, converged, iterate).
-struct NewtonIterate {
-  int iteration = 0;
-  double residual = 0.0;
-  double step = 0.0;
-  double lambda = 0.0;
-};
 
 /// One event of the orbit over its k periods (t in [0, k T]).
 struct OrbitEvent {
@@ -107,7 +111,13 @@ struct PeriodicOrbit {
 };
 
 /// Why shooting refused or failed.
-enum class PeriodicFailure { Grazing, NotDifferentiable, NewtonFailed, SingularJacobian };
+enum class PeriodicFailure {
+  Grazing,
+  NotDifferentiable,
+  NewtonFailed,
+  SingularJacobian,
+  Interrupted
+};
 
 /// \brief The shooting's refusal: a laws::NumericalError whose message names the reason, the
 /// last iterate and its residual (also kept here).
