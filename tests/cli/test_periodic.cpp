@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -52,7 +53,7 @@ BOOST_AUTO_TEST_CASE(period_one_orbit_end_to_end) {
   BOOST_TEST(std::abs(j["orbit"]["x0"][0].get<double>() - orbit.x0(0)) <= 1e-15);
   BOOST_TEST(std::abs(j["orbit"]["x0"][1].get<double>() - orbit.x0(1)) <= 1e-15);
   BOOST_TEST(j["orbit"]["period_multiple"] == 1);
-  BOOST_TEST(std::abs(j["orbit"]["period"].get<double>() - 2.0 * M_PI / 2.5) <= 1e-15);
+  BOOST_TEST(std::abs(j["orbit"]["period"].get<double>() - 2.0 * std::numbers::pi / 2.5) <= 1e-15);
   BOOST_TEST(j["stability"] == "stable");
   BOOST_TEST(j["events"].size() == 1u);
   BOOST_TEST(j["contacts"][0]["impacts"] == 1);
@@ -74,7 +75,7 @@ BOOST_AUTO_TEST_CASE(period_one_orbit_end_to_end) {
   while (std::getline(csv, line)) rows.push_back(split(line));
   BOOST_REQUIRE(rows.size() > 100u);
   BOOST_TEST(std::stod(rows.front()[0]) == 0.0);
-  BOOST_TEST(std::abs(std::stod(rows.back()[0]) - 2.0 * M_PI / 2.5) <= 1e-12);
+  BOOST_TEST(std::abs(std::stod(rows.back()[0]) - 2.0 * std::numbers::pi / 2.5) <= 1e-12);
   for (int c : {2, 3})
     BOOST_TEST(std::abs(std::stod(rows.back()[c]) - std::stod(rows.front()[c])) <= 1e-11);
   int before = 0, after = 0;
