@@ -19,5 +19,6 @@ Runner addCheckCommand(CLI::App& app);
 Runner addAccuracyCommand(CLI::App& app);
 Runner addMeasureCommand(CLI::App& app);
 Runner addLyapunovCommand(CLI::App& app);
+Runner addPeriodicCommand(CLI::App& app);
 
 }  // namespace impactkit::cli
