@@ -18,5 +18,6 @@ Runner addMonteCarloCommand(CLI::App& app);
 Runner addCheckCommand(CLI::App& app);
 Runner addAccuracyCommand(CLI::App& app);
 Runner addMeasureCommand(CLI::App& app);
+Runner addRobustnessCommand(CLI::App& app);
 
 }  // namespace impactkit::cli

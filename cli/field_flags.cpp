@@ -59,6 +59,28 @@ constexpr std::array kRows{
     FieldFlag{"measure", "measurement.false_contact", "--false-contact"},
     FieldFlag{"measure", "measurement.p_swap", "--swap"},
     FieldFlag{"measure", "measurement.t_end", "--t-end"},
+    // robustness (analysis::RobustnessOptions).
+    FieldFlag{"robustness", "robustness.noise", "--jitter"},
+    FieldFlag{"robustness", "robustness.jitter", "--jitter"},
+    FieldFlag{"robustness", "robustness.miss", "--miss"},
+    FieldFlag{"robustness", "robustness.false-rate", "--false-rate"},
+    FieldFlag{"robustness", "robustness.latency", "--latency"},
+    FieldFlag{"robustness", "robustness.dead-time", "--dead-time"},
+    FieldFlag{"robustness", "robustness.swap", "--swap"},
+    FieldFlag{"robustness", "robustness.gating", "--gating"},
+    FieldFlag{"robustness", "slave_options.gating.kind", "--gating"},
+    FieldFlag{"robustness", "slave_options.gating.ratio", "--gating-window"},
+    FieldFlag{"robustness", "slave_options.gating.floor", "--gating-floor"},
+    FieldFlag{"robustness", "slave_options.gating.memory", "--gating-memory"},
+    FieldFlag{"robustness", "robustness.trials", "--trials"},
+    FieldFlag{"robustness", "robustness.t_end", "--t-end"},
+    FieldFlag{"robustness", "robustness.threads", "--threads"},
+    FieldFlag{"robustness", "robustness.box", "--slave-box"},
+    FieldFlag{"robustness", "robustness.tail_fraction", "--tail"},
+    FieldFlag{"robustness", "robustness.v_sync", "--v-sync"},
+    FieldFlag{"robustness", "robustness.system", "--system"},
+    FieldFlag{"robustness", "robustness.out", "--out"},
+    FieldFlag{"robustness", "monte_carlo.resume", "--resume"},
     // accuracy (analysis::AccuracyRequest, accuracySweep; the sweep's configurations are
     // SimulationOptions built from --rtols, --atol-factor and --steps, compared on the
     // --horizon-dt grid).

@@ -129,6 +129,7 @@ int main(int argc, char** argv) {
   runners["check"] = addCheckCommand(app);
   runners["accuracy"] = addAccuracyCommand(app);
   runners["measure"] = addMeasureCommand(app);
+  runners["robustness"] = addRobustnessCommand(app);
   for (const auto& [name, verdict] : verdicts())
     app.get_subcommand(name)->footer(std::string(kExitCodes) + "\n" + verdict);
   return checkStdout(runCommand(app, runners, argc, argv));

@@ -19,6 +19,7 @@
 #include "impactkit/analysis/gnuplot.hpp"
 #include "impactkit/analysis/measurement_model.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
+#include "impactkit/analysis/robustness_study.hpp"
 #include "impactkit/analysis/run_directory.hpp"
 #include "impactkit/analysis/run_estimate.hpp"
 #include "impactkit/core/examples/examples.hpp"
@@ -69,6 +70,7 @@ struct Cli {
     (void)cli::addCheckCommand(app);
     (void)cli::addAccuracyCommand(app);
     (void)cli::addMeasureCommand(app);
+    (void)cli::addRobustnessCommand(app);
   }
   /// True when every ", "-separated flag of `flags` is an option of `command`.
   bool knows(const std::string& command, const std::string& flags) {
@@ -229,6 +231,32 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
                    fieldOf([] { (void)analysis::corruptEventLog(core::EventLog(1), {}, 1, 0.0); }));
   out.emplace_back("measure",
                    fieldOf([] { (void)core::integratorKindFromString("x", "integrator.kind"); }));
+  // robustness: analysis::RobustnessOptions (validated before the study touches --out).
+  auto rob = [&](auto change) {
+    analysis::RobustnessOptions o;
+    o.noise = {{"jitter", {0.0}}};
+    o.out = std::filesystem::temp_directory_path() / "impactkit_field_flags_unused";
+    change(o);
+    out.emplace_back("robustness", fieldOf([&] {
+                       (void)analysis::runRobustnessStudy(core::doubleMassExample(), o);
+                     }));
+  };
+  rob([](auto& o) { o.noise.clear(); });
+  for (const auto& kind : analysis::robustnessKinds())
+    rob([&](auto& o) { o.noise = {{kind, {-1.0}}}; });
+  rob([](auto& o) { o.gating.clear(); });
+  rob([](auto& o) { o.gate.ratio = 0.0; });
+  rob([](auto& o) { o.gate.floor = -1.0; });
+  rob([](auto& o) { o.gate.memory = 0; });
+  rob([](auto& o) { o.trials = 0; });
+  rob([](auto& o) { o.t_end = -1.0; });
+  rob([](auto& o) { o.threads = -1; });
+  rob([](auto& o) { o.box.assign(3, {0.0, 1.0}); });
+  rob([](auto& o) { o.tail_fraction = 2.0; });
+  rob([](auto& o) { o.v_sync = 0.0; });
+  out.emplace_back("robustness", fieldOf([] { (void)core::gatingKindFromString("x"); }));
+  for (const std::string f : {"robustness.out", "monte_carlo.resume"})
+    out.emplace_back("robustness", f);  // thrown once the study reads its directory
   return out;
 }
 
@@ -279,8 +307,9 @@ BOOST_AUTO_TEST_CASE(every_thrown_path_maps_to_a_flag_of_its_command) {
 
 BOOST_AUTO_TEST_CASE(every_row_names_a_flag_that_exists) {
   Cli c;
-  const std::vector<std::string> commands{"impact",     "certify", "simulate", "observe",
-                                          "montecarlo", "check",   "accuracy", "measure"};
+  const std::vector<std::string> commands{"impact",   "certify",    "simulate",
+                                          "observe",  "montecarlo", "check",
+                                          "accuracy", "measure",    "robustness"};
   for (const auto& row : cli::fieldFlags()) {
     const std::string flag(row.flag);
     if (!row.command.empty()) {

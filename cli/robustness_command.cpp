@@ -1,0 +1,157 @@
+// impactkit robustness: the noise-level study of the observer (issue 17,
+// analysis/robustness_study.hpp, docs/robustness.md "The noise-level study").
+
+#include <fmt/format.h>
+
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "cli_support.hpp"
+#include "commands.hpp"
+#include "impactkit/analysis/robustness_study.hpp"
+#include "interrupt.hpp"
+#include "progress.hpp"
+#include "run_options.hpp"
+
+namespace impactkit::cli {
+namespace {
+
+struct RobustnessCliOptions {
+  RunOptions run;
+  int trials = 10;
+  std::uint64_t seed = 1;
+  int threads = 0;
+  std::map<std::string, std::string> levels;  // kind -> "L1,L2,..."
+  std::string gating = "none,window";
+  double gating_window = 10.0, gating_floor = 0.0;
+  int gating_memory = 16;
+  std::string box;
+  double tail = 1.0 / 3.0, v_sync = 1e-6;
+  bool resume = false;
+  bool integrator_given = false;
+  std::string command_line;
+};
+
+std::vector<std::string> splitList(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) items.push_back(item);
+  return items;
+}
+
+int runRobustnessCommand(RobustnessCliOptions& o) {
+  o.run.check();
+  const auto system = o.run.source.loadDescription();
+  analysis::RobustnessOptions ro;
+  for (const auto& kind : analysis::robustnessKinds()) {
+    const auto it = o.levels.find(kind);
+    if (it == o.levels.end()) continue;
+    const auto v = parseVector(it->second, "--" + kind);
+    ro.noise.push_back({kind, std::vector<double>(v.data(), v.data() + v.size())});
+  }
+  ro.gating.clear();
+  for (const auto& g : splitList(o.gating)) {
+    if (g != "none" && g != "window")
+      throw BadInput("--gating: '" + g + "' (expected none, window or none,window)");
+    ro.gating.push_back(core::gatingKindFromString(g));
+  }
+  ro.gate.ratio = o.gating_window;
+  ro.gate.floor = o.gating_floor;
+  ro.gate.memory = o.gating_memory;
+  ro.trials = o.trials;
+  ro.t_end = o.run.t_end;
+  ro.seed = o.seed;
+  ro.threads = o.threads;
+  ro.tail_fraction = o.tail;
+  ro.v_sync = o.v_sync;
+  ro.simulation = o.run.sim;
+  // The exact integrator unless --integrator says otherwise (both examples are linear).
+  if (!o.integrator_given) ro.simulation.integrator.kind = core::IntegratorKind::Exact;
+  if (!o.box.empty()) {
+    for (const auto& item : splitList(o.box)) {
+      const auto colon = item.find(':');
+      if (colon == std::string::npos) throw BadInput("--slave-box: '" + item + "' is not lo:hi");
+      const auto lo = parseVector(item.substr(0, colon), "--slave-box");
+      const auto hi = parseVector(item.substr(colon + 1), "--slave-box");
+      ro.box.emplace_back(lo(0), hi(0));
+    }
+  } else {
+    ro.box.assign(2 * static_cast<std::size_t>(system.dofs()), {-1.0, 1.0});
+  }
+  ro.figure = !o.run.no_figure;
+  ro.resume = o.resume;
+  ro.out = o.run.out_dir;
+  ro.command_line = o.command_line;
+  // One master and (sub-studies x trials) slave runs over t_end.
+  checkRunLimits(o.run.source.build(system), o.run.t_end, ro.simulation, true, true, o.run.force);
+  ro.stop = &installInterruptHandlers();
+  analysis::RobustnessOutcome outcome;
+  setPhase("running the study");
+  {
+    Progress progress("robustness", "trials", o.run.quiet);
+    ro.on_progress = progress.sink();
+    outcome = analysis::runRobustnessStudy(system, ro);
+  }
+  if (!o.run.quiet) {
+    std::cerr << fmt::format(
+        "robustness: {} trials{}{}\n", outcome.trials_done,
+        outcome.trials_failed ? fmt::format(", {} failed", outcome.trials_failed) : "",
+        outcome.complete ? "" : " (incomplete: --resume continues)");
+  }
+  if (interruptSignal() != 0) return interruptExitCode();
+  return kOk;
+}
+
+}  // namespace
+
+Runner addRobustnessCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "robustness", "The observer under noisy collision times: a study over noise levels");
+  auto o = std::make_shared<RobustnessCliOptions>();
+  o->run.addOptions(*cmd);
+  for (const auto& kind : analysis::robustnessKinds()) {
+    cmd->add_option_function<std::string>(
+        "--" + kind, [o, kind](const std::string& v) { o->levels[kind] = v; },
+        fmt::format("Levels of {} L1,L2,... (each a sub-study; 0: the noiseless log)",
+                    kind == "jitter"       ? "Gaussian timing jitter sigma [s]"
+                    : kind == "miss"       ? "the miss probability p_miss"
+                    : kind == "false-rate" ? "the spurious-impact rate [1/s]"
+                    : kind == "latency"    ? "the detection latency [s]"
+                    : kind == "dead-time"  ? "the sensor dead time [s]"
+                                           : "the contact-swap probability"));
+  }
+  cmd->add_option("--gating", o->gating, "Gates, each a sub-study: none | window | none,window")
+      ->capture_default_str();
+  cmd->add_option("--gating-window", o->gating_window, "Window gate ratio W (> 0)")
+      ->capture_default_str();
+  cmd->add_option("--gating-floor", o->gating_floor, "Window gate floor F (>= 0, gap units)")
+      ->capture_default_str();
+  cmd->add_option("--gating-memory", o->gating_memory, "Window gate memory N (>= 1)")
+      ->capture_default_str();
+  cmd->add_option("--trials", o->trials, "Trials per level and gate (>= 1)")->capture_default_str();
+  cmd->add_option("--seed", o->seed,
+                  "Seed: trial i's slave state and noise depend only on (seed, i)")
+      ->capture_default_str();
+  cmd->add_option("--threads", o->threads,
+                  "Worker threads: 0 = one per hardware thread, or 1..4 x the hardware threads")
+      ->capture_default_str();
+  cmd->add_option("--slave-box", o->box,
+                  "Slave initial state = slave + uniform offsets lo:hi,... (2f intervals, q then "
+                  "u; default -1:1 each)");
+  cmd->add_option("--tail", o->tail,
+                  "The V floor: median of V over the last fraction f of the run, f in (0, 1]")
+      ->capture_default_str();
+  cmd->add_option("--v-sync", o->v_sync, "Reached: V <= this from some time to the end (> 0)")
+      ->capture_default_str();
+  cmd->add_flag("--resume", o->resume,
+                "Continue the study in --out: run only the trials missing from trials.jsonl");
+  return [o, cmd] {
+    o->command_line = commandLine(*cmd, "impactkit robustness", {"--resume"});
+    o->integrator_given = cmd->count("--integrator") > 0;
+    return runRobustnessCommand(*o);
+  };
+}
+
+}  // namespace impactkit::cli
