@@ -536,7 +536,7 @@ RobustnessOutcome Study::writeResults() const {
       "\nLog-log slopes of the V floor against the level (nonzero levels; 95 % CI):\n\n"
       "| kind | gate | slope of the medians | slope over every trial |\n|---|---|---|---|\n";
   auto fitText = [](const SlopeFit& f) {
-    if (f.points < 2) return std::string("-");
+    if (f.points < 2 || !std::isfinite(f.slope)) return std::string("-");
     return std::isfinite(f.half_width)
                ? fmt::format("{:.3f} +- {:.3f} ({} points)", f.slope, f.half_width, f.points)
                : fmt::format("{:.3f} ({} points, no CI)", f.slope, f.points);
@@ -615,7 +615,7 @@ RobustnessOutcome Study::writeResults() const {
   writeFileAtomically(o_.out / "floor.dat", dat);
   writeFileAtomically(o_.out / "vt.dat", vt_dat);
   std::string script;
-  for (const char* term : {"pngcairo size 900,600", "svg size 900,600"}) {
+  for (const char* term : {"pngcairo size 1150,600", "svg size 1150,600"}) {
     const std::string ext = std::string(term).rfind("png", 0) == 0 ? "png" : "svg";
     script += fmt::format("set terminal {}\nset output 'floor.{}'\n", term, ext);
     script += fmt::format("set title {} noenhanced\n",
@@ -625,7 +625,8 @@ RobustnessOutcome Study::writeResults() const {
     script +=
         "set logscale xy\nset format x '%.0e'\nset format y '%.0e'\nset grid\n"
         "set xlabel 'noise level (s, probability or 1/s)' noenhanced\n"
-        "set ylabel 'V floor' noenhanced\nset key left top noenhanced\n";
+        "set ylabel 'V floor' noenhanced\nset key outside right top noenhanced\n"
+        "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
     if (!plot.empty()) {
       script += plot + "\n";
     } else {
@@ -633,7 +634,7 @@ RobustnessOutcome Study::writeResults() const {
           "set label 1 'no nonzero level with a positive floor' at graph 0.3,0.5\n"
           "unset logscale\nplot [0:1][0:1] NaN notitle\n";
     }
-    script += "unset label 1\nunset logscale\n";
+    script += "unset label 1\nunset logscale\nset offsets 0, 0, 0, 0\n";
     script += fmt::format("set output 'vt.{}'\n", ext);
     script += fmt::format(
         "set title {} noenhanced\n",
