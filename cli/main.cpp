@@ -138,6 +138,7 @@ int main(int argc, char** argv) {
   runners["measure"] = addMeasureCommand(app);
   runners["lyapunov"] = addLyapunovCommand(app);
   runners["periodic"] = addPeriodicCommand(app);
+  runners["robustness"] = addRobustnessCommand(app);
   for (const auto& [name, verdict] : verdicts())
     app.get_subcommand(name)->footer(std::string(kExitCodes) + "\n" + verdict);
   return checkStdout(runCommand(app, runners, argc, argv));
