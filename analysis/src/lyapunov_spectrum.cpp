@@ -53,7 +53,9 @@ Eigen::MatrixXd initialBasis(int n, int k) {
   // coordinate basis would: the beam's mode 3 is decoupled from a support at its node).
   Eigen::MatrixXd X(n, k);
   for (int i = 0; i < n; ++i)
-    for (int j = 0; j < k; ++j) X(i, j) = std::sin(1.0 + 0.7548776662 * (i + 1) + 0.5698402910 * (j + 1) * (j + 2) + 0.1 * i * j);
+    for (int j = 0; j < k; ++j)
+      X(i, j) =
+          std::sin(1.0 + 0.7548776662 * (i + 1) + 0.5698402910 * (j + 1) * (j + 2) + 0.1 * i * j);
   Eigen::HouseholderQR<Eigen::MatrixXd> qr(X);
   return qr.householderQ() * Eigen::MatrixXd::Identity(n, k);
 }

@@ -378,9 +378,9 @@ BOOST_AUTO_TEST_CASE(every_thrown_path_maps_to_a_flag_of_its_command) {
 
 BOOST_AUTO_TEST_CASE(every_row_names_a_flag_that_exists) {
   Cli c;
-  const std::vector<std::string> commands{"impact", "certify",  "simulate", "observe", "montecarlo",
-                                          "check",  "accuracy", "measure",  "lyapunov",
-                                          "periodic", "robustness"};
+  const std::vector<std::string> commands{"impact",     "certify",  "simulate",  "observe",
+                                          "montecarlo", "check",    "accuracy",  "measure",
+                                          "lyapunov",   "periodic", "robustness"};
   for (const auto& row : cli::fieldFlags()) {
     const std::string flag(row.flag);
     if (!row.command.empty()) {
