@@ -34,6 +34,7 @@ constexpr std::array kRows{
     FieldFlag{"observe", "slave_options.gating.ratio", "--gating-window"},
     FieldFlag{"observe", "slave_options.gating.floor", "--gating-floor"},
     FieldFlag{"observe", "slave_options.gating.memory", "--gating-memory"},
+    FieldFlag{"observe", "slave_options.gating.reopen_after", "--gating-reopen"},
     FieldFlag{"observe", "measurement.latency_compensation", "--latency-compensation"},
     // montecarlo (analysis::MonteCarloOptions).
     FieldFlag{"montecarlo", "monte_carlo.trials", "--trials"},
@@ -72,6 +73,7 @@ constexpr std::array kRows{
     FieldFlag{"robustness", "slave_options.gating.ratio", "--gating-window"},
     FieldFlag{"robustness", "slave_options.gating.floor", "--gating-floor"},
     FieldFlag{"robustness", "slave_options.gating.memory", "--gating-memory"},
+    FieldFlag{"robustness", "slave_options.gating.reopen_after", "--gating-reopen"},
     FieldFlag{"robustness", "robustness.trials", "--trials"},
     FieldFlag{"robustness", "robustness.t_end", "--t-end"},
     FieldFlag{"robustness", "robustness.threads", "--threads"},

@@ -24,6 +24,7 @@ struct ObserveOptions {
   double gating_window = 10.0;
   double gating_floor = 0.0;
   int gating_memory = 16;
+  int gating_reopen = 2;
 };
 
 int runObserve(ObserveOptions& o) {
@@ -39,6 +40,7 @@ int runObserve(ObserveOptions& o) {
   rq.slave_options.gating.ratio = o.gating_window;
   rq.slave_options.gating.floor = o.gating_floor;
   rq.slave_options.gating.memory = o.gating_memory;
+  rq.slave_options.gating.reopen_after = o.gating_reopen;
   core::validateGating(rq.slave_options.gating, system);
   // D's own check (analysis::compensateLatency's, on an empty log) before the pairing with
   // --events.
@@ -122,6 +124,9 @@ Runner addObserveCommand(CLI::App& app) {
   cmd->add_option(
       "--gating-memory", o->gating_memory,
       "Applied impacts in the residual estimate V_hat, and of the warm-up (default 16)");
+  cmd->add_option("--gating-reopen", o->gating_reopen,
+                  "Consecutive rejected impacts after which the gate forgets V_hat and warms up "
+                  "again (default 2; 0: never)");
   return [o] { return runObserve(*o); };
 }
 

@@ -26,6 +26,7 @@ struct RobustnessCliOptions {
   std::string gating = "none,window";
   double gating_window = 10.0, gating_floor = 0.0;
   int gating_memory = 16;
+  int gating_reopen = 2;
   std::string box;
   double tail = 1.0 / 3.0, v_sync = 1e-6;
   bool resume = false;
@@ -60,6 +61,7 @@ int runRobustnessCommand(RobustnessCliOptions& o) {
   ro.gate.ratio = o.gating_window;
   ro.gate.floor = o.gating_floor;
   ro.gate.memory = o.gating_memory;
+  ro.gate.reopen_after = o.gating_reopen;
   ro.trials = o.trials;
   ro.t_end = o.run.t_end;
   ro.seed = o.seed;
@@ -129,6 +131,9 @@ Runner addRobustnessCommand(CLI::App& app) {
   cmd->add_option("--gating-floor", o->gating_floor, "Window gate floor F (>= 0, gap units)")
       ->capture_default_str();
   cmd->add_option("--gating-memory", o->gating_memory, "Window gate memory N (>= 1)")
+      ->capture_default_str();
+  cmd->add_option("--gating-reopen", o->gating_reopen,
+                  "Consecutive rejections after which the gate warms up again (>= 0; 0: never)")
       ->capture_default_str();
   cmd->add_option("--trials", o->trials, "Trials per level and gate (>= 1)")->capture_default_str();
   cmd->add_option("--seed", o->seed,

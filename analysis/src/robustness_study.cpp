@@ -225,6 +225,7 @@ class Study {
     f["gating-window"] = o_.gate.ratio;
     f["gating-floor"] = o_.gate.floor;
     f["gating-memory"] = o_.gate.memory;
+    f["gating-reopen"] = o_.gate.reopen_after;
     f["trials"] = o_.trials;
     f["t-end"] = o_.t_end;
     f["seed"] = o_.seed;

@@ -93,6 +93,8 @@ nlohmann::json summaryValue(const core::LinearLagrangianSystem& system,
       gate["memory"] = report.gating.memory;
       gate["accepted"] = result.slave.gate_accepted;
       gate["rejected"] = result.slave.gate_rejected;
+      gate["reopen_after"] = report.gating.reopen_after;
+      gate["reopened"] = result.slave.gate_reopened;
       gate["moved"] = 0;   // not implemented (docs/robustness.md)
       gate["filled"] = 0;  // not implemented (docs/robustness.md)
     }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <random>
 #include <vector>
 
 #include "impactkit/analysis/measurement_model.hpp"
@@ -225,6 +226,59 @@ BOOST_AUTO_TEST_CASE(the_gate_rejects_a_spurious_impact_far_from_the_slaves_cont
                                                << Vg.at(t_last) << ", noiseless " << V0.at(t_last));
 }
 
+// The gate's lock-out and its cure (GatingOptions::reopen_after). From starts far from the
+// master (the montecarlo box: each coordinate of q_s0, u_s0 uniform in +-1), without any noise,
+// a gate that never reopens can reject a true impact once its V_hat has become small; the missed
+// impulse then raises V (docs/robustness.md, "A missed impact") and, V_hat being fed only by
+// accepted impacts, every later true impact is rejected too. With the default reopen_after = 2
+// every gated slave must synchronise (V(T) <= kGatedSync V(0)).
+BOOST_AUTO_TEST_CASE(a_gate_that_locks_itself_out_reopens) {
+  const auto& sys = doubleMass();
+  const double T = 400.0;
+  // The plain observer on these starts: V(400) / V(0) below 1e-15 (measured). A reopened gate
+  // loses the time it was locked out (its first two rejections, then a new warm-up), so it is
+  // held to synchronisation, not to the plain observer's level: V(400) / V(0) <= 1e-6 (measured:
+  // 2.4e-12 to 7.8e-8). Locked out: V stays of the order of V(0) (measured 0.8 to 2.8).
+  constexpr double kPlainSync = 1e-12, kGatedSync = 1e-6, kLocked = 0.1;
+  core::EventLog truth(2);
+  const Grid master = masterGrid(sys, T, &truth);
+  std::mt19937_64 rng(20261217);
+  std::uniform_real_distribution<double> box(-1.0, 1.0);
+  int locked_without_reopen = 0;
+  for (int trial = 0; trial < 8; ++trial) {
+    core::InitialState start = *sys.description().slave;
+    for (Eigen::Index i = 0; i < start.q0.size(); ++i) start.q0(i) = box(rng);
+    for (Eigen::Index i = 0; i < start.u0.size(); ++i) start.u0(i) = box(rng);
+    auto run = [&](const core::SlaveOptions& so) {
+      Grid g;
+      core::RunHooks h;
+      h.on_sample = [&](const core::Sample& smp) {
+        if (smp.kind == core::SampleKind::Grid) g.insert_or_assign(smp.t, smp);
+      };
+      const auto r = core::simulateSlave(sys, truth, start, T, exactOptions(), so, h);
+      const auto V = energy(sys, master, g);
+      return std::make_pair(V.rbegin()->second / V.begin()->second, r.slave.gate_reopened);
+    };
+    const auto plain = run({});
+    const auto reopening = run(gated());
+    core::SlaveOptions never = gated();
+    never.gating.reopen_after = 0;
+    const auto locked = run(never);
+    BOOST_TEST(plain.first <= kPlainSync, "trial " << trial << ": plain V(T)/V(0) " << plain.first);
+    BOOST_TEST(reopening.first <= kGatedSync, "trial " << trial << ": gated V(T)/V(0) "
+                                                       << reopening.first << ", reopened "
+                                                       << reopening.second << " times");
+    BOOST_TEST(reopening.second >= 1);
+    if (locked.first > kLocked) ++locked_without_reopen;
+    BOOST_TEST_MESSAGE("trial " << trial << ": V(T)/V(0) plain " << plain.first << ", gated "
+                                << reopening.first << " (reopened " << reopening.second
+                                << "), never reopening " << locked.first);
+  }
+  // The negative control: without reopening the lock-out happens on these starts (h20 found 4
+  // of 8 on montecarlo's own draws); if it never did, this test would not test the cure.
+  BOOST_TEST(locked_without_reopen >= 1);
+}
+
 BOOST_AUTO_TEST_CASE(gate_options_are_validated) {
   const auto& sys = doubleMass();
   core::GatingOptions g;
@@ -235,6 +289,9 @@ BOOST_AUTO_TEST_CASE(gate_options_are_validated) {
   BOOST_CHECK_THROW(core::validateGating(g, sys), laws::InputError);
   g = {};
   g.memory = 0;
+  BOOST_CHECK_THROW(core::validateGating(g, sys), laws::InputError);
+  g = {};
+  g.reopen_after = -1;
   BOOST_CHECK_THROW(core::validateGating(g, sys), laws::InputError);
   BOOST_CHECK_THROW((void)core::gatingKindFromString("median"), laws::InputError);
   BOOST_TEST((core::gatingKindFromString("window") == core::GatingKind::Window));

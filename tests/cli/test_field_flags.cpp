@@ -147,6 +147,7 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
   gate([](auto& g) { g.ratio = 0.0; });
   gate([](auto& g) { g.floor = -1.0; });
   gate([](auto& g) { g.memory = 0; });
+  gate([](auto& g) { g.reopen_after = -1; });
   out.emplace_back("observe", fieldOf([] { (void)core::gatingKindFromString("x"); }));
   out.emplace_back("observe",
                    fieldOf([] { (void)analysis::compensateLatency(core::EventLog(1), -1.0); }));
@@ -319,6 +320,7 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
   rob([](auto& o) { o.gate.ratio = 0.0; });
   rob([](auto& o) { o.gate.floor = -1.0; });
   rob([](auto& o) { o.gate.memory = 0; });
+  rob([](auto& o) { o.gate.reopen_after = -1; });
   rob([](auto& o) { o.trials = 0; });
   rob([](auto& o) { o.t_end = -1.0; });
   rob([](auto& o) { o.threads = -1; });

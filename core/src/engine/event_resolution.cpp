@@ -409,6 +409,18 @@ std::vector<bool> HybridEngine::gateInstant(std::size_t first, std::size_t last)
     gate_rho2_.push_back(r);
     while (static_cast<int>(gate_rho2_.size()) > g.memory) gate_rho2_.pop_front();
   }
+  // A streak of rejections with nothing accepted between them is the gate locking itself out
+  // (GatingOptions::reopen_after): forget V_hat and accept the next `memory` impacts.
+  if (!rho2.empty()) {
+    gate_streak_ = 0;
+  } else {
+    gate_streak_ += static_cast<int>(std::count(rejected.begin(), rejected.end(), true));
+    if (g.reopen_after > 0 && gate_streak_ >= g.reopen_after) {
+      gate_rho2_.clear();
+      gate_streak_ = 0;
+      ++result_.slave.gate_reopened;
+    }
+  }
   return rejected;
 }
 

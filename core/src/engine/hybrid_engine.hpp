@@ -201,6 +201,7 @@ class HybridEngine {
   bool gated_ = false;
   Eigen::VectorXd gate_c_;
   std::deque<double> gate_rho2_;
+  int gate_streak_ = 0;  // consecutive rejected impacts (GatingOptions::reopen_after)
   /// The contacts whose logged impacts of entries [first, last) the gate rejects (recorded).
   std::vector<bool> gateInstant(std::size_t first, std::size_t last);
   // Passes the new log entries to hooks_.on_event (the master's log as it grows; for a

@@ -26,6 +26,8 @@ void validateGating(const GatingOptions& gating, const LinearLagrangianSystem& s
   if (!(std::isfinite(gating.floor) && gating.floor >= 0.0))
     throw laws::InputError("slave_options.gating.floor", "must be a finite number >= 0");
   if (gating.memory < 1) throw laws::InputError("slave_options.gating.memory", "must be >= 1");
+  if (gating.reopen_after < 0)
+    throw laws::InputError("slave_options.gating.reopen_after", "must be >= 0");
   if (gating.kind == GatingKind::Window) {
     const Eigen::LLT<Eigen::MatrixXd> llt(system.K());
     if (llt.info() != Eigen::Success)

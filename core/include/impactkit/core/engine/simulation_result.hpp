@@ -76,6 +76,7 @@ struct SlaveReport {
   /// The window gate's decisions (SlaveOptions::gating), in log order; empty without a gate.
   std::vector<GateDecision> gate;
   long gate_accepted = 0, gate_rejected = 0;
+  long gate_reopened = 0;  ///< times the gate forgot V_hat after reopen_after rejections
 };
 
 struct SimulationResult {

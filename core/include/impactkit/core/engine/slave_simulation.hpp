@@ -47,6 +47,12 @@ struct GatingOptions {
   double ratio = 10.0;  ///< W: window / residual scale (dimensionless, > 0)
   double floor = 0.0;   ///< absolute part of the window, in the gap's units (>= 0)
   int memory = 16;      ///< applied impacts in the residual estimate V_hat (>= 1)
+  /// Consecutive rejected impacts after which the gate forgets V_hat and re-enters its warm-up
+  /// (>= 0; 0: never). Without it the gate can lock itself out: a rejected true impact raises V
+  /// by the master's impulse on the error (docs/robustness.md, "A missed impact"), while V_hat,
+  /// fed only by accepted impacts, stays small, so every later true impact is rejected too.
+  /// Isolated spurious impacts (between two true ones) never reach a streak of 2.
+  int reopen_after = 2;
 };
 
 struct SlaveOptions {
