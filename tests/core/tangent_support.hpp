@@ -1,7 +1,8 @@
 #pragma once
 /// \file
 /// \brief Shared by the tangent tests: the plain master run as a flow map x0 -> x(t1) and its
-/// central finite-difference Jacobian (the independent reference of the fundamental matrix).
+/// central finite-difference Jacobian (the independent reference of the fundamental matrix), and
+/// the master's initial state as one vector.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -11,6 +12,29 @@
 #include "impactkit/core/tangent/tangent_propagator.hpp"
 
 namespace impactkit::test {
+
+/// The claim of issue 18: the fundamental matrix to ~1e-6 relative against central differences.
+inline constexpr double kFdTolerance = 1e-6;
+/// Central-difference step (relative): truncation ~ h^2 |x'''| and round-off ~ 1e-16 / h both
+/// far below kFdTolerance for the horizons of the tangent tests.
+inline constexpr double kFdStep = 1e-6;
+
+/// The tangent tests' options: impacts must be at least 1e-3 of the velocity scale away from
+/// grazing (a perturbation of kFdStep cannot change the event sequence), so a clear flag also
+/// says that; no two impacts of coupled contacts within 1 ms.
+inline core::TangentOptions testOptions() {
+  core::TangentOptions o;
+  o.grazing_tolerance = 1e-3;
+  o.simultaneity_tolerance = 1e-3;
+  return o;
+}
+
+/// The master's initial state x0 = (q0, u0) of a description (2f entries).
+inline Eigen::VectorXd initialState(const core::SystemDescription& d) {
+  Eigen::VectorXd x(2 * d.dofs());
+  x << d.master->q0, d.master->u0;
+  return x;
+}
 
 /// The master engine's flow map (simulateMaster, the exact integrator of `options`, no output
 /// grid before t1): x0 = (q0, u0) at t = 0 -> (q, u) at t1.

@@ -14,26 +14,9 @@
 #include "tangent_support.hpp"
 
 using namespace impactkit;
-using impactkit::test::finiteDifferenceJacobian;
-using impactkit::test::flowMap;
-using impactkit::test::relativeError;
+using namespace impactkit::test;  // tangent_support.hpp, fixtures.hpp
 
 namespace {
-
-// The claim of the brief: ~1e-6 relative against central differences.
-constexpr double kFdTolerance = 1e-6;
-// Central-difference step (relative): truncation ~ h^2 |x'''| and round-off ~ 1e-16 / h both
-// far below kFdTolerance for the horizons below.
-constexpr double kFdStep = 1e-6;
-
-// Test options: impacts must be at least 1e-3 of the velocity scale away from grazing (a
-// perturbation of kFdStep cannot change the event sequence), so a clear flag also says that.
-core::TangentOptions testOptions() {
-  core::TangentOptions o;
-  o.grazing_tolerance = 1e-3;
-  o.simultaneity_tolerance = 1e-3;  // no two impacts of coupled contacts within 1 ms
-  return o;
-}
 
 core::SystemDescription withLaw(core::SystemDescription d, laws::ImpactLawKind kind) {
   d.impact_law.kind = kind;
@@ -54,12 +37,6 @@ core::SystemDescription chainThreeContacts() {
   s.impact_law = {laws::ImpactLawKind::Poisson, Eigen::Vector3d(0.7, 0.6, 0.8)};
   s.master = core::InitialState{Eigen::Vector3d(0.1, 0.0, -0.2), Eigen::Vector3d(-0.5, 0.2, 0.3)};
   return s;
-}
-
-Eigen::VectorXd initialState(const core::SystemDescription& d) {
-  Eigen::VectorXd x(2 * d.dofs());
-  x << d.master->q0, d.master->u0;
-  return x;
 }
 
 struct Counts {

@@ -10,14 +10,9 @@
 #include "tangent_support.hpp"
 
 using namespace impactkit;
-using impactkit::test::finiteDifferenceJacobian;
-using impactkit::test::flowMap;
-using impactkit::test::relativeError;
+using namespace impactkit::test;  // tangent_support.hpp, fixtures.hpp
 
 namespace {
-
-constexpr double kFdTolerance = 1e-6;  // the brief's claim, as in test_tangent.cpp
-constexpr double kFdStep = 1e-6;
 
 // The double mass with a plastic stop under mass 1 (Newton, e = (0, 0.8)): mass 1 is caught
 // by its stop (capture into persistent contact, g_1 = gamma_1 = 0) while the force presses it
@@ -28,18 +23,6 @@ core::SystemDescription plasticDoubleMass() {
   d.name = "double-mass-plastic-1";
   d.impact_law = {laws::ImpactLawKind::Newton, Eigen::Vector2d(0.0, 0.8)};
   return d;
-}
-
-Eigen::VectorXd initialState(const core::SystemDescription& d) {
-  Eigen::VectorXd x(2 * d.dofs());
-  x << d.master->q0, d.master->u0;
-  return x;
-}
-
-core::TangentOptions testOptions() {
-  core::TangentOptions o;
-  o.grazing_tolerance = 1e-3;  // events comfortably away from grazing (see test_tangent.cpp)
-  return o;
 }
 
 }  // namespace

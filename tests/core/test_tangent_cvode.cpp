@@ -9,7 +9,7 @@
 #include "tangent_support.hpp"
 
 using namespace impactkit;
-using impactkit::test::relativeError;
+using namespace impactkit::test;  // tangent_support.hpp, fixtures.hpp
 
 namespace {
 
@@ -26,12 +26,6 @@ core::TangentOptions options(core::IntegratorKind kind) {
   o.simulation.integrator.atol = 1e-14;
   o.grazing_tolerance = 1e-3;
   return o;
-}
-
-Eigen::VectorXd initialState(const core::SystemDescription& d) {
-  Eigen::VectorXd x(2 * d.dofs());
-  x << d.master->q0, d.master->u0;
-  return x;
 }
 
 void compare(const core::SystemDescription& d, double t1) {

@@ -264,14 +264,17 @@ void HybridEngine::resolveMaster(const std::vector<int>& gap_roots,
     gamma = sys_.constraintVelocity(u, t_);
   }
   // Candidates for persistent contact: closed contacts with gamma = 0 (stuck ones, and those an
-  // impact left at rest), except the ones whose contact force just reached zero.
+  // impact left at rest), except the ones whose contact force just reached zero. A stuck
+  // contact that the impact law sent off the constraint (gamma_i+ > 0: an impact of a contact G
+  // couples to it pushed it away) leaves now; projecting its velocity back to gamma_i = 0 would
+  // apply an adhesive impulse the law did not give (docs/simulation.md, step 3).
   std::vector<int> P;
   for (int i : J) {
     if (isIn(lambda_roots, i)) continue;
-    if (master_stuck_[static_cast<std::size_t>(i)] ||
-        std::abs(gamma(i)) <= opt_.contact_velocity_tolerance * v_unit) {
-      P.push_back(i);
-    }
+    const double tol = opt_.contact_velocity_tolerance * v_unit;
+    const bool stuck_held =
+        master_stuck_[static_cast<std::size_t>(i)] && !(!I.empty() && gamma(i) > tol);
+    if (stuck_held || std::abs(gamma(i)) <= tol) P.push_back(i);
   }
   if (record) record->candidates = P;
   std::vector<bool> stuck(static_cast<std::size_t>(contacts_), false);

@@ -67,6 +67,7 @@ void validateTangentOptions(const TangentOptions& options) {
   check(options.degeneracy_tolerance, "degeneracy_tolerance");
   check(options.simultaneity_tolerance, "simultaneity_tolerance");
   check(options.coupling_tolerance, "coupling_tolerance");
+  check(options.order_tolerance, "order_tolerance");
 }
 
 struct TangentPropagator::Impl final : detail::MasterObserver {
@@ -171,6 +172,106 @@ struct TangentPropagator::Impl final : detail::MasterObserver {
     return std::abs(G(i, j)) > opt.coupling_tolerance * std::sqrt(G(i, i) * G(j, j));
   }
 
+  // The connected components of the coupling graph on J (an edge where coupled(i, j)), each
+  // sorted, in the order of their smallest contact.
+  [[nodiscard]] std::vector<std::vector<int>> couplingBlocks(const std::vector<int>& J) const {
+    std::vector<std::vector<int>> blocks;
+    std::vector<bool> seen(J.size(), false);
+    for (std::size_t s = 0; s < J.size(); ++s) {
+      if (seen[s]) continue;
+      std::vector<int> block{J[s]};
+      seen[s] = true;
+      for (std::size_t k = 0; k < block.size(); ++k)
+        for (std::size_t t = 0; t < J.size(); ++t)
+          if (!seen[t] && coupled(block[k], J[t])) {
+            seen[t] = true;
+            block.push_back(J[t]);
+          }
+      std::sort(block.begin(), block.end());
+      blocks.push_back(std::move(block));
+    }
+    return blocks;
+  }
+
+  // Simultaneous impacts on blocks G does not couple: the impact map on J is the composition of
+  // the blocks' impacts (Lambda_J of the block-diagonal LCP restricted to each block is the
+  // block's own solution), whatever their order. A perturbation separates the impacts in time;
+  // in the order `hit` the tangent is the product of the blocks' saltation matrices (T1) taken
+  // one after the other through the intermediate states u + M^-1 W_b Lambda_b, each block's
+  // guard the gap of its impacting contact (gamma_i- is not changed by the other blocks'
+  // impulses, G_ib = 0).
+  Eigen::MatrixXd composedSaltation(const detail::MasterEventRecord& r,
+                                    const std::vector<const std::vector<int>*>& hit,
+                                    const Eigen::VectorXd& x_minus, const Eigen::VectorXd& x_plus,
+                                    const std::vector<int>& held) {
+    Eigen::MatrixXd S = Eigen::MatrixXd::Identity(n, n);
+    Eigen::VectorXd x_cur = x_minus;
+    std::vector<bool> mask = r.stuck_before;
+    for (std::size_t k = 0; k < hit.size(); ++k) {
+      const std::vector<int>& b = *hit[k];
+      int guard = -1;
+      std::vector<int> held_b;
+      for (int c : b) {
+        if (isIn(r.impacting, c)) guard = c;
+        if (isIn(held, c)) held_b.push_back(c);
+      }
+      const ImpactJacobian jac =
+          impactLawJacobian(r.law, sys.delassus(), r.gamma_minus, laws::ContactSet(b), r.outcome,
+                            opt.degeneracy_tolerance, r.velocity_scale, held_b);
+      std::vector<bool> mask_next = mask;
+      Eigen::VectorXd x_next = x_cur;
+      if (k + 1 == hit.size()) {
+        mask_next = r.stuck_after;
+        x_next = x_plus;
+      } else {
+        for (int c : b) {
+          mask_next[static_cast<std::size_t>(c)] = r.stuck_after[static_cast<std::size_t>(c)];
+          x_next.tail(f) += sys.massInverseW().col(c) * r.outcome.Lambda(c);
+        }
+      }
+      const ModeFlow& m_before = mode(mask);
+      const ModeFlow& m_after = mode(mask_next);
+      S = impactSaltation(sys, r.t, x_cur, x_next, jac, guard, m_before, m_after) * S;
+      x_cur = x_next;
+      mask = mask_next;
+    }
+    return S;
+  }
+
+  // The flow map near simultaneous impacts on uncoupled blocks is continuous and piecewise
+  // smooth, one piece per order of the impact times; it is differentiable iff every order gives
+  // the same product (the vector field's jump at one block's impact can act on another block
+  // during the interval between them: a velocity coupling through C does). Returns the product
+  // in the blocks' order and sets `corner` if some other order differs by more than
+  // order_tolerance (relative), or if there are more than kMaxOrderedBlocks blocks to permute.
+  static constexpr std::size_t kMaxOrderedBlocks = 5;  // 5! = 120 products at most
+  Eigen::MatrixXd orderIndependentSaltation(const detail::MasterEventRecord& r,
+                                            const std::vector<std::vector<int>>& blocks,
+                                            const Eigen::VectorXd& x_minus,
+                                            const Eigen::VectorXd& x_plus,
+                                            const std::vector<int>& held, bool& corner) {
+    std::vector<const std::vector<int>*> hit;
+    for (const auto& b : blocks)
+      if (std::any_of(b.begin(), b.end(), [&](int c) { return isIn(r.impacting, c); }))
+        hit.push_back(&b);
+    const Eigen::MatrixXd S = composedSaltation(r, hit, x_minus, x_plus, held);
+    corner = hit.size() > kMaxOrderedBlocks;
+    if (corner) return S;
+    std::vector<std::size_t> order(hit.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    const double scale = std::max(1.0, S.cwiseAbs().maxCoeff());
+    while (std::next_permutation(order.begin(), order.end())) {
+      std::vector<const std::vector<int>*> other;
+      for (std::size_t k : order) other.push_back(hit[k]);
+      const Eigen::MatrixXd S_other = composedSaltation(r, other, x_minus, x_plus, held);
+      if ((S_other - S).cwiseAbs().maxCoeff() > opt.order_tolerance * scale) {
+        corner = true;
+        break;
+      }
+    }
+    return S;
+  }
+
   void event(const detail::MasterEventRecord& r) override {
     t_tangent = r.t;
     TangentEvent ev;
@@ -190,14 +291,26 @@ struct TangentPropagator::Impl final : detail::MasterObserver {
     unsigned flags = kTangentDifferentiable;
     if (!r.impacting.empty()) {
       ev.contacts = r.impacting;
+      ev.closed = r.closed;
       for (int i : r.impacting) {
         if (-r.gamma_minus(i) < opt.grazing_tolerance * r.velocity_scale) flags |= kTangentGrazing;
       }
       for (int i : r.gap_roots) {
         if (!isIn(r.impacting, i)) flags |= kTangentGrazing;  // a touch without an impact
       }
-      // Impacts at one instant (or nearly) on contacts G couples: their order matters.
-      if (r.impacting.size() > 1) flags |= kTangentSimultaneous;
+      // Impacts at one instant: their order matters unless each block of the closed set that
+      // G couples (a connected component of the coupling graph on J) holds one impacting
+      // contact at most; then the impact map is the composition of independent impacts, in
+      // any order, and the flow map is differentiable if the saltation products of every
+      // order agree (docs/tangent.md, "Simultaneous impacts").
+      const std::vector<std::vector<int>> blocks = couplingBlocks(r.closed);
+      bool order_independent = true;
+      for (const auto& b : blocks) {
+        int hits = 0;
+        for (int c : b) hits += isIn(r.impacting, c) ? 1 : 0;
+        if (hits > 1) order_independent = false;
+      }
+      if (r.impacting.size() > 1 && !order_independent) flags |= kTangentSimultaneous;
       if (r.t - last_impact_t < opt.simultaneity_tolerance) {
         for (int i : r.impacting)
           for (int j : last_impact_contacts)
@@ -223,8 +336,14 @@ struct TangentPropagator::Impl final : detail::MasterObserver {
         if (!isIn(r.impacting, c) || r.law.restitution(c) != 0.0) flags |= kTangentGrazing;
       }
       const int guard = r.impacting.front();
-      if ((flags & kTangentGrazing) != 0 && std::abs(r.gamma_minus(guard)) == 0.0) {
+      bool zero_rate = false;
+      for (int i : r.impacting) zero_rate = zero_rate || std::abs(r.gamma_minus(i)) == 0.0;
+      if ((flags & kTangentGrazing) != 0 && zero_rate) {
         S.setIdentity();  // hdot = 0: (T1) has no value
+      } else if (r.impacting.size() > 1 && order_independent) {
+        bool corner = false;
+        S = orderIndependentSaltation(r, blocks, x_minus, x_plus, held, corner);
+        if (corner) flags |= kTangentSimultaneous;
       } else if (after.stuck().contains(guard)) {
         S = captureSaltation(sys, r.t, x_minus, x_plus, jac, guard, before, after);
       } else {

@@ -37,8 +37,9 @@ enum TangentFlag : unsigned {
   /// force leaves zero with a rate below that tolerance: hdot ~ 0 in (T1).
   kTangentGrazing = 1u << 0,
   /// Two or more contacts reach their guards at one instant (or within
-  /// TangentOptions::simultaneity_tolerance) and G couples them: the outcome depends on their
-  /// order, the flow map has a corner there.
+  /// TangentOptions::simultaneity_tolerance) and G couples them (directly, or through other
+  /// contacts of the closed set): the outcome depends on their order, the flow map has a corner
+  /// there. Simultaneous impacts on blocks G does not couple are not flagged.
   kTangentSimultaneous = 1u << 1,
   /// A complementarity pair of an impact LCP (or the contact-force LCP) has both members ~ 0:
   /// the active set changes under perturbation.

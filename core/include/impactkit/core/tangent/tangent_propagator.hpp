@@ -51,9 +51,19 @@ struct TangentOptions {
   double degeneracy_tolerance = 1e-9;
   /// Two impacts of different contacts closer in time than this (simulated seconds) whose
   /// normalised coupling |G_ij| / sqrt(G_ii G_jj) exceeds coupling_tolerance flag
-  /// kTangentSimultaneous (as do impacts at one instant).
+  /// kTangentSimultaneous.
   double simultaneity_tolerance = 1e-9;
+  /// Contacts i, j are coupled where |G_ij| > coupling_tolerance sqrt(G_ii G_jj). Impacts at one
+  /// instant flag kTangentSimultaneous if two of them lie in one block of the closed set that
+  /// the coupling graph connects; otherwise the impact map does not depend on their order and
+  /// S is the product of the blocks' saltation matrices (docs/tangent.md).
   double coupling_tolerance = 1e-12;
+  /// Simultaneous impacts on uncoupled blocks: the products of the blocks' saltation matrices in
+  /// every order of the impacts must agree to order_tolerance relative (max |S_a - S_b| /
+  /// max(1, max |S_a|)); otherwise the flow map has a corner (the field's jump at one impact acts
+  /// on the other block between the two, e.g. through a velocity coupling in C) and the event
+  /// is flagged kTangentSimultaneous. Round-off of equal products is ~1e-15.
+  double order_tolerance = 1e-9;
   NonDifferentiableAction on_nondifferentiable = NonDifferentiableAction::Flag;
   /// Keep each event's 2f x 2f saltation matrix in TangentEvent::S (false: S is left empty,
   /// det and log|det| are kept; for long runs).
@@ -89,6 +99,7 @@ struct TangentEvent {
   double t = 0.0;
   TangentEventKind kind = TangentEventKind::Other;
   std::vector<int> contacts;  ///< the contacts whose guard fired (impacting, or opening)
+  std::vector<int> closed;    ///< an impact's closed set J (the law acted on it); else empty
   std::vector<int> captured;  ///< contacts stuck after the event that were not before
   std::vector<int> opened;    ///< contacts stuck before the event that are not after
   Eigen::MatrixXd S;          ///< the saltation matrix (empty unless keep_saltation_matrices)
