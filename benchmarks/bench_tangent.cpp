@@ -45,39 +45,44 @@ void BM_PlainMaster(benchmark::State& state) {
 }
 BENCHMARK(BM_PlainMaster)->Arg(100)->Arg(1000)->ArgName("T")->Unit(benchmark::kMillisecond);
 
-void BM_FundamentalMatrix(benchmark::State& state) {
+// The tangent benchmarks' one fixture: the double mass over T = range(0) simulated seconds,
+// the tangent without kept saltation matrices; `run(sys, T, options)` does one run and returns
+// its event instants.
+template <class Run>
+void tangentBenchmark(benchmark::State& state, Run run) {
   const core::LinearLagrangianSystem sys(core::doubleMassExample());
   const double T = static_cast<double>(state.range(0));
   core::TangentOptions opt;
   opt.keep_saltation_matrices = false;
   std::size_t events = 0;
-  for (auto _ : state) {
-    const auto r = core::fundamentalMatrix(sys, initialState(sys.description()), 0.0, T, opt);
-    events = r.events.size();
-    benchmark::DoNotOptimize(r.Phi.data());
-  }
+  for (auto _ : state) events = run(sys, T, opt);
   setEventCounters(state, events);
+}
+
+void BM_FundamentalMatrix(benchmark::State& state) {
+  tangentBenchmark(state, [](const core::LinearLagrangianSystem& sys, double T,
+                             const core::TangentOptions& opt) {
+    const auto r = core::fundamentalMatrix(sys, initialState(sys.description()), 0.0, T, opt);
+    benchmark::DoNotOptimize(r.Phi.data());
+    return r.events.size();
+  });
 }
 BENCHMARK(BM_FundamentalMatrix)->Arg(100)->Arg(1000)->ArgName("T")->Unit(benchmark::kMillisecond);
 
 void BM_PropagatorStepped(benchmark::State& state) {
-  const core::LinearLagrangianSystem sys(core::doubleMassExample());
-  const double T = static_cast<double>(state.range(0));
-  core::TangentOptions opt;
-  opt.keep_saltation_matrices = false;
-  std::size_t events = 0;
-  for (auto _ : state) {
+  tangentBenchmark(state, [](const core::LinearLagrangianSystem& sys, double T,
+                             const core::TangentOptions& opt) {
     core::TangentPropagator p(sys, initialState(sys.description()), 0.0, opt);
     Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(4, 2);
-    events = 0;
+    std::size_t events = 0;
     for (double t = 1.0; t <= T; t += 1.0) {
       p.advanceTo(t, Q);
       events += p.lastStep().events.size();
       Q = Q.householderQr().householderQ() * Eigen::MatrixXd::Identity(4, 2);  // renormalise
     }
     benchmark::DoNotOptimize(Q.data());
-  }
-  setEventCounters(state, events);
+    return events;
+  });
 }
 BENCHMARK(BM_PropagatorStepped)->Arg(100)->Arg(1000)->ArgName("T")->Unit(benchmark::kMillisecond);
 

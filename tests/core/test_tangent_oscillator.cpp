@@ -7,6 +7,7 @@
 #include <complex>
 #include <numbers>
 
+#include "impact_oscillator_closed_form.hpp"
 #include "impactkit/core/engine/master_simulation.hpp"
 #include "impactkit/core/examples/examples.hpp"
 #include "impactkit/core/tangent/tangent_propagator.hpp"
@@ -15,76 +16,10 @@ using namespace impactkit;
 
 namespace {
 
-// The period-1 orbit of the impact oscillator m q'' + c q' + k q = F cos(omega t) with the stop
-// at q = g_r (g = g_r - q) and Newton restitution e, by hand:
-//  - free flight: x = x_p + x_h with the T-periodic particular solution
-//    x_p = (A cos wt + B sin wt, w (B cos wt - A sin wt)), (k - m w^2) A + c w B = F,
-//    (k - m w^2) B - c w A = 0, and the homogeneous part x_h(s) = H(s) x_h(0) with the damped
-//    oscillator's closed-form transition H (alpha = c / 2m, w_d = sqrt(k/m - alpha^2));
-//  - periodicity: after the impact at phase tau with velocity v > 0 the state is (g_r, -e v),
-//    one period T later it is (g_r, v) again: H(T) [(g_r, -e v) - x_p(tau)] = (g_r, v) - x_p(tau),
-//    two scalar equations in (tau, v), solved by Newton below;
-//  - monodromy from just after an impact: S H(T), with the saltation matrix of (T1),
-//    h = g_r - q, hdot = -v, R_x = diag(1, -e), a-+ = (F cos w tau - c u-+ - k g_r) / m:
-//    S = [-e 0; (a+ + e a-) / v  -e].
-struct Oscillator {
-  core::ImpactOscillatorParameters p;
-  double T = 0.0, A = 0.0, B = 0.0, alpha = 0.0, wd = 0.0, wn2 = 0.0;
-
-  explicit Oscillator(const core::ImpactOscillatorParameters& par) : p(par) {
-    T = 2.0 * std::numbers::pi / p.omega;
-    const double a = p.k - p.m * p.omega * p.omega, b = p.c * p.omega;
-    A = p.F * a / (a * a + b * b);
-    B = p.F * b / (a * a + b * b);
-    alpha = p.c / (2.0 * p.m);
-    wn2 = p.k / p.m;
-    wd = std::sqrt(wn2 - alpha * alpha);
-  }
-  [[nodiscard]] Eigen::Vector2d particular(double t) const {
-    const double w = p.omega;
-    return {A * std::cos(w * t) + B * std::sin(w * t),
-            w * (B * std::cos(w * t) - A * std::sin(w * t))};
-  }
-  [[nodiscard]] Eigen::Matrix2d H(double s) const {
-    const double ex = std::exp(-alpha * s), cs = std::cos(wd * s), sn = std::sin(wd * s);
-    Eigen::Matrix2d h;
-    h << cs + alpha / wd * sn, sn / wd,  //
-        -wn2 / wd * sn, cs - alpha / wd * sn;
-    return ex * h;
-  }
-  [[nodiscard]] Eigen::Vector2d residual(double tau, double v) const {
-    const Eigen::Vector2d xp = particular(tau);
-    return H(T) * (Eigen::Vector2d(p.g_r, -p.restitution * v) - xp) -
-           (Eigen::Vector2d(p.g_r, v) - xp);
-  }
-  [[nodiscard]] Eigen::Matrix2d saltation(double tau, double v) const {
-    const double e = p.restitution;
-    const double base = p.F * std::cos(p.omega * tau) - p.k * p.g_r;
-    const double a_minus = (base - p.c * v) / p.m;
-    const double a_plus = (base + p.c * e * v) / p.m;
-    Eigen::Matrix2d S;
-    S << -e, 0.0, (a_plus + e * a_minus) / v, -e;
-    return S;
-  }
-};
-
-// Newton on the two periodicity conditions, central-difference Jacobian of the closed form.
-Eigen::Vector2d solveOrbit(const Oscillator& o, Eigen::Vector2d x) {
-  for (int it = 0; it < 50; ++it) {
-    const Eigen::Vector2d r = o.residual(x(0), x(1));
-    if (r.norm() < 1e-15) break;
-    Eigen::Matrix2d J;
-    for (int j = 0; j < 2; ++j) {
-      const double h = 1e-7;
-      Eigen::Vector2d xp = x, xm = x;
-      xp(j) += h;
-      xm(j) -= h;
-      J.col(j) = (o.residual(xp(0), xp(1)) - o.residual(xm(0), xm(1))) / (2.0 * h);
-    }
-    x -= J.partialPivLu().solve(r);
-  }
-  return x;
-}
+// The period-1 orbit of the impact oscillator by hand: the free flight in closed form, two
+// periodicity equations in (tau, v), the monodromy S H(T) (tests/support/
+// impact_oscillator_closed_form.hpp).
+using Oscillator = impactkit::test::ImpactOscillatorClosedForm;
 
 std::vector<std::complex<double>> sorted(const Eigen::VectorXcd& v) {
   std::vector<std::complex<double>> s(v.data(), v.data() + v.size());
@@ -116,7 +51,7 @@ BOOST_AUTO_TEST_CASE(default_parameters_have_an_attracting_period_one_orbit) {
   const core::Event& last = impacts.back();
   for (std::size_t k = impacts.size() - 10; k + 1 < impacts.size(); ++k)
     BOOST_TEST(std::abs(impacts[k + 1].t - impacts[k].t - o.T) <= 1e-9);
-  const Eigen::Vector2d orbit = solveOrbit(o, {std::fmod(last.t, o.T), -last.gamma_minus});
+  const Eigen::Vector2d orbit = o.solve({std::fmod(last.t, o.T), -last.gamma_minus});
   BOOST_TEST(o.residual(orbit(0), orbit(1)).norm() <= 1e-14);
   BOOST_TEST(std::abs(orbit(1) - (-last.gamma_minus)) <= 1e-9);
   BOOST_TEST(std::abs(std::remainder(last.t - orbit(0), o.T)) <= 1e-9);
@@ -136,7 +71,7 @@ BOOST_AUTO_TEST_CASE(floquet_multipliers_match_the_closed_form) {
       sim.dt_output = 10.0;
       const auto run = core::simulateMaster(sys, *d.master, 200.0, sim);
       const core::Event& last = run.log.events().back();
-      const Eigen::Vector2d orbit = solveOrbit(o, {std::fmod(last.t, o.T), -last.gamma_minus});
+      const Eigen::Vector2d orbit = o.solve({std::fmod(last.t, o.T), -last.gamma_minus});
       const double tau = orbit(0), v = orbit(1);
       BOOST_REQUIRE(o.residual(tau, v).norm() <= 1e-14);
       BOOST_REQUIRE(v > 0.0);
