@@ -115,6 +115,7 @@ constexpr std::array kRows{
     FieldFlag{"lyapunov", "observer_exponent.interval", "--observer-interval"},
     FieldFlag{"lyapunov", "observer_exponent.size", "--observer-size"},
     FieldFlag{"lyapunov", "observer_exponent.windows", "--windows"},
+    FieldFlag{"lyapunov", "observer_exponent.resume", "--resume"},
     FieldFlag{"lyapunov", "tangent.simulation.integrator.kind", "--integrator"},
     FieldFlag{"lyapunov", "tangent.simulation.integrator.rtol", "--rtol"},
     FieldFlag{"lyapunov", "tangent.simulation.integrator.atol", "--atol"},

@@ -2,8 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -70,6 +72,70 @@ json numbers(const std::vector<double>& v) {
   return a;
 }
 
+// The observer's progress in a checkpoint: doubles in shortest round-trip form, the non-finite
+// ones (windows not begun: NaN; no segment yet: smallest growth +inf) as "nan", "inf", "-inf".
+ojson exactNumber(double x) {
+  if (std::isfinite(x)) return x;
+  return std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
+}
+
+double exactNumberFrom(const ojson& v) {
+  if (v.is_number()) return v.get<double>();
+  const std::string t = v.get<std::string>();
+  if (t == "nan") return std::numeric_limits<double>::quiet_NaN();
+  if (t == "inf") return std::numeric_limits<double>::infinity();
+  if (t == "-inf") return -std::numeric_limits<double>::infinity();
+  throw laws::InputError("lyapunov.resume", "checkpoint: '" + t + "' is not a number");
+}
+
+ojson exactNumbers(const std::vector<double>& v) {
+  ojson a = ojson::array();
+  for (double x : v) a.push_back(exactNumber(x));
+  return a;
+}
+
+std::vector<double> exactNumbersFrom(const ojson& a) {
+  std::vector<double> v;
+  for (const auto& x : a) v.push_back(exactNumberFrom(x));
+  return v;
+}
+
+ojson progressJson(const ObserverExponentProgress& p) {
+  ojson j;
+  j["next_segment"] = p.next_segment;
+  j["e_hat"] = exactNumbers(std::vector<double>(p.e_hat.data(), p.e_hat.data() + p.e_hat.size()));
+  j["total"] = exactNumber(p.total);
+  j["summed_time"] = exactNumber(p.summed_time);
+  j["segments"] = p.segments;
+  j["window_sums"] = exactNumbers(p.window_sums);
+  j["window_start"] = exactNumbers(p.window_start);
+  j["window_end"] = exactNumbers(p.window_end);
+  j["smallest_growth"] = exactNumber(p.smallest_growth);
+  j["longest_segment"] = exactNumber(p.longest_segment);
+  return j;
+}
+
+ObserverExponentProgress progressFrom(const ojson& j, const std::filesystem::path& file) {
+  ObserverExponentProgress p;
+  try {
+    p.next_segment = j.at("next_segment").get<std::size_t>();
+    const std::vector<double> e = exactNumbersFrom(j.at("e_hat"));
+    p.e_hat = Eigen::Map<const Eigen::VectorXd>(e.data(), static_cast<Eigen::Index>(e.size()));
+    p.total = exactNumberFrom(j.at("total"));
+    p.summed_time = exactNumberFrom(j.at("summed_time"));
+    p.segments = j.at("segments").get<std::size_t>();
+    p.window_sums = exactNumbersFrom(j.at("window_sums"));
+    p.window_start = exactNumbersFrom(j.at("window_start"));
+    p.window_end = exactNumbersFrom(j.at("window_end"));
+    p.smallest_growth = exactNumberFrom(j.at("smallest_growth"));
+    p.longest_segment = exactNumberFrom(j.at("longest_segment"));
+  } catch (const ojson::exception&) {
+    throw laws::InputError("lyapunov.resume",
+                           fmt::format("{}: the observer's progress is incomplete", file.string()));
+  }
+  return p;
+}
+
 std::string csvNumber(double x) {
   if (std::isfinite(x)) return fmt::format("{:.17g}", x);
   return std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
@@ -115,6 +181,11 @@ ojson fingerprint(const core::LinearLagrangianSystem& system, const core::Initia
   f["max-events-per-second"] = sim.max_events_per_second;
   f["grazing-tol"] = o.tangent.grazing_tolerance;
   f["degeneracy-tol"] = o.tangent.degeneracy_tolerance;
+  f["observer"] = o.observer;
+  if (o.observer) {
+    f["observer-interval"] = o.observer_options.interval;
+    f["observer-size"] = o.observer_options.size;
+  }
   return f;
 }
 
@@ -342,6 +413,7 @@ LyapunovStudyOutcome runLyapunovStudy(const core::LinearLagrangianSystem& system
   double t0 = 0.0;
   std::size_t running_lines = 0, steps = 0;
   std::string running_text;
+  std::optional<ObserverExponentProgress> observer_progress;  // from a checkpoint
   if (o.resume) {
     std::ifstream in(checkpoint_path);
     if (!in) {
@@ -364,6 +436,7 @@ LyapunovStudyOutcome runLyapunovStudy(const core::LinearLagrangianSystem& system
     t0 = c["t"].get<double>();
     for (Eigen::Index i = 0; i < n; ++i) x(i) = c["x"][static_cast<std::size_t>(i)].get<double>();
     running_lines = c["running_lines"].get<std::size_t>();
+    if (c.contains("observer")) observer_progress = progressFrom(c["observer"], checkpoint_path);
     steps = c["steps"].get<std::size_t>();
     running_text = runningPrefix(running_path, running_lines, spectrum.basis().cols());
     outcome.resumed = true;
@@ -390,6 +463,20 @@ LyapunovStudyOutcome runLyapunovStudy(const core::LinearLagrangianSystem& system
   };
   if (o.on_phase) o.on_phase("spectrum");
   PropagatorStepper stepper(system, o.tangent, x, t0);
+  // checkpoint.json: the fingerprint, the propagator's state and time, the spectrum's state,
+  // running.csv's line count and, in the observer's phase, the observer's progress.
+  auto writeCheckpoint = [&](const Eigen::VectorXd& xs, double ts,
+                             const ObserverExponentProgress* observer) {
+    ojson c;
+    c["fingerprint"] = fp;
+    c["t"] = ts;
+    c["x"] = std::vector<double>(xs.data(), xs.data() + xs.size());
+    c["steps"] = steps;
+    c["running_lines"] = running_lines;
+    c["spectrum"] = ojson::parse(spectrum.state().dump());
+    if (observer != nullptr) c["observer"] = progressJson(*observer);
+    writeFileAtomically(checkpoint_path, c.dump() + "\n");
+  };
   std::size_t since_checkpoint = steps % static_cast<std::size_t>(every);
   bool stopped = false;
   while (!spectrum.done()) {
@@ -414,14 +501,7 @@ LyapunovStudyOutcome runLyapunovStudy(const core::LinearLagrangianSystem& system
       const double ts = stepper.propagator().time();
       stepper.restart(xs, ts);
       flushRunning();
-      ojson c;
-      c["fingerprint"] = fp;
-      c["t"] = ts;
-      c["x"] = std::vector<double>(xs.data(), xs.data() + xs.size());
-      c["steps"] = steps;
-      c["running_lines"] = running_lines;
-      c["spectrum"] = ojson::parse(spectrum.state().dump());
-      writeFileAtomically(checkpoint_path, c.dump() + "\n");
+      writeCheckpoint(xs, ts, nullptr);
       since_checkpoint = 0;
     }
   }
@@ -441,6 +521,14 @@ LyapunovStudyOutcome runLyapunovStudy(const core::LinearLagrangianSystem& system
     oo.windows = o.spectrum.windows;
     oo.stop = o.stop;
     oo.on_progress = o.on_progress;
+    // Checkpoints of the observer's phase: at its start (the finished spectrum), about 50 over
+    // its segments, and at an interrupt; the spectrum's state in them is the final one.
+    const Eigen::VectorXd xs = stepper.propagator().state();
+    const double ts = stepper.propagator().time();
+    oo.checkpoint_every =
+        std::max<std::size_t>(1, static_cast<std::size_t>(o.spectrum.t_end / oo.interval) / 50);
+    oo.on_checkpoint = [&](const ObserverExponentProgress& p) { writeCheckpoint(xs, ts, &p); };
+    if (observer_progress) oo.resume = &*observer_progress;
     outcome.observer = observerExponent(system, master, oo);
     if (!outcome.observer->complete) {
       outcome.complete = false;

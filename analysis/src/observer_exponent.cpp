@@ -117,28 +117,39 @@ ObserverExponentResult observerExponent(const core::LinearLagrangianSystem& syst
     if (grid[j].free) marks.push_back(j);
   marks.push_back(grid.size() - 1);
   // The initial direction: every component of (e, v) equal, normalised.
-  Eigen::VectorXd e_hat = Eigen::VectorXd::Ones(2 * f);
-  e_hat /= energyNorm(system, e_hat.head(f), e_hat.tail(f));
-  const double summed = o.t_end - o.transient;
   const int W = o.windows;
-  std::vector<double> wsum(static_cast<std::size_t>(W), 0.0);
-  r.window_start.assign(static_cast<std::size_t>(W), kNaN);
-  r.window_end.assign(static_cast<std::size_t>(W), kNaN);
-  double total = 0.0, summed_time = 0.0;
-  r.smallest_growth = std::numeric_limits<double>::infinity();
+  ObserverExponentProgress pr;
+  if (o.resume != nullptr) {
+    pr = *o.resume;
+    const auto Wu = static_cast<std::size_t>(W);
+    if (pr.next_segment > marks.size() - 1 || pr.e_hat.size() != 2 * f ||
+        pr.window_sums.size() != Wu || pr.window_start.size() != Wu || pr.window_end.size() != Wu)
+      throw laws::InputError("observer_exponent.resume",
+                             "the checkpoint's observer progress does not fit this run");
+  } else {
+    pr.e_hat = Eigen::VectorXd::Ones(2 * f);
+    pr.e_hat /= energyNorm(system, pr.e_hat.head(f), pr.e_hat.tail(f));
+    pr.window_sums.assign(static_cast<std::size_t>(W), 0.0);
+    pr.window_start.assign(static_cast<std::size_t>(W), kNaN);
+    pr.window_end.assign(static_cast<std::size_t>(W), kNaN);
+  }
+  const double summed = o.t_end - o.transient;
   const auto& ev = mr.log.events();
   std::size_t first_event = 0;
   core::SimulationOptions so = o.simulation;
   so.extra_output_times.clear();
-  for (std::size_t s = 0; s + 1 < marks.size(); ++s) {
+  if (o.on_checkpoint) o.on_checkpoint(pr);
+  std::size_t since_checkpoint = 0;
+  for (std::size_t s = pr.next_segment; s + 1 < marks.size(); ++s) {
     if (o.stop && o.stop->load()) {
       r.complete = false;
+      if (o.on_checkpoint) o.on_checkpoint(pr);
       break;
     }
     const GridState& A = grid[marks[s]];
     const GridState& B = grid[marks[s + 1]];
     const double a = A.t, dt = B.t - A.t;
-    r.longest_segment = std::max(r.longest_segment, dt);
+    pr.longest_segment = std::max(pr.longest_segment, dt);
     // The shifted system and log over (a, b].
     core::SystemDescription d = shiftedInTime(system.description(), a);
     d.master.reset();
@@ -151,7 +162,7 @@ ObserverExponentResult observerExponent(const core::LinearLagrangianSystem& syst
       x.t -= a;
       log.append(x);
     }
-    core::InitialState slave{A.q - delta * e_hat.head(f), A.u - delta * e_hat.tail(f)};
+    core::InitialState slave{A.q - delta * pr.e_hat.head(f), A.u - delta * pr.e_hat.tail(f)};
     so.dt_output = dt;
     const core::SimulationResult sr =
         core::simulateSlave(shifted_system, log, slave, dt, so, o.slave);
@@ -163,22 +174,35 @@ ObserverExponentResult observerExponent(const core::LinearLagrangianSystem& syst
       throw laws::NumericalError(fmt::format(
           "observer exponent: the error at t = {} is {} (not a positive finite size)", B.t, norm));
     }
-    e_hat = err / norm;
+    pr.e_hat = err / norm;
     const double growth = norm / delta;
-    r.smallest_growth = std::min(r.smallest_growth, growth);
+    pr.smallest_growth = std::min(pr.smallest_growth, growth);
     if (a >= o.transient - 1e-9 * o.interval) {
       const double lg = std::log(growth);
-      total += lg;
-      summed_time += dt;
-      ++r.segments;
+      pr.total += lg;
+      pr.summed_time += dt;
+      ++pr.segments;
       const int w = std::min(W - 1, static_cast<int>((a - o.transient) / summed * W));
       const auto wu = static_cast<std::size_t>(w);
-      if (std::isnan(r.window_start[wu])) r.window_start[wu] = a;
-      r.window_end[wu] = B.t;
-      wsum[wu] += lg;
+      if (std::isnan(pr.window_start[wu])) pr.window_start[wu] = a;
+      pr.window_end[wu] = B.t;
+      pr.window_sums[wu] += lg;
     }
+    pr.next_segment = s + 1;
     if (o.on_progress) o.on_progress(s + 1, marks.size() - 1);
+    if (o.on_checkpoint && o.checkpoint_every > 0 && ++since_checkpoint >= o.checkpoint_every &&
+        s + 2 < marks.size()) {
+      o.on_checkpoint(pr);
+      since_checkpoint = 0;
+    }
   }
+  const double total = pr.total, summed_time = pr.summed_time;
+  r.segments = pr.segments;
+  r.longest_segment = pr.longest_segment;
+  r.smallest_growth = pr.smallest_growth;
+  r.window_start = pr.window_start;
+  r.window_end = pr.window_end;
+  const std::vector<double>& wsum = pr.window_sums;
   r.exponent = summed_time > 0 ? total / summed_time : kNaN;
   r.V_decay_rate = -2.0 * r.exponent;
   std::vector<double> x;

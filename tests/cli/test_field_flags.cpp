@@ -257,9 +257,10 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
   obs([](auto& o) { o.windows = 1; });
   // core::validateTangentOptions (tangent_propagator.hpp): --integrator timestep.
   out.emplace_back("lyapunov", "tangent.simulation.integrator.kind");
-  for (const std::string f :
-       {"lyapunov.checkpoint_every", "lyapunov.resume", "lyapunov.montecarlo"})
-    out.emplace_back("lyapunov", f);  // thrown by runLyapunovStudy (options, --out, a study)
+  for (const std::string f : {"lyapunov.checkpoint_every", "lyapunov.resume", "lyapunov.montecarlo",
+                              "observer_exponent.resume"})
+    out.emplace_back("lyapunov", f);  // thrown by runLyapunovStudy (options, --out, a study,
+                                      // a checkpoint's observer progress)
   // measure: every parameter of the measurement model, and the horizon.
   auto meas = [&](auto change, int contacts = 2) {
     analysis::MeasurementModel m;

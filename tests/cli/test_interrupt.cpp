@@ -7,7 +7,6 @@
 
 #include <sys/wait.h>
 
-#include <fcntl.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -27,42 +26,10 @@ using namespace impactkit::test;
 
 namespace {
 
-/// Starts the CLI with `args` (stdout to /dev/null, stderr to `err`); returns its pid.
-pid_t startCli(const std::vector<std::string>& args, const fs::path& err) {
-  std::vector<std::string> argv_text{IMPACTKIT_CLI};
-  argv_text.insert(argv_text.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_text) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int out_fd = ::open("/dev/null", O_WRONLY);
-    const int err_fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (out_fd < 0 || err_fd < 0) ::_exit(126);
-    ::dup2(out_fd, STDOUT_FILENO);
-    ::dup2(err_fd, STDERR_FILENO);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
 std::size_t newlines(const fs::path& file) {
   std::size_t n = 0;
   for (char c : readText(file)) n += c == '\n';
   return n;
-}
-
-/// Waits for the child to exit (at most `seconds`); -1 and a SIGKILL if it does not.
-int waitExit(pid_t pid, int seconds) {
-  int status = 0;
-  for (int k = 0; k < seconds * 20; ++k) {
-    if (::waitpid(pid, &status, WNOHANG) == pid) return status;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  ::kill(pid, SIGKILL);
-  ::waitpid(pid, &status, 0);
-  return -1;
 }
 
 /// True once the process `pid` catches `signo` (its handler installed: /proc/PID/status, SigCgt),

@@ -6,7 +6,6 @@
 
 #include <sys/wait.h>
 
-#include <fcntl.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -16,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "cli/cli_runner.hpp"
@@ -23,6 +23,8 @@
 
 namespace fs = std::filesystem;
 using impactkit::test::runCli;
+using impactkit::test::startCli;
+using impactkit::test::waitExit;
 using nlohmann::json;
 
 namespace {
@@ -32,33 +34,43 @@ std::string text(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-pid_t startCli(const std::vector<std::string>& args) {
-  std::vector<std::string> argv_text{IMPACTKIT_CLI};
-  argv_text.insert(argv_text.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_text) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int fd = ::open("/dev/null", O_WRONLY);
-    if (fd < 0) ::_exit(126);
-    ::dup2(fd, STDOUT_FILENO);
-    ::dup2(fd, STDERR_FILENO);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
+// Runs `args --out ref` to the end, then `args --out out` interrupted by SIGINT once
+// `interrupt_now(checkpoint)` holds for its checkpoint.json (exit 130, the checkpoint kept, no
+// summary), then `--resume`; returns the two summaries (reference, resumed).
+template <class Ready>
+std::pair<json, json> interruptAndResume(const std::string& name,
+                                         const std::vector<std::string>& args,
+                                         Ready interrupt_now) {
+  const auto ref = impactkit::test::scratchPath("cli_lyapunov", name + "-reference");
+  const auto out = impactkit::test::scratchPath("cli_lyapunov", name + "-interrupted");
+  std::string common;
+  for (const auto& a : args) common += a + " ";
+  const auto full = runCli(common + "--out '" + ref.string() + "'");
+  BOOST_TEST_REQUIRE(full.exit_code == 0, full.err);
+  std::vector<std::string> argv = args;
+  argv.insert(argv.end(), {"--out", out.string()});
+  const pid_t pid = startCli(argv);
+  BOOST_TEST_REQUIRE(pid > 0);
+  bool ready = false;
+  for (int k = 0; k < 6000 && !ready; ++k) {
+    std::ifstream in(out / "checkpoint.json");  // written atomically: whole or absent
+    if (in) {
+      const json c = json::parse(in, nullptr, false);
+      ready = !c.is_discarded() && interrupt_now(c);
+    }
+    if (!ready) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  return pid;
-}
-
-int waitExit(pid_t pid, int seconds) {
-  int status = 0;
-  for (int k = 0; k < seconds * 50; ++k) {
-    if (::waitpid(pid, &status, WNOHANG) == pid) return status;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  ::kill(pid, SIGKILL);
-  ::waitpid(pid, &status, 0);
-  return -1;
+  BOOST_TEST_REQUIRE(ready);
+  BOOST_TEST_REQUIRE(::kill(pid, SIGINT) == 0);
+  const int status = waitExit(pid, 60);
+  BOOST_TEST_REQUIRE(status != -1);
+  BOOST_TEST_REQUIRE(WIFEXITED(status));
+  BOOST_TEST_REQUIRE(WEXITSTATUS(status) == 130, "the run ended before the signal arrived?");
+  BOOST_TEST(!fs::exists(out / "summary.json"));
+  const auto resumed = runCli(common + "--out '" + out.string() + "' --resume");
+  BOOST_TEST_REQUIRE(resumed.exit_code == 0, resumed.err);
+  BOOST_TEST(text(ref / "running.csv") == text(out / "running.csv"));
+  return {json::parse(text(ref / "summary.json")), json::parse(text(out / "summary.json"))};
 }
 
 }  // namespace
@@ -93,34 +105,37 @@ BOOST_AUTO_TEST_CASE(end_to_end_run_directory) {
 // SIGINT mid-run: exit 130 with the checkpoint kept; --resume finishes with the spectrum of the
 // uninterrupted run to the last bit.
 BOOST_AUTO_TEST_CASE(resume_after_interrupt_gives_the_same_summary) {
-  const auto ref = impactkit::test::scratchPath("cli_lyapunov", "reference");
-  const auto out = impactkit::test::scratchPath("cli_lyapunov", "interrupted");
-  const std::string common =
-      "lyapunov --example double-mass --t-end 20000 --transient 10 "
-      "--checkpoint-every 200 --no-figure --quiet --out ";
-  const auto full = runCli(common + "'" + ref.string() + "'");
-  BOOST_TEST_REQUIRE(full.exit_code == 0, full.err);
-  const pid_t pid =
-      startCli({"lyapunov", "--example", "double-mass", "--t-end", "20000", "--transient", "10",
-                "--checkpoint-every", "200", "--no-figure", "--quiet", "--out", out.string()});
-  BOOST_TEST_REQUIRE(pid > 0);
-  for (int k = 0; k < 1000 && !fs::exists(out / "checkpoint.json"); ++k)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  BOOST_TEST_REQUIRE(fs::exists(out / "checkpoint.json"));
-  BOOST_TEST_REQUIRE(::kill(pid, SIGINT) == 0);
-  const int status = waitExit(pid, 60);
-  BOOST_TEST_REQUIRE(status != -1);
-  BOOST_TEST_REQUIRE(WIFEXITED(status));
-  BOOST_TEST_REQUIRE(WEXITSTATUS(status) == 130, "the run ended before the signal arrived?");
-  BOOST_TEST(!fs::exists(out / "summary.json"));
-  const auto resumed = runCli(common + "'" + out.string() + "' --resume");
-  BOOST_TEST_REQUIRE(resumed.exit_code == 0, resumed.err);
-  const json a = json::parse(text(ref / "summary.json"));
-  const json b = json::parse(text(out / "summary.json"));
+  const auto summaries =
+      interruptAndResume("spectrum",
+                         {"lyapunov", "--example", "double-mass", "--t-end", "20000", "--transient",
+                          "10", "--checkpoint-every", "200", "--no-figure", "--quiet"},
+                         [](const json&) { return true; });
+  const json& a = summaries.first;
+  const json& b = summaries.second;
   BOOST_TEST(b["run"].contains("resumed_from_t"));
   BOOST_TEST(a["spectrum"] == b["spectrum"], a["spectrum"]["exponents"].dump()
                                                  << " vs " << b["spectrum"]["exponents"].dump());
-  BOOST_TEST(text(ref / "running.csv") == text(out / "running.csv"));
+}
+
+// The same with --observer, interrupted inside the observer's phase (its checkpoint holds the
+// finished spectrum and the observer's progress): the resumed run continues the observer's
+// segments and ends with the uninterrupted run's spectrum and observer exponent, bit for bit.
+BOOST_AUTO_TEST_CASE(resume_inside_the_observer_phase_gives_the_same_observer_exponent) {
+  const auto summaries = interruptAndResume(
+      "observer",
+      {"lyapunov", "--example", "double-mass", "--t-end", "4000", "--transient", "10", "--observer",
+       "--observer-interval", "1", "--no-figure", "--quiet"},
+      [](const json& c) {
+        return c.contains("observer") && c["observer"]["next_segment"].get<std::size_t>() > 0;
+      });
+  const json& a = summaries.first;
+  const json& b = summaries.second;
+  BOOST_TEST(b["run"].contains("resumed_from_t"));
+  BOOST_TEST(a["spectrum"] == b["spectrum"]);
+  BOOST_TEST_REQUIRE(a.contains("observer"));
+  BOOST_TEST(a["observer"] == b["observer"], a["observer"]["error_exponent"].dump()
+                                                 << " vs "
+                                                 << b["observer"]["error_exponent"].dump());
 }
 
 BOOST_AUTO_TEST_CASE(bad_input_names_its_flag) {

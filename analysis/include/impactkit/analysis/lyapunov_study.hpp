@@ -6,7 +6,8 @@
 ///
 /// Files in `out`: running.csv (t, the running estimates, events so far: one line per interval
 /// after the transient, streamed), checkpoint.json (atomic: the fingerprint of the study, the
-/// master's state and time, the spectrum's state, running.csv's line count), summary.json (at the
+/// master's state and time, the spectrum's state, running.csv's line count; in the observer's
+/// phase also the observer's progress, ObserverExponentProgress), summary.json (at the
 /// end, atomic), figure.png / figure.svg / figure.gp (the running estimates and the finite-time
 /// histogram; histogram.csv and windows.csv are its data).
 ///
@@ -14,7 +15,8 @@
 /// after that with no contact stuck) the propagator is restarted from its own state and time and
 /// the checkpoint written. The restart is part of the run, interrupted or not, so a resumed run is
 /// the uninterrupted one bit for bit; it restarts only in free flight, where the state (q, u) is
-/// all the engine needs.
+/// all the engine needs. The observer's phase is checkpointed at its start, about 50 times over
+/// its segments and at an interrupt; a resume continues its segments, bit for bit as well.
 
 #include <atomic>
 #include <filesystem>

@@ -26,6 +26,7 @@
 #include <atomic>
 #include <cstddef>
 #include <functional>
+#include <limits>
 #include <vector>
 
 #include "impactkit/core/engine/slave_simulation.hpp"
@@ -33,6 +34,20 @@
 #include "impactkit/core/model/linear_lagrangian_system.hpp"
 
 namespace impactkit::analysis {
+
+/// The run's state after a whole number of segments: all a resume needs besides the master run
+/// and its grid, which are recomputed (deterministically, bit for bit) from the same inputs.
+/// Resumed from it, the run ends with the uninterrupted run's result to the last bit.
+struct ObserverExponentProgress {
+  std::size_t next_segment = 0;  ///< segments done (the index of the next one)
+  Eigen::VectorXd e_hat;         ///< the error direction at the next segment's start
+  double total = 0.0;            ///< the summed log growths
+  double summed_time = 0.0;      ///< the duration they cover
+  std::size_t segments = 0;      ///< segments summed
+  std::vector<double> window_sums, window_start, window_end;  ///< per window (NaN: not begun)
+  double smallest_growth = std::numeric_limits<double>::infinity();
+  double longest_segment = 0.0;
+};
 
 /// Options; the field paths of its errors are `observer_exponent.<member>` (and t_end).
 struct ObserverExponentOptions {
@@ -52,6 +67,15 @@ struct ObserverExponentOptions {
   const std::atomic<bool>* stop = nullptr;
   /// (segments done, segments planned) after every segment.
   std::function<void(std::size_t, std::size_t)> on_progress;
+  /// Called with the run's progress before the first segment, every `checkpoint_every`
+  /// segments (0: never after the first) and when `stop` ends the run: what a checkpoint
+  /// keeps.
+  std::function<void(const ObserverExponentProgress&)> on_checkpoint;
+  std::size_t checkpoint_every = 0;
+  /// Continue from a checkpoint's progress (same system, master state and options; its
+  /// next_segment must be within the run's segments, else laws::InputError at
+  /// "observer_exponent.resume").
+  const ObserverExponentProgress* resume = nullptr;
   void check() const;
 };
 
