@@ -20,6 +20,7 @@ Runner addAccuracyCommand(CLI::App& app);
 Runner addMeasureCommand(CLI::App& app);
 Runner addLyapunovCommand(CLI::App& app);
 Runner addPeriodicCommand(CLI::App& app);
+Runner addContinueCommand(CLI::App& app);
 Runner addRobustnessCommand(CLI::App& app);
 
 }  // namespace impactkit::cli

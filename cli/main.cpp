@@ -60,6 +60,10 @@ const std::map<std::string, std::string>& verdicts() {
        "Exit 0 with the orbit; 2 for bad input (a system without periodic forcing); 3 when "
        "Newton fails or the orbit grazes (the last iterate and its residual in the message); "
        "130/143 when interrupted."},
+      {"continue",
+       "Exit 0 when the branches end (at a bound, a grazing, max points or a failed step: the "
+       "reason in summary.json); 2 for bad input; 3 when the first orbit is not found; 130/143 "
+       "when interrupted (branches.csv and summary.json keep the points so far)."},
   };
   return v;
 }
@@ -138,6 +142,7 @@ int main(int argc, char** argv) {
   runners["measure"] = addMeasureCommand(app);
   runners["lyapunov"] = addLyapunovCommand(app);
   runners["periodic"] = addPeriodicCommand(app);
+  runners["continue"] = addContinueCommand(app);
   runners["robustness"] = addRobustnessCommand(app);
   for (const auto& [name, verdict] : verdicts())
     app.get_subcommand(name)->footer(std::string(kExitCodes) + "\n" + verdict);

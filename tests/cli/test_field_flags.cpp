@@ -16,6 +16,7 @@
 #include "error_report.hpp"
 #include "field_flags.hpp"
 #include "impactkit/analysis/accuracy_study.hpp"
+#include "impactkit/analysis/continuation.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
 #include "impactkit/analysis/lyapunov_study.hpp"
 #include "impactkit/analysis/measurement_model.hpp"
@@ -24,6 +25,7 @@
 #include "impactkit/analysis/robustness_study.hpp"
 #include "impactkit/analysis/run_directory.hpp"
 #include "impactkit/analysis/run_estimate.hpp"
+#include "impactkit/analysis/system_parameter.hpp"
 #include "impactkit/core/examples/examples.hpp"
 #include "impactkit/core/integrators/integrator_options.hpp"
 #include "impactkit/core/io/io_error.hpp"
@@ -74,6 +76,7 @@ struct Cli {
     (void)cli::addMeasureCommand(app);
     (void)cli::addLyapunovCommand(app);
     (void)cli::addPeriodicCommand(app);
+    (void)cli::addContinueCommand(app);
     (void)cli::addRobustnessCommand(app);
   }
   /// True when every ", "-separated flag of `flags` is an option of `command`.
@@ -303,6 +306,48 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
                        (void)analysis::findPeriodicOrbit(map, Eigen::Vector3d(0, 0, 0));
                      }));
   }
+  // continue: analysis::ContinuationOptions (with its PeriodicOrbitOptions), the parameter and
+  // the guess.
+  auto con = [&](auto change) {
+    analysis::ContinuationOptions c;
+    c.parameter = analysis::parseSystemParameter("omega");
+    c.from = 2.5;
+    c.to = 2.6;
+    change(c);
+    out.emplace_back("continue", fieldOf([&] { analysis::validateContinuationOptions(c); }));
+  };
+  con([](auto& c) { c.from = -1.0; });
+  con([](auto& c) { c.to = 2.5; });
+  con([](auto& c) { c.initial_step = 0.0; });
+  con([](auto& c) { c.min_step = -1.0; });
+  con([](auto& c) { c.max_step = 0.0; });
+  con([](auto& c) { c.initial_step = 1.0; });
+  con([](auto& c) { c.max_points = 1; });
+  con([](auto& c) { c.corrector_tolerance = 0.0; });
+  con([](auto& c) { c.location_tolerance = 0.0; });
+  con([](auto& c) { c.parameter_step = 0.0; });
+  con([](auto& c) { c.switch_eps = 0.0; });
+  con([](auto& c) { c.grazing_measure_stop = 0.0; });
+  con([](auto& c) { c.max_period_multiple = 0; });
+  con([](auto& c) { c.max_branches = 0; });
+  con([](auto& c) { c.orbit.map.period_multiple = 0; });
+  con([](auto& c) { c.orbit.grazing_gap_tolerance = 0.0; });
+  con([](auto& c) { c.orbit.grazing_velocity_tolerance = 0.0; });
+  con([](auto& c) { c.orbit.map.tangent.grazing_tolerance = -1.0; });
+  con([](auto& c) { c.orbit.samples_per_period = 2; });
+  out.emplace_back("continue", fieldOf([] { (void)analysis::parseSystemParameter("x"); }));
+  out.emplace_back("continue", fieldOf([] {
+                     (void)analysis::systemParameterValue(analysis::parseSystemParameter("gap[3]"),
+                                                          core::impactOscillatorExample());
+                   }));
+  out.emplace_back("continue", fieldOf([] {
+                     analysis::ContinuationOptions c;
+                     c.parameter = analysis::parseSystemParameter("omega");
+                     c.from = 2.5;
+                     c.to = 2.6;
+                     (void)analysis::continuePeriodicOrbit(core::impactOscillatorExample(),
+                                                           Eigen::Vector3d::Zero(), c);
+                   }));
   // robustness: analysis::RobustnessOptions (validated before the study touches --out).
   auto rob = [&](auto change) {
     analysis::RobustnessOptions o;
@@ -380,9 +425,9 @@ BOOST_AUTO_TEST_CASE(every_thrown_path_maps_to_a_flag_of_its_command) {
 
 BOOST_AUTO_TEST_CASE(every_row_names_a_flag_that_exists) {
   Cli c;
-  const std::vector<std::string> commands{"impact",     "certify",  "simulate",  "observe",
-                                          "montecarlo", "check",    "accuracy",  "measure",
-                                          "lyapunov",   "periodic", "robustness"};
+  const std::vector<std::string> commands{"impact",     "certify",  "simulate",   "observe",
+                                          "montecarlo", "check",    "accuracy",   "measure",
+                                          "lyapunov",   "periodic", "robustness", "continue"};
   for (const auto& row : cli::fieldFlags()) {
     const std::string flag(row.flag);
     if (!row.command.empty()) {

@@ -1,0 +1,637 @@
+#include "impactkit/analysis/continuation.hpp"
+
+#include <fmt/format.h>
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <utility>
+
+#include "impactkit/laws/errors.hpp"
+
+namespace impactkit::analysis {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+void positive(double v, const char* field) {
+  if (!std::isfinite(v) || !(v > 0.0))
+    throw laws::InputError(std::string("continuation.") + field, "must be a finite number > 0");
+}
+
+// The system at one parameter value with its map over k periods (the map keeps a reference to
+// the system: both live here).
+struct MapAt {
+  std::unique_ptr<core::LinearLagrangianSystem> system;
+  std::unique_ptr<StroboscopicMap> map;
+};
+
+using Signature = std::vector<std::pair<int, int>>;  // (contact, kind) of each event
+
+// A converged point of the branch with everything the test functions need.
+struct Solved {
+  Eigen::VectorXd y;        // (x, p)
+  Eigen::MatrixXd Phi;      // DP_k at y
+  Eigen::VectorXd dGdp;     // at y
+  Eigen::VectorXd tangent;  // unit null vector of J, oriented as the reference
+  int iterations = 0;
+  unsigned flags = core::kTangentDifferentiable;
+  PeriodicOrbit orbit;  // described (events, gaps, samples)
+  Signature signature;
+  double grazing = kInf;
+  double norm = 0.0;
+  double psi_pd = 0.0, psi_lp = 0.0, psi_ns = 0.0, det_minus = 0.0;
+  [[nodiscard]] bool differentiable() const { return flags == core::kTangentDifferentiable; }
+};
+
+class Continuer {
+ public:
+  Continuer(const core::SystemDescription& base, const ContinuationOptions& o)
+      : base_(base), o_(o), lo_(std::min(o.from, o.to)), hi_(std::max(o.from, o.to)) {}
+
+  ContinuationResult run(const Eigen::VectorXd& guess);
+
+ private:
+  MapAt mapAt(double p, int k) const {
+    MapAt m;
+    m.system = std::make_unique<core::LinearLagrangianSystem>(
+        systemAtParameter(o_.parameter, base_, p, true));
+    PoincareMapOptions mo = o_.orbit.map;
+    mo.period_multiple = k;
+    m.map = std::make_unique<StroboscopicMap>(*m.system, mo);
+    return m;
+  }
+  // Near grazing (grazing measure m -> 0) the map's p-derivatives grow like 1/m and 1/m^3:
+  // the central difference's step shrinks like m^2 to keep its relative error small, down to
+  // a floor above round-off.
+  double fdStep(double p) const {
+    const double m2 = std::min(1.0, fd_measure_ * fd_measure_);
+    return std::max(o_.parameter_step * m2, 1e-13) * std::max(1.0, std::abs(p));
+  }
+  bool inRange(double p) const {
+    try {
+      checkSystemParameterValue(o_.parameter, p);
+      return true;
+    } catch (const laws::InputError&) {
+      return false;
+    }
+  }
+
+  Eigen::VectorXd dGdp(const Eigen::VectorXd& x, double p, int k) const {
+    const double d = fdStep(p);
+    double pp = p + d, pm = p - d;
+    // One-sided at the edge of the physical range (e = 1, ...).
+    if (!inRange(pp)) pp = p;
+    if (!inRange(pm)) pm = p;
+    const MapAt a = mapAt(pp, k), b = mapAt(pm, k);
+    return ((*a.map)(x) - (*b.map)(x)) / (pp - pm);
+  }
+
+  // Newton on [G(y); t^T (y - y_pred)] = 0. nullopt on failure (reason in `why`).
+  std::optional<Solved> correct(const Eigen::VectorXd& y_pred, const Eigen::VectorXd& t, int k,
+                                std::string& why) const;
+  void finish(Solved& s, const Eigen::VectorXd& t_ref, int k) const;
+  ContinuationPoint makePoint(const Solved& s, int branch, int index, int k, double arclength,
+                              ContinuationEvent e, std::string detail) const;
+  bool emit(ContinuationBranch& b, ContinuationPoint p, ContinuationResult& r) const;
+  void continueBranch(ContinuationBranch& branch, Solved start, ContinuationResult& result,
+                      std::deque<std::pair<int, int>>& switches);
+
+  const core::SystemDescription& base_;
+  const ContinuationOptions& o_;
+  double lo_, hi_;
+  mutable double fd_measure_ = 1.0;  // the grazing measure of the point a step starts from
+};
+
+std::optional<Solved> Continuer::correct(const Eigen::VectorXd& y_pred, const Eigen::VectorXd& t,
+                                         int k, std::string& why) const {
+  const Eigen::Index n = y_pred.size() - 1;
+  Eigen::VectorXd y = y_pred;
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  try {
+    for (int it = 1; it <= o_.max_corrector_iterations; ++it) {
+      const double p = y(n);
+      if (!inRange(p)) {
+        why = fmt::format("the corrector left the parameter's range (p = {:.10g})", p);
+        return std::nullopt;
+      }
+      const MapAt m = mapAt(p, k);
+      const core::FundamentalMatrixResult r = m.map->evaluate(y.head(n));
+      if (!r.x1.allFinite() || !r.Phi.allFinite()) {
+        why = "the map is not finite";
+        return std::nullopt;
+      }
+      Eigen::MatrixXd A(n + 1, n + 1);
+      A.topLeftCorner(n, n) = r.Phi - I;
+      A.topRightCorner(n, 1) = dGdp(y.head(n), p, k);
+      A.bottomRows(1) = t.transpose();
+      Eigen::VectorXd rhs(n + 1);
+      rhs.head(n) = -(r.x1 - y.head(n));
+      rhs(n) = -t.dot(y - y_pred);
+      const Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
+      if (!lu.isInvertible()) {
+        why = "the bordered matrix [DP_k - I, dG/dp; t^T] is singular";
+        return std::nullopt;
+      }
+      const Eigen::VectorXd dy = lu.solve(rhs);
+      y += dy;
+      if (!y.allFinite()) {
+        why = "the corrector diverged";
+        return std::nullopt;
+      }
+      if (dy.lpNorm<Eigen::Infinity>() <=
+          o_.corrector_tolerance * std::max(1.0, y.lpNorm<Eigen::Infinity>())) {
+        if (!inRange(y(n))) {
+          why = fmt::format("the corrector left the parameter's range (p = {:.10g})", y(n));
+          return std::nullopt;
+        }
+        Solved s;
+        s.y = y;
+        s.iterations = it;
+        return s;
+      }
+    }
+    why =
+        fmt::format("the corrector did not converge in {} iterations", o_.max_corrector_iterations);
+  } catch (const laws::NumericalError& e) {
+    why = std::string("a run failed: ") + e.what();
+  } catch (const laws::InputError& e) {
+    why = std::string("the system is not usable there: ") + e.what();
+  }
+  return std::nullopt;
+}
+
+// The monodromy, dG/dp, tangent, orbit description and test functions at a converged point.
+void Continuer::finish(Solved& s, const Eigen::VectorXd& t_ref, int k) const {
+  const Eigen::Index n = s.y.size() - 1;
+  const double p = s.y(n);
+  const MapAt m = mapAt(p, k);
+  const core::FundamentalMatrixResult r = m.map->evaluate(s.y.head(n));
+  s.Phi = r.Phi;
+  s.flags = r.flags;
+  s.dGdp = dGdp(s.y.head(n), p, k);
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  Eigen::MatrixXd A(n + 1, n + 1);
+  A.topLeftCorner(n, n) = s.Phi - I;
+  A.topRightCorner(n, 1) = s.dGdp;
+  A.bottomRows(1) = t_ref.transpose();
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(n + 1);
+  e(n) = 1.0;
+  s.tangent = Eigen::FullPivLU<Eigen::MatrixXd>(A).solve(e);
+  s.tangent.normalize();
+  if (s.tangent.dot(t_ref) < 0.0) s.tangent = -s.tangent;
+  s.psi_lp = s.tangent(n);
+  s.psi_pd = (s.Phi + I).fullPivLu().determinant();
+  s.det_minus = (s.Phi - I).fullPivLu().determinant();
+  s.orbit = PeriodicOrbit{};
+  s.orbit.x0 = s.y.head(n);
+  s.orbit.forcing_period = m.map->forcingPeriod();
+  s.orbit.period_multiple = k;
+  s.orbit.period = m.map->mapTime();
+  s.orbit.monodromy = s.Phi;
+  describeOrbit(*m.map, o_.orbit, s.orbit);
+  s.orbit.multipliers = floquetMultipliers(s.Phi, o_.orbit.real_tolerance);
+  s.orbit.stable = std::all_of(s.orbit.multipliers.begin(), s.orbit.multipliers.end(),
+                               [](const auto& mu) { return mu.modulus < 1.0; });
+  s.signature.clear();
+  s.grazing = kInf;
+  for (const auto& ev : s.orbit.events) {
+    s.signature.emplace_back(ev.contact, static_cast<int>(ev.kind));
+    if (ev.kind == core::EventKind::Impact && s.orbit.velocity_scale > 0.0)
+      s.grazing = std::min(s.grazing, std::abs(ev.gamma_minus) / s.orbit.velocity_scale);
+  }
+  for (Eigen::Index i = 0; i < s.orbit.min_flight_gap.size(); ++i)
+    if (std::isfinite(s.orbit.min_flight_gap(i)) && s.orbit.gap_scale > 0.0)
+      s.grazing = std::min(s.grazing, s.orbit.min_flight_gap(i) / s.orbit.gap_scale);
+  // Neimark-Sacker: prod_{i<j} (mu_i mu_j - 1) (real: the factors come in conjugate pairs).
+  std::complex<double> ns = 1.0;
+  const auto& mu = s.orbit.multipliers;
+  for (std::size_t i = 0; i < mu.size(); ++i)
+    for (std::size_t j = i + 1; j < mu.size(); ++j) ns *= mu[i].mu * mu[j].mu - 1.0;
+  s.psi_ns = ns.real();
+  // The RMS norm over the period (trapezoid over the samples, events included).
+  double integral = 0.0;
+  const auto& S = s.orbit.samples;
+  for (std::size_t i = 1; i < S.size(); ++i)
+    integral += 0.5 * (S[i].t - S[i - 1].t) * (S[i].x.squaredNorm() + S[i - 1].x.squaredNorm());
+  const double span = S.empty() ? 0.0 : S.back().t - S.front().t;
+  s.norm = span > 0.0 ? std::sqrt(integral / span) : s.y.head(n).norm();
+}
+
+ContinuationPoint Continuer::makePoint(const Solved& s, int branch, int index, int k,
+                                       double arclength, ContinuationEvent e,
+                                       std::string detail) const {
+  const Eigen::Index n = s.y.size() - 1;
+  ContinuationPoint pt;
+  pt.branch = branch;
+  pt.index = index;
+  pt.parameter = s.y(n);
+  pt.period_multiple = k;
+  pt.x = s.y.head(n);
+  pt.norm = s.norm;
+  pt.stable = s.orbit.stable;
+  pt.multipliers = s.orbit.multipliers;
+  pt.event = e;
+  pt.detail = std::move(detail);
+  pt.arclength = arclength;
+  pt.tangent = s.tangent;
+  pt.impacts = 0;
+  for (int c : s.orbit.impacts_per_contact) pt.impacts += c;
+  pt.grazing_measure = s.grazing;
+  pt.corrector_iterations = s.iterations;
+  return pt;
+}
+
+bool Continuer::emit(ContinuationBranch& b, ContinuationPoint p, ContinuationResult& r) const {
+  p.index = static_cast<int>(b.points.size());
+  b.points.push_back(std::move(p));
+  if (o_.on_point && !o_.on_point(b.points.back())) {
+    r.interrupted = true;
+    return false;
+  }
+  return true;
+}
+
+// A located special point inside one step.
+struct Located {
+  double s = 0.0;
+  ContinuationEvent event = ContinuationEvent::None;
+  Solved point;
+  std::string detail;
+};
+
+void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, ContinuationResult& result,
+                               std::deque<std::pair<int, int>>& switches) {
+  const int k = branch.period_multiple;
+  const Eigen::Index n = cur.y.size() - 1;
+  double h = o_.initial_step, arclength = 0.0;
+  int regular = 1;
+  auto stop = [&](const Solved& s, ContinuationEvent e, std::string detail, std::string reason) {
+    branch.stop_reason = std::move(reason);
+    (void)emit(branch, makePoint(s, branch.id, 0, k, arclength, e, std::move(detail)), result);
+  };
+  if (!emit(branch, makePoint(cur, branch.id, 0, k, 0.0, ContinuationEvent::Start, "start"),
+            result))
+    return;
+  while (true) {
+    if (regular >= o_.max_points) {
+      const std::string reason = fmt::format("max_points ({}) reached", o_.max_points);
+      stop(cur, ContinuationEvent::End, reason, reason);
+      return;
+    }
+    const Eigen::VectorXd t = cur.tangent;
+    fd_measure_ = cur.grazing;
+    std::string why;
+    std::optional<Solved> next = correct(cur.y + h * t, t, k, why);
+    if (next) {
+      finish(*next, t, k);
+      const double dist = (next->y - cur.y).norm();
+      if (dist > 2.0 * h)
+        why = fmt::format("the corrected point is {:.3g} from the last (step {:.3g})", dist, h);
+      else if (next->tangent.dot(t) < o_.min_tangent_cosine)
+        why = fmt::format("the tangent turned by {:.3g} rad", std::acos(next->tangent.dot(t)));
+      else if (!next->differentiable() && !(next->flags & core::kTangentGrazing))
+        why = "the map is not differentiable there (" + core::tangentFlagNames(next->flags) + ")";
+      if (!why.empty()) next.reset();
+    }
+    if (!next) {
+      h *= o_.shrink;
+      if (h < o_.min_step) {
+        if (cur.grazing <= o_.grazing_measure_stop) {
+          // Near grazing the map's derivatives grow like 1 / (impact velocity): the corrector
+          // cannot reach the grazing orbit itself. The branch ends here as a grazing point; the
+          // grazing parameter is estimated by the linear extrapolation of the measure.
+          std::string est;
+          if (branch.points.size() >= 2) {
+            const auto& prev = branch.points[branch.points.size() - 2];
+            const double dm = cur.grazing - prev.grazing_measure;
+            if (dm < 0.0 && std::isfinite(prev.grazing_measure))
+              est = fmt::format("; the measure extrapolates linearly to 0 at p = {:.12g}",
+                                cur.y(n) - cur.grazing * (cur.y(n) - prev.parameter) / dm);
+          }
+          const std::string detail = fmt::format(
+              "grazing: the corrector cannot continue past p = {:.12g}, where the grazing "
+              "measure is {:.3g} <= grazing_measure_stop ({}){}",
+              cur.y(n), cur.grazing, why, est);
+          stop(cur, ContinuationEvent::Grazing, detail,
+               fmt::format("grazing at p = {:.12g} (measure {:.3g})", cur.y(n), cur.grazing));
+          return;
+        }
+        // The end row repeats the last point with the reason.
+        stop(cur, ContinuationEvent::End, why,
+             fmt::format("the step fell below min_step = {:.3g} at p = {:.12g}: {}", o_.min_step,
+                         cur.y(n), why));
+        return;
+      }
+      continue;
+    }
+    const double step_s = t.dot(next->y - cur.y);
+    // A trial point at arclength s of this step (corrector on t^T (y - y_j) = s).
+    auto trial = [&](double s) -> std::optional<Solved> {
+      std::string w;
+      auto r = correct(cur.y + s * t, t, k, w);
+      if (r) finish(*r, t, k);
+      return r;
+    };
+    std::vector<Located> found;
+    // Grazing first: a changed event sequence or a grazing flag ends the branch.
+    const bool grazes = next->signature != cur.signature || (next->flags & core::kTangentGrazing);
+    double s_end = step_s;
+    std::optional<Solved> end_point;
+    if (grazes) {
+      double a = 0.0, b = step_s;
+      Solved best = cur;
+      for (int it = 0; it < o_.max_location_iterations && b - a > o_.location_tolerance; ++it) {
+        const double mid = 0.5 * (a + b);
+        fd_measure_ = best.grazing;
+        auto m = trial(mid);
+        if (m && m->signature == cur.signature && !(m->flags & core::kTangentGrazing)) {
+          a = mid;
+          best = std::move(*m);
+        } else {
+          b = mid;
+        }
+      }
+      s_end = a;
+      end_point = best;
+      found.push_back(
+          {a, ContinuationEvent::Grazing, best,
+           fmt::format("the event sequence changes ({} -> {} events, flags {}) between s = {:.3g} "
+                       "and {:.3g} of the step; grazing measure {:.3g} at the last orbit of the "
+                       "same sequence",
+                       cur.signature.size(), next->signature.size(),
+                       core::tangentFlagNames(next->flags), a, b, best.grazing)});
+    }
+    // The parameter bound.
+    const double p_new = end_point ? end_point->y(n) : next->y(n);
+    const bool beyond = p_new > hi_ || p_new < lo_;
+    Solved& far = end_point ? *end_point : *next;
+    // Smooth test functions on [0, s_end].
+    struct Test {
+      ContinuationEvent e;
+      double (*psi)(const Solved&);
+    };
+    const Test tests[] = {
+        {ContinuationEvent::PeriodDoubling, [](const Solved& s) { return s.psi_pd; }},
+        {ContinuationEvent::Fold, [](const Solved& s) { return s.psi_lp; }},
+        {ContinuationEvent::NeimarkSacker, [](const Solved& s) { return s.psi_ns; }},
+    };
+    const double bound = p_new > hi_ ? hi_ : lo_;
+    auto locate = [&](auto psi, ContinuationEvent e) {
+      double a = 0.0, b = s_end, fa = psi(cur), fb = psi(far);
+      Solved best = far;
+      int side = 0;
+      bool ok = false;
+      for (int it = 0; it < o_.max_location_iterations; ++it) {
+        double s = (a * fb - b * fa) / (fb - fa);
+        if (!(s > a && s < b)) s = 0.5 * (a + b);
+        auto m = trial(s);
+        if (!m) {  // fall back to bisection
+          s = 0.5 * (a + b);
+          m = trial(s);
+          if (!m) break;
+        }
+        const double f = psi(*m);
+        best = std::move(*m);
+        if (f == 0.0 || b - a <= o_.location_tolerance) {
+          ok = true;
+          break;
+        }
+        if ((f > 0.0) == (fa > 0.0)) {
+          a = s;
+          fa = f;
+          if (side == -1) fb *= 0.5;
+          side = -1;
+        } else {
+          b = s;
+          fb = f;
+          if (side == 1) fa *= 0.5;
+          side = 1;
+        }
+        if (b - a <= o_.location_tolerance) {
+          ok = true;
+          break;
+        }
+      }
+      const double s_loc = t.dot(best.y - cur.y);
+      std::string detail;
+      switch (e) {
+        case ContinuationEvent::PeriodDoubling:
+          detail = "a real multiplier through -1 (det(DP_k + I) changes sign)";
+          break;
+        case ContinuationEvent::Fold:
+          detail = fmt::format(
+              "the branch turns (dp/ds changes sign); det(DP_k - I) {} sign in the step",
+              (cur.det_minus > 0.0) != (far.det_minus > 0.0) ? "changes" : "keeps");
+          break;
+        case ContinuationEvent::NeimarkSacker:
+          detail = "a complex pair through |mu| = 1 (prod (mu_i mu_j - 1) changes sign)";
+          break;
+        default:
+          detail = "the parameter bound";
+      }
+      detail += ok ? fmt::format("; located to |ds| <= {:.1g}", o_.location_tolerance)
+                   : "; NOT located to location_tolerance (a corrector failed or the iterations "
+                     "ran out)";
+      return Located{s_loc, e, std::move(best), std::move(detail)};
+    };
+    for (const auto& test : tests) {
+      const double f0 = test.psi(cur), f1 = test.psi(far);
+      if (!((f0 > 0.0 && f1 < 0.0) || (f0 < 0.0 && f1 > 0.0))) continue;
+      Located l = locate(test.psi, test.e);
+      if (test.e == ContinuationEvent::NeimarkSacker) {
+        // Only a complex pair on the unit circle: not a neutral saddle.
+        bool complex_pair = false;
+        for (const auto& mu : l.point.orbit.multipliers)
+          if (!mu.real && std::abs(mu.modulus - 1.0) < 1e-6) complex_pair = true;
+        if (!complex_pair) continue;
+      }
+      if (beyond && (l.point.y(n) > hi_ || l.point.y(n) < lo_)) continue;
+      found.push_back(std::move(l));
+    }
+    std::optional<Located> at_bound;
+    if (beyond) {
+      auto psi = [bound, n](const Solved& s) { return s.y(n) - bound; };
+      at_bound = locate(psi, ContinuationEvent::End);
+      at_bound->detail = fmt::format("the parameter bound p = {:.12g}", bound);
+    }
+    std::sort(found.begin(), found.end(),
+              [](const Located& a, const Located& b) { return a.s < b.s; });
+    // Emit the special points inside the step (before the bound), then the step's end.
+    for (auto& l : found) {
+      if (at_bound && l.s > at_bound->s) continue;
+      const double al = arclength + l.s;
+      ContinuationPoint pt = makePoint(l.point, branch.id, 0, k, al, l.event, l.detail);
+      if (!emit(branch, pt, result)) return;
+      if (l.event == ContinuationEvent::Grazing) {
+        branch.stop_reason = fmt::format("grazing at p = {:.12g}", l.point.y(n));
+        return;
+      }
+      if (l.event == ContinuationEvent::PeriodDoubling && o_.switch_branches)
+        switches.emplace_back(branch.id, branch.points.back().index);
+    }
+    if (at_bound) {
+      arclength += at_bound->s;
+      stop(at_bound->point, ContinuationEvent::End, at_bound->detail,
+           fmt::format("reached the bound p = {:.12g}", bound));
+      return;
+    }
+    arclength += step_s;
+    cur = std::move(*next);
+    ++regular;
+    if (!emit(branch, makePoint(cur, branch.id, 0, k, arclength, ContinuationEvent::None, ""),
+              result))
+      return;
+    if (cur.iterations <= o_.fast_iterations) h = std::min(h * o_.growth, o_.max_step);
+  }
+}
+
+ContinuationResult Continuer::run(const Eigen::VectorXd& guess) {
+  ContinuationResult result;
+  const int k0 = o_.orbit.map.period_multiple;
+  const MapAt m0 = mapAt(o_.from, k0);
+  const PeriodicOrbit first = findPeriodicOrbit(*m0.map, guess, o_.orbit);
+  const Eigen::Index n = first.x0.size();
+  Solved start;
+  start.y.resize(n + 1);
+  start.y << first.x0, o_.from;
+  Eigen::VectorXd t_ref = Eigen::VectorXd::Zero(n + 1);
+  t_ref(n) = o_.to >= o_.from ? 1.0 : -1.0;
+  finish(start, t_ref, k0);
+  std::deque<std::pair<int, int>> switches;
+  ContinuationBranch b0;
+  b0.id = 0;
+  b0.period_multiple = k0;
+  result.branches.push_back(std::move(b0));
+  continueBranch(result.branches.back(), std::move(start), result, switches);
+  while (!result.interrupted && !switches.empty()) {
+    const auto [parent_id, point_index] = switches.front();
+    switches.pop_front();
+    const ContinuationPoint pd = result.branches[static_cast<std::size_t>(parent_id)]
+                                     .points[static_cast<std::size_t>(point_index)];
+    const int k = 2 * pd.period_multiple;
+    if (k > o_.max_period_multiple || static_cast<int>(result.branches.size()) >= o_.max_branches)
+      continue;
+    ContinuationBranch b;
+    b.id = static_cast<int>(result.branches.size());
+    b.period_multiple = k;
+    b.parent = parent_id;
+    b.parent_point = point_index;
+    // The eigenvector of the real multiplier nearest -1.
+    const MapAt m = mapAt(pd.parameter, pd.period_multiple);
+    const Eigen::MatrixXd Phi = m.map->evaluate(pd.x).Phi;
+    const Eigen::EigenSolver<Eigen::MatrixXd> es(Phi, true);
+    Eigen::Index best = 0;
+    for (Eigen::Index i = 1; i < es.eigenvalues().size(); ++i)
+      if (std::abs(es.eigenvalues()(i) + 1.0) < std::abs(es.eigenvalues()(best) + 1.0)) best = i;
+    Eigen::VectorXd v = es.eigenvectors().col(best).real();
+    v.normalize();
+    Eigen::VectorXd t0 = Eigen::VectorXd::Zero(n + 1);
+    t0.head(n) = v;
+    Eigen::VectorXd y0(n + 1);
+    y0 << pd.x, pd.parameter;
+    std::string why;
+    std::optional<Solved> s = correct(y0 + o_.switch_eps * t0, t0, k, why);
+    if (!s) {
+      b.stop_reason = "branch switching failed: " + why;
+      result.branches.push_back(std::move(b));
+      continue;
+    }
+    finish(*s, t0, k);
+    result.branches.push_back(std::move(b));
+    continueBranch(result.branches.back(), std::move(*s), result, switches);
+  }
+  return result;
+}
+
+}  // namespace
+
+std::string eventLabel(ContinuationEvent e) {
+  switch (e) {
+    case ContinuationEvent::None:
+      return "";
+    case ContinuationEvent::Start:
+      return "start";
+    case ContinuationEvent::End:
+      return "end";
+    case ContinuationEvent::PeriodDoubling:
+      return "PD";
+    case ContinuationEvent::Fold:
+      return "LP";
+    case ContinuationEvent::NeimarkSacker:
+      return "NS";
+    case ContinuationEvent::Grazing:
+      return "graze";
+  }
+  return "";
+}
+
+std::vector<ContinuationPoint> ContinuationResult::specialPoints() const {
+  std::vector<ContinuationPoint> out;
+  for (const auto& b : branches)
+    for (const auto& p : b.points)
+      if (p.event == ContinuationEvent::PeriodDoubling || p.event == ContinuationEvent::Fold ||
+          p.event == ContinuationEvent::NeimarkSacker || p.event == ContinuationEvent::Grazing)
+        out.push_back(p);
+  return out;
+}
+
+void validateContinuationOptions(const ContinuationOptions& o) {
+  validatePeriodicOrbitOptions(o.orbit);
+  for (const auto& [value, field] :
+       {std::pair{o.from, "continuation.from"}, std::pair{o.to, "continuation.to"}}) {
+    try {
+      checkSystemParameterValue(o.parameter, value);
+    } catch (const laws::InputError& e) {
+      throw laws::InputError(field, e.message());
+    }
+  }
+  if (o.to == o.from) throw laws::InputError("continuation.to", "must differ from `from`");
+  positive(o.initial_step, "initial_step");
+  positive(o.min_step, "min_step");
+  positive(o.max_step, "max_step");
+  if (!(o.min_step <= o.initial_step && o.initial_step <= o.max_step))
+    throw laws::InputError(
+        "continuation.min_step, continuation.initial_step, continuation.max_step",
+        "must satisfy min_step <= initial_step <= max_step");
+  if (!std::isfinite(o.growth) || !(o.growth >= 1.0))
+    throw laws::InputError("continuation.growth", "must be a finite number >= 1");
+  if (!std::isfinite(o.shrink) || !(o.shrink > 0.0 && o.shrink < 1.0))
+    throw laws::InputError("continuation.shrink", "must be in (0, 1)");
+  if (o.fast_iterations < 1) throw laws::InputError("continuation.fast_iterations", "must be >= 1");
+  if (o.max_corrector_iterations < 1)
+    throw laws::InputError("continuation.max_corrector_iterations", "must be >= 1");
+  positive(o.corrector_tolerance, "corrector_tolerance");
+  if (!std::isfinite(o.min_tangent_cosine) ||
+      !(o.min_tangent_cosine > 0.0 && o.min_tangent_cosine < 1.0))
+    throw laws::InputError("continuation.min_tangent_cosine", "must be in (0, 1)");
+  positive(o.parameter_step, "parameter_step");
+  positive(o.location_tolerance, "location_tolerance");
+  if (o.max_location_iterations < 1)
+    throw laws::InputError("continuation.max_location_iterations", "must be >= 1");
+  if (o.max_points < 2) throw laws::InputError("continuation.max_points", "must be >= 2");
+  positive(o.switch_eps, "switch_eps");
+  positive(o.grazing_measure_stop, "grazing_measure_stop");
+  if (o.max_period_multiple < o.orbit.map.period_multiple)
+    throw laws::InputError("continuation.max_period_multiple",
+                           "must be >= the first branch's period multiple");
+  if (o.max_branches < 1) throw laws::InputError("continuation.max_branches", "must be >= 1");
+}
+
+ContinuationResult continuePeriodicOrbit(const core::SystemDescription& system,
+                                         const Eigen::VectorXd& guess,
+                                         const ContinuationOptions& options) {
+  validateContinuationOptions(options);
+  checkSystemParameter(options.parameter, system);
+  if (guess.size() != 2 * system.dofs() || !guess.allFinite())
+    throw laws::InputError("continuation.x0",
+                           fmt::format("must have {} finite entries (q, u)", 2 * system.dofs()));
+  Continuer c(system, options);
+  return c.run(guess);
+}
+
+}  // namespace impactkit::analysis

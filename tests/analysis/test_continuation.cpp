@@ -1,0 +1,385 @@
+#define BOOST_TEST_MODULE analysis.continuation
+#include <boost/test/unit_test.hpp>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <iomanip>
+#include <numbers>
+
+#include "impactkit/analysis/continuation.hpp"
+#include "impactkit/analysis/poincare_map.hpp"
+#include "impactkit/core/examples/examples.hpp"
+
+using namespace impactkit;
+
+namespace {
+
+// The impact oscillator's period-1 orbit by hand (the derivation of
+// tests/core/test_tangent_oscillator.cpp): m q'' + c q' + k q = F cos(omega t), stop at q = g_r,
+// Newton restitution e. Free flight x = x_p + H(s) x_h (x_p the T-periodic particular
+// solution, H the damped oscillator's transition); after the impact at phase tau with velocity
+// v the state is (g_r, -e v), one period later (g_r, v): two equations in (tau, v). Monodromy
+// from just after the impact: S H(T), S = [-e 0; (a+ + e a-)/v -e].
+struct Oscillator {
+  core::ImpactOscillatorParameters p;
+  double T = 0.0, A = 0.0, B = 0.0, alpha = 0.0, wd = 0.0, wn2 = 0.0;
+
+  explicit Oscillator(const core::ImpactOscillatorParameters& par) : p(par) {
+    T = 2.0 * std::numbers::pi / p.omega;
+    const double a = p.k - p.m * p.omega * p.omega, b = p.c * p.omega;
+    A = p.F * a / (a * a + b * b);
+    B = p.F * b / (a * a + b * b);
+    alpha = p.c / (2.0 * p.m);
+    wn2 = p.k / p.m;
+    wd = std::sqrt(wn2 - alpha * alpha);
+  }
+  [[nodiscard]] Eigen::Vector2d particular(double t) const {
+    const double w = p.omega;
+    return {A * std::cos(w * t) + B * std::sin(w * t),
+            w * (B * std::cos(w * t) - A * std::sin(w * t))};
+  }
+  [[nodiscard]] Eigen::Matrix2d H(double s) const {
+    const double ex = std::exp(-alpha * s), cs = std::cos(wd * s), sn = std::sin(wd * s);
+    Eigen::Matrix2d h;
+    h << cs + alpha / wd * sn, sn / wd,  //
+        -wn2 / wd * sn, cs - alpha / wd * sn;
+    return ex * h;
+  }
+  [[nodiscard]] Eigen::Vector2d residual(double tau, double v) const {
+    const Eigen::Vector2d xp = particular(tau);
+    return H(T) * (Eigen::Vector2d(p.g_r, -p.restitution * v) - xp) -
+           (Eigen::Vector2d(p.g_r, v) - xp);
+  }
+  [[nodiscard]] Eigen::Matrix2d saltation(double tau, double v) const {
+    const double e = p.restitution;
+    const double base = p.F * std::cos(p.omega * tau) - p.k * p.g_r;
+    const double a_minus = (base - p.c * v) / p.m;
+    const double a_plus = (base + p.c * e * v) / p.m;
+    Eigen::Matrix2d S;
+    S << -e, 0.0, (a_plus + e * a_minus) / v, -e;
+    return S;
+  }
+  // Newton on the two conditions (central-difference Jacobian of the closed form).
+  [[nodiscard]] Eigen::Vector2d solve(Eigen::Vector2d x) const {
+    for (int it = 0; it < 60; ++it) {
+      const Eigen::Vector2d r = residual(x(0), x(1));
+      if (r.norm() < 1e-15) break;
+      Eigen::Matrix2d J;
+      for (int j = 0; j < 2; ++j) {
+        Eigen::Vector2d xp = x, xm = x;
+        xp(j) += 1e-7;
+        xm(j) -= 1e-7;
+        J.col(j) = (residual(xp(0), xp(1)) - residual(xm(0), xm(1))) / 2e-7;
+      }
+      x -= J.partialPivLu().solve(r);
+    }
+    return x;
+  }
+  // The orbit's state at t = 0 mod T with the impact phase tau in (0, T).
+  [[nodiscard]] Eigen::Vector2d stateAtZero(double tau, double v) const {
+    tau = tau - T * std::floor(tau / T);
+    const Eigen::Vector2d xh = Eigen::Vector2d(p.g_r, -p.restitution * v) - particular(tau);
+    return particular(0.0) + H(T - tau) * xh;
+  }
+  [[nodiscard]] Eigen::Vector2cd multipliers(double tau, double v) const {
+    return Eigen::EigenSolver<Eigen::Matrix2d>(saltation(tau, v) * H(T)).eigenvalues();
+  }
+};
+
+std::vector<std::complex<double>> byModulus(const Eigen::Vector2cd& v) {
+  std::vector<std::complex<double>> s{v(0), v(1)};
+  std::sort(s.begin(), s.end(), [](auto a, auto b) {
+    return std::abs(a) != std::abs(b) ? std::abs(a) > std::abs(b) : a.imag() > b.imag();
+  });
+  return s;
+}
+
+// The closed form's det(S H(T) + I) at omega: zero where a multiplier is -1. (tau, v) follows
+// the root from `tv` (updated).
+double pdCondition(double omega, Eigen::Vector2d& tv) {
+  core::ImpactOscillatorParameters par;
+  par.omega = omega;
+  const Oscillator o(par);
+  tv = o.solve(tv);
+  BOOST_REQUIRE(o.residual(tv(0), tv(1)).norm() <= 1e-13);
+  return (o.saltation(tv(0), tv(1)) * o.H(o.T) + Eigen::Matrix2d::Identity()).determinant();
+}
+
+analysis::ContinuationOptions oscillatorOptions(const std::string& parameter, double from,
+                                                double to) {
+  analysis::ContinuationOptions o;
+  o.parameter = analysis::parseSystemParameter(parameter);
+  o.from = from;
+  o.to = to;
+  return o;
+}
+
+// The stroboscopic state after a transient of the oscillator at its defaults with the parameter
+// set to `value`.
+Eigen::VectorXd transientGuess(const analysis::ContinuationOptions& o, int periods = 100) {
+  const core::LinearLagrangianSystem sys =
+      analysis::systemAtParameter(o.parameter, core::impactOscillatorExample(), o.from);
+  const analysis::StroboscopicMap map(sys, {});
+  return analysis::stroboscopicTransient(map, Eigen::Vector2d(0, 0), periods);
+}
+
+const analysis::ContinuationPoint* firstEvent(const analysis::ContinuationBranch& b,
+                                              analysis::ContinuationEvent e) {
+  for (const auto& p : b.points)
+    if (p.event == e) return &p;
+  return nullptr;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(continued_branch_matches_the_closed_form) {
+  // omega from 2.3 up through the period doubling (~2.5558) to 2.6: the period-1 branch.
+  const auto o = oscillatorOptions("omega", 2.3, 2.6);
+  const auto r =
+      analysis::continuePeriodicOrbit(core::impactOscillatorExample(), transientGuess(o), o);
+  BOOST_REQUIRE(r.branches.size() == 1u);
+  const auto& b = r.branches[0];
+  BOOST_TEST_MESSAGE(b.points.size() << " points: " << b.stop_reason);
+  BOOST_TEST(b.points.size() >= 8u);
+  BOOST_TEST(b.stop_reason.find("bound") != std::string::npos);
+  BOOST_TEST(std::abs(b.points.back().parameter - 2.6) <= 1e-10);
+  // The closed form followed point by point (Newton from the previous point's (tau, v); the
+  // first guess from the library's own impact at omega = 2.3 via a plain shooting).
+  core::ImpactOscillatorParameters par;
+  par.omega = 2.3;
+  const core::LinearLagrangianSystem sys(core::impactOscillatorExample(par));
+  const analysis::StroboscopicMap map(sys, {});
+  const auto first = analysis::findPeriodicOrbit(map, b.points[0].x);
+  BOOST_REQUIRE(first.events.size() == 1u);
+  Eigen::Vector2d tv(first.events[0].t, -first.events[0].gamma_minus);
+  double worst_x = 0.0, worst_mu = 0.0;
+  for (const auto& p : b.points) {
+    par.omega = p.parameter;
+    const Oscillator osc(par);
+    tv = osc.solve(tv);
+    BOOST_REQUIRE(osc.residual(tv(0), tv(1)).norm() <= 1e-13);
+    const Eigen::Vector2d x_ref = osc.stateAtZero(tv(0), tv(1));
+    const auto mu_ref = byModulus(osc.multipliers(tv(0), tv(1)));
+    BOOST_TEST_INFO("omega = " << p.parameter << ": " << p.x.transpose() << " vs "
+                               << x_ref.transpose());
+    BOOST_TEST((p.x - x_ref).lpNorm<Eigen::Infinity>() <= 1e-9);
+    worst_x = std::max(worst_x, (p.x - x_ref).lpNorm<Eigen::Infinity>());
+    for (std::size_t k = 0; k < 2; ++k) {
+      BOOST_TEST(std::abs(p.multipliers[k].mu - mu_ref[k]) <= 1e-8);
+      worst_mu = std::max(worst_mu, std::abs(p.multipliers[k].mu - mu_ref[k]));
+    }
+    BOOST_TEST(p.impacts == 1);
+    BOOST_TEST(p.stable == (std::abs(mu_ref[0]) < 1.0));
+  }
+  BOOST_TEST_MESSAGE("largest state error " << worst_x << ", multiplier error " << worst_mu);
+}
+
+BOOST_AUTO_TEST_CASE(period_doubling_point_matches_the_closed_form_condition) {
+  const auto o = oscillatorOptions("omega", 2.5, 2.58);
+  const auto r =
+      analysis::continuePeriodicOrbit(core::impactOscillatorExample(), transientGuess(o), o);
+  const auto* pd = firstEvent(r.branches[0], analysis::ContinuationEvent::PeriodDoubling);
+  BOOST_REQUIRE(pd != nullptr);
+  BOOST_TEST(r.specialPoints().size() == 1u);
+  // The closed-form condition det(S H(T) + I) = 0 by bisection in omega on [2.55, 2.56] (the
+  // bracket of tests/analysis/test_periodic_orbit.cpp).
+  Eigen::Vector2d tv(-1.295, 0.40);
+  double a = 2.55, b = 2.56;
+  Eigen::Vector2d tva = tv, tvb = tv;
+  double fa = pdCondition(a, tva);
+  const double fb = pdCondition(b, tvb);
+  BOOST_REQUIRE(fa * fb < 0.0);
+  for (int it = 0; it < 60 && b - a > 1e-14; ++it) {
+    const double m = 0.5 * (a + b);
+    Eigen::Vector2d tvm = tva;
+    const double fm = pdCondition(m, tvm);
+    if ((fm > 0.0) == (fa > 0.0)) {
+      a = m;
+      fa = fm;
+      tva = tvm;
+    } else {
+      b = m;
+    }
+  }
+  const double omega_pd = 0.5 * (a + b);
+  BOOST_TEST_MESSAGE("PD by continuation at omega = " << std::setprecision(15) << pd->parameter
+                                                      << ", closed form " << omega_pd);
+  BOOST_TEST(std::abs(pd->parameter - omega_pd) <= 1e-8);
+  // A real multiplier at -1 there, the other inside.
+  BOOST_TEST(pd->multipliers[0].real);
+  BOOST_TEST(std::abs(pd->multipliers[0].mu.real() + 1.0) <= 1e-7);
+  BOOST_TEST(pd->multipliers[1].modulus < 1.0);
+}
+
+BOOST_AUTO_TEST_CASE(branch_switching_gives_a_genuine_period_two_orbit) {
+  auto o = oscillatorOptions("omega", 2.5, 2.6);
+  o.switch_branches = true;
+  o.max_period_multiple = 2;
+  const auto r =
+      analysis::continuePeriodicOrbit(core::impactOscillatorExample(), transientGuess(o), o);
+  BOOST_REQUIRE(r.branches.size() == 2u);
+  const auto& b = r.branches[1];
+  BOOST_TEST(b.period_multiple == 2);
+  BOOST_TEST(b.parent == 0);
+  const auto& pd = r.branches[0].points[static_cast<std::size_t>(b.parent_point)];
+  BOOST_TEST((pd.event == analysis::ContinuationEvent::PeriodDoubling));
+  BOOST_REQUIRE(b.points.size() >= 4u);
+  int far = 0;
+  for (const auto& p : b.points) {
+    const core::LinearLagrangianSystem sys =
+        analysis::systemAtParameter(o.parameter, core::impactOscillatorExample(), p.parameter);
+    analysis::PoincareMapOptions two;
+    two.period_multiple = 2;
+    const analysis::StroboscopicMap P1(sys, {}), P2(sys, two);
+    BOOST_TEST_INFO("omega = " << p.parameter);
+    BOOST_TEST((P2(p.x) - p.x).lpNorm<Eigen::Infinity>() <= 1e-10);
+    BOOST_TEST(p.impacts == 2);
+    // Away from the PD point the orbit is no period-1 orbit: P_1(x) != x.
+    if (p.parameter > pd.parameter + 0.01) {
+      ++far;
+      BOOST_TEST((P1(p.x) - p.x).lpNorm<Eigen::Infinity>() > 1e-2);
+    }
+  }
+  BOOST_TEST(far >= 2);
+  // Stable from the PD of the period-1 orbit on (a supercritical period doubling), up to its
+  // own period doubling near omega = 2.6047.
+  BOOST_TEST(b.points[1].stable);
+  BOOST_TEST(b.points.front().parameter > pd.parameter);
+}
+
+BOOST_AUTO_TEST_CASE(a_fold_is_a_fold) {
+  // The period-2 branch born at omega ~ 2.5558 turns back at omega ~ 2.884.
+  auto o = oscillatorOptions("omega", 2.5, 2.95);
+  o.switch_branches = true;
+  o.max_period_multiple = 2;
+  o.max_points = 40;
+  const auto r =
+      analysis::continuePeriodicOrbit(core::impactOscillatorExample(), transientGuess(o), o);
+  BOOST_REQUIRE(r.branches.size() == 2u);
+  const auto& b = r.branches[1];
+  const auto* lp = firstEvent(b, analysis::ContinuationEvent::Fold);
+  BOOST_REQUIRE(lp != nullptr);
+  BOOST_TEST_MESSAGE("fold at omega = " << std::setprecision(12) << lp->parameter << ": "
+                                        << lp->detail);
+  const auto i = static_cast<std::size_t>(lp->index);
+  BOOST_REQUIRE(i >= 1u);
+  BOOST_REQUIRE(i + 1 < b.points.size());
+  const auto& before = b.points[i - 1];
+  const auto& after = b.points[i + 1];
+  // The branch turns: omega rises to the fold and falls after it; dp/ds changes sign.
+  BOOST_TEST(before.parameter < lp->parameter);
+  BOOST_TEST(after.parameter < lp->parameter);
+  BOOST_TEST(before.tangent(2) > 0.0);
+  BOOST_TEST(after.tangent(2) < 0.0);
+  BOOST_TEST(std::abs(lp->tangent(2)) <= 1e-6);
+  // A real multiplier crosses +1 there: the one nearest 1 is below it on one side, above it on
+  // the other, and at 1 at the fold.
+  auto nearestOne = [](const analysis::ContinuationPoint& p) {
+    double best = p.multipliers[0].mu.real();
+    for (const auto& mu : p.multipliers)
+      if (mu.real && std::abs(mu.mu.real() - 1.0) < std::abs(best - 1.0)) best = mu.mu.real();
+    return best;
+  };
+  BOOST_TEST((nearestOne(before) - 1.0) * (nearestOne(after) - 1.0) < 0.0);
+  BOOST_TEST(std::abs(nearestOne(*lp) - 1.0) <= 1e-6);
+  // The fold is a period-2 orbit (P_2(x) = x) with one impact per forcing period.
+  const core::LinearLagrangianSystem sys =
+      analysis::systemAtParameter(o.parameter, core::impactOscillatorExample(), lp->parameter);
+  analysis::PoincareMapOptions two;
+  two.period_multiple = 2;
+  const analysis::StroboscopicMap P2(sys, two);
+  BOOST_TEST((P2(lp->x) - lp->x).lpNorm<Eigen::Infinity>() <= 1e-10);
+  // No point of the branch lies beyond the fold.
+  for (const auto& p : b.points) BOOST_TEST(p.parameter <= lp->parameter + 1e-12);
+}
+
+BOOST_AUTO_TEST_CASE(grazing_from_the_free_side_stops_at_the_grazing_point) {
+  // Without impacts the orbit is the particular solution of amplitude R (closed form): moving
+  // the stop g_r down from 0.25 the free orbit touches it at g_r = R, where the branch must end
+  // (below R the free orbit would penetrate the stop).
+  core::ImpactOscillatorParameters par;
+  const Oscillator free_o(par);
+  const double R = std::hypot(free_o.A, free_o.B);
+  const auto o = oscillatorOptions("gap[0]", 0.25, 0.1);
+  const auto r =
+      analysis::continuePeriodicOrbit(core::impactOscillatorExample(), free_o.particular(0.0), o);
+  BOOST_REQUIRE(r.branches.size() == 1u);
+  const auto& b = r.branches[0];
+  BOOST_TEST_MESSAGE(b.stop_reason << "; " << b.points.back().detail);
+  BOOST_TEST((b.points.back().event == analysis::ContinuationEvent::Grazing));
+  BOOST_TEST(b.stop_reason.find("grazing") != std::string::npos);
+  const auto& g = b.points.back();
+  BOOST_TEST_MESSAGE("grazing at g_r = " << std::setprecision(15) << g.parameter << ", R = " << R);
+  BOOST_TEST(std::abs(g.parameter - R) <= 1e-8);
+  BOOST_TEST(g.grazing_measure <= 1e-6);  // the flight's minimum gap / gap scale
+  BOOST_TEST(g.impacts == 0);
+  for (const auto& p : b.points) {
+    BOOST_TEST(p.parameter >= R - 1e-12);  // never into a penetrating orbit
+    BOOST_TEST(p.impacts == 0);
+    BOOST_TEST((p.x - free_o.particular(0.0)).lpNorm<Eigen::Infinity>() <= 1e-9);
+  }
+}
+
+BOOST_AUTO_TEST_CASE(grazing_from_the_impacting_side_stops_and_is_reported) {
+  // Moving the stop out from 0.05 the impact velocity of the period-1 orbit falls to 0 as g_r
+  // approaches R: the branch ends there with a grazing event and never passes R.
+  core::ImpactOscillatorParameters par;
+  const Oscillator free_o(par);
+  const double R = std::hypot(free_o.A, free_o.B);
+  const auto o = oscillatorOptions("gap[0]", 0.05, 0.3);
+  const auto r =
+      analysis::continuePeriodicOrbit(core::impactOscillatorExample(), transientGuess(o), o);
+  const auto& b = r.branches[0];
+  BOOST_TEST_MESSAGE(b.stop_reason << "; " << b.points.back().detail);
+  const auto& g = b.points.back();
+  BOOST_TEST((g.event == analysis::ContinuationEvent::Grazing));
+  BOOST_TEST(g.grazing_measure <= o.grazing_measure_stop);  // |gamma-| / velocity scale ~ 0
+  BOOST_TEST(g.impacts == 1);
+  BOOST_TEST_MESSAGE("ends at g_r = " << std::setprecision(15) << g.parameter << ", R = " << R
+                                      << ", measure " << g.grazing_measure);
+  BOOST_TEST(g.parameter <= R);
+  BOOST_TEST(R - g.parameter <= 1e-5);
+  for (const auto& p : b.points) BOOST_TEST(p.parameter <= R);
+  // The period doubling on the way (g_r ~ 0.078) is found too.
+  BOOST_TEST(firstEvent(b, analysis::ContinuationEvent::PeriodDoubling) != nullptr);
+}
+
+BOOST_AUTO_TEST_CASE(the_callback_interrupts_and_options_are_checked) {
+  auto o = oscillatorOptions("omega", 2.5, 2.6);
+  int calls = 0;
+  o.on_point = [&](const analysis::ContinuationPoint&) { return ++calls < 3; };
+  const auto r =
+      analysis::continuePeriodicOrbit(core::impactOscillatorExample(), transientGuess(o), o);
+  BOOST_TEST(r.interrupted);
+  BOOST_TEST(calls == 3);
+  BOOST_TEST(r.branches[0].points.size() == 3u);
+  auto field = [](auto change) {
+    auto c = oscillatorOptions("omega", 2.5, 2.6);
+    change(c);
+    try {
+      analysis::validateContinuationOptions(c);
+    } catch (const laws::InputError& e) {
+      return e.field();
+    }
+    return std::string("(none)");
+  };
+  BOOST_TEST(field([](auto& c) { c.from = -1.0; }) == "continuation.from");
+  BOOST_TEST(field([](auto& c) { c.to = 2.5; }) == "continuation.to");
+  BOOST_TEST(field([](auto& c) { c.initial_step = 1.0; }) ==
+             "continuation.min_step, continuation.initial_step, continuation.max_step");
+  BOOST_TEST(field([](auto& c) { c.max_points = 1; }) == "continuation.max_points");
+  BOOST_TEST(field([](auto& c) { c.shrink = 1.0; }) == "continuation.shrink");
+  BOOST_TEST(field([](auto& c) { c.location_tolerance = 0.0; }) ==
+             "continuation.location_tolerance");
+  BOOST_TEST(field([](auto& c) { c.orbit.map.period_multiple = 0; }) == "poincare.period_multiple");
+  auto r2 = oscillatorOptions("omega", 2.5, 2.6);
+  try {
+    (void)analysis::continuePeriodicOrbit(core::impactOscillatorExample(), Eigen::Vector3d::Zero(),
+                                          r2);
+    BOOST_FAIL("accepted");
+  } catch (const laws::InputError& e) {
+    BOOST_TEST(e.field() == "continuation.x0");
+  }
+}
