@@ -17,6 +17,10 @@ namespace impactkit::analysis {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// A located sign change of prod (mu_i mu_j - 1) is a Neimark-Sacker point when a complex pair
+// has |mu| within this of 1 (located to |ds| <= 1e-10, |mu| is within ~1e-9 of 1 there; a real
+// pair with mu_i mu_j = 1, a neutral saddle, has no such complex pair).
+constexpr double kNeimarkSackerModulusTolerance = 1e-6;
 
 void positive(double v, const char* field) {
   if (!std::isfinite(v) || !(v > 0.0))
@@ -447,7 +451,8 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
         // Only a complex pair on the unit circle: not a neutral saddle.
         bool complex_pair = false;
         for (const auto& mu : l.point.orbit.multipliers)
-          if (!mu.real && std::abs(mu.modulus - 1.0) < 1e-6) complex_pair = true;
+          if (!mu.real && std::abs(mu.modulus - 1.0) < kNeimarkSackerModulusTolerance)
+            complex_pair = true;
         if (!complex_pair) continue;
       }
       if (beyond && (l.point.y(n) > hi_ || l.point.y(n) < lo_)) continue;
