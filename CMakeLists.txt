@@ -25,12 +25,19 @@ if(IMPACTKIT_SANITIZE)
   # Any report aborts the process, so a ctest run fails on the first finding.
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # Line tables are all a sanitizer report's stack trace needs; full debug info of the Eigen
+  # templates costs a quarter of the sanitized tree's compile time (docs/benchmarks.md).
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    add_compile_options(-gline-tables-only)
+  endif()
 endif()
 if(IMPACTKIT_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "IMPACTKIT_FUZZ needs clang (configure with -DCMAKE_CXX_COMPILER=clang++)")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link)
+  # Coverage guidance is needed only in the code the fuzz targets run (laws and core, see
+  # impactkit_add_library); the rest of the tree is built without it.
+  set(IMPACTKIT_FUZZ_COVERAGE -fsanitize=fuzzer-no-link)
 endif()
 
 include(GNUInstallDirs)
@@ -68,6 +75,9 @@ function(impactkit_add_library name)
   target_link_libraries(impactkit_${name} PUBLIC impactkit_version ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS}
     $<BUILD_INTERFACE:impactkit_warnings>)
   target_compile_features(impactkit_${name} PUBLIC cxx_std_20)
+  if(IMPACTKIT_FUZZ AND name MATCHES "^(laws|core)$")  # what fuzz/ links
+    target_compile_options(impactkit_${name} PRIVATE ${IMPACTKIT_FUZZ_COVERAGE})
+  endif()
   install(TARGETS impactkit_${name} EXPORT impactkitTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
     RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
