@@ -21,5 +21,7 @@ Runner addMeasureCommand(CLI::App& app);
 Runner addLyapunovCommand(CLI::App& app);
 Runner addPeriodicCommand(CLI::App& app);
 Runner addRobustnessCommand(CLI::App& app);
+Runner addBifurcationCommand(CLI::App& app);
+Runner addBasinsCommand(CLI::App& app);
 
 }  // namespace impactkit::cli

@@ -60,6 +60,12 @@ const std::map<std::string, std::string>& verdicts() {
        "Exit 0 with the orbit; 2 for bad input (a system without periodic forcing); 3 when "
        "Newton fails or the orbit grazes (the last iterate and its residual in the message); "
        "130/143 when interrupted."},
+      {"bifurcation",
+       "Exit 0 (a parameter value whose run fails is recorded in values.jsonl and "
+       "summary.json); 130/143 when interrupted (--resume continues)."},
+      {"basins",
+       "Exit 0 (a cell whose run fails is recorded as failed in cells.csv); 130/143 when "
+       "interrupted (--resume continues)."},
   };
   return v;
 }
@@ -139,6 +145,8 @@ int main(int argc, char** argv) {
   runners["lyapunov"] = addLyapunovCommand(app);
   runners["periodic"] = addPeriodicCommand(app);
   runners["robustness"] = addRobustnessCommand(app);
+  runners["bifurcation"] = addBifurcationCommand(app);
+  runners["basins"] = addBasinsCommand(app);
   for (const auto& [name, verdict] : verdicts())
     app.get_subcommand(name)->footer(std::string(kExitCodes) + "\n" + verdict);
   return checkStdout(runCommand(app, runners, argc, argv));

@@ -2,6 +2,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <new>
@@ -16,6 +17,8 @@
 #include "error_report.hpp"
 #include "field_flags.hpp"
 #include "impactkit/analysis/accuracy_study.hpp"
+#include "impactkit/analysis/basins.hpp"
+#include "impactkit/analysis/bifurcation_diagram.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
 #include "impactkit/analysis/lyapunov_study.hpp"
 #include "impactkit/analysis/measurement_model.hpp"
@@ -75,6 +78,8 @@ struct Cli {
     (void)cli::addLyapunovCommand(app);
     (void)cli::addPeriodicCommand(app);
     (void)cli::addRobustnessCommand(app);
+    (void)cli::addBifurcationCommand(app);
+    (void)cli::addBasinsCommand(app);
   }
   /// True when every ", "-separated flag of `flags` is an option of `command`.
   bool knows(const std::string& command, const std::string& flags) {
@@ -330,6 +335,56 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
   out.emplace_back("robustness", fieldOf([] { (void)core::gatingKindFromString("x"); }));
   for (const std::string f : {"robustness.out", "monte_carlo.resume"})
     out.emplace_back("robustness", f);  // thrown once the study reads its directory
+  // bifurcation: analysis::BifurcationOptions (validated before the sweep touches --out).
+  auto bif = [&](auto change) {
+    analysis::BifurcationOptions o;
+    o.parameter = "omega";
+    o.from = 2.4;
+    o.to = 2.5;
+    o.values = 3;
+    o.out = std::filesystem::temp_directory_path() / "impactkit_field_flags_unused";
+    change(o);
+    out.emplace_back("bifurcation", fieldOf([&] {
+                       (void)analysis::runBifurcationDiagram(core::impactOscillatorExample(), o);
+                     }));
+  };
+  bif([](auto& o) { o.parameter = "x"; });
+  bif([](auto& o) { o.from = NAN; });
+  bif([](auto& o) { o.to = 2.4; });
+  bif([](auto& o) { o.values = 0; });
+  bif([](auto& o) { o.transient_periods = -1; });
+  bif([](auto& o) { o.sample_periods = 0; });
+  bif([](auto& o) { o.up = o.down = false; });
+  bif([](auto& o) { o.blocks = 0; });
+  bif([](auto& o) { o.threads = -1; });
+  bif([](auto& o) { o.distinct_tolerance = 0.0; });
+  bif([](auto& o) { o.coordinate = "z"; });
+  bif([](auto& o) { o.section = {analysis::SectionKind::Impact, 3}; });
+  bif([](auto& o) { o.out.clear(); });
+  out.emplace_back("bifurcation", fieldOf([] { (void)analysis::parseSection("x"); }));
+  for (const std::string f : {"bifurcation.out", "monte_carlo.resume", "bifurcation.overlay"})
+    out.emplace_back("bifurcation", f);  // thrown once the sweep reads its directory
+  // basins: analysis::BasinOptions (validated before the grid touches --out).
+  auto bas = [&](auto change) {
+    analysis::BasinOptions o;
+    o.out = std::filesystem::temp_directory_path() / "impactkit_field_flags_unused";
+    change(o);
+    out.emplace_back(
+        "basins", fieldOf([&] { (void)analysis::runBasins(core::impactOscillatorExample(), o); }));
+  };
+  bas([](auto& o) { o.x_coordinate = "q1"; });
+  bas([](auto& o) { o.y_coordinate = "z"; });
+  bas([](auto& o) { o.x_hi = o.x_lo; });
+  bas([](auto& o) { o.y_hi = o.y_lo; });
+  bas([](auto& o) { o.nx = 0; });
+  bas([](auto& o) { o.transient_periods = -1; });
+  bas([](auto& o) { o.max_period = 0; });
+  bas([](auto& o) { o.tolerance = 0.0; });
+  bas([](auto& o) { o.threads = -1; });
+  bas([](auto& o) { o.out.clear(); });
+  bas([](auto& o) { o.orbits.push_back({"x", Eigen::Vector3d(0, 0, 0), 1}); });
+  out.emplace_back("basins", fieldOf([] { (void)analysis::readKnownOrbit("/nonexistent.json"); }));
+  for (const std::string f : {"basins.out", "monte_carlo.resume"}) out.emplace_back("basins", f);
   return out;
 }
 
@@ -380,9 +435,9 @@ BOOST_AUTO_TEST_CASE(every_thrown_path_maps_to_a_flag_of_its_command) {
 
 BOOST_AUTO_TEST_CASE(every_row_names_a_flag_that_exists) {
   Cli c;
-  const std::vector<std::string> commands{"impact",     "certify",  "simulate",  "observe",
-                                          "montecarlo", "check",    "accuracy",  "measure",
-                                          "lyapunov",   "periodic", "robustness"};
+  const std::vector<std::string> commands{"impact",     "certify",  "simulate",   "observe",
+                                          "montecarlo", "check",    "accuracy",   "measure",
+                                          "lyapunov",   "periodic", "robustness", "bifurcation"};
   for (const auto& row : cli::fieldFlags()) {
     const std::string flag(row.flag);
     if (!row.command.empty()) {

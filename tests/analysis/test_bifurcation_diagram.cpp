@@ -1,0 +1,244 @@
+#define BOOST_TEST_MODULE analysis.bifurcation_diagram
+#include <boost/test/unit_test.hpp>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "impact_oscillator_closed_form.hpp"
+#include "impactkit/analysis/bifurcation_diagram.hpp"
+#include "impactkit/analysis/impact_map.hpp"
+#include "impactkit/core/examples/examples.hpp"
+#include "impactkit/laws/errors.hpp"
+#include "scratch_path.hpp"
+#include "text_file.hpp"
+
+using namespace impactkit;
+namespace fs = std::filesystem;
+using test::readText;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  return test::scratchPath("bifurcation", name);
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream s(line);
+  for (std::string cell; std::getline(s, cell, ',');) out.push_back(cell);
+  return out;
+}
+
+struct Row {
+  std::string direction;
+  int index = 0, sample = 0;
+  double parameter = 0.0, t = 0.0, phase = 0.0;
+  std::vector<double> x;
+};
+
+std::vector<Row> readSamples(const fs::path& path) {
+  std::stringstream in(readText(path));
+  std::string line;
+  std::getline(in, line);
+  std::vector<Row> rows;
+  while (std::getline(in, line)) {
+    const auto c = split(line);
+    Row r;
+    r.direction = c[0];
+    r.index = std::stoi(c[1]);
+    r.parameter = std::stod(c[2]);
+    r.sample = std::stoi(c[3]);
+    r.t = std::stod(c[4]);
+    r.phase = std::stod(c[5]);
+    for (std::size_t k = 6; k < c.size(); ++k) r.x.push_back(std::stod(c[k]));
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+analysis::BifurcationOptions sweep(double from, double to, int values, const fs::path& out) {
+  analysis::BifurcationOptions o;
+  o.parameter = "omega";
+  o.from = from;
+  o.to = to;
+  o.values = values;
+  o.transient_periods = 100;
+  o.sample_periods = 6;
+  o.out = out;
+  o.figure = false;
+  o.threads = 1;
+  return o;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(samples_on_the_stable_period_one_branch_are_the_closed_form_orbit) {
+  // omega in [2.30, 2.50]: the period-1 orbit is stable (|mu| <= 0.9); after 100 transient
+  // periods of each value, started from the previous value's end, every strobe sample is the
+  // closed-form orbit's state at t = 0 mod T. 1e-9: the closed form is exact, the run's error is
+  // the transient left (|mu|^100 of the previous value's distance) and the event location's
+  // round-off; seen: ~1e-13.
+  const auto dir = scratch("branch");
+  const auto d = core::impactOscillatorExample();
+  const auto out = analysis::runBifurcationDiagram(d, sweep(2.30, 2.50, 11, dir));
+  BOOST_REQUIRE(out.complete);
+  BOOST_TEST(out.values_failed == 0);
+  const auto rows = readSamples(dir / "samples.csv");
+  BOOST_REQUIRE(rows.size() == 11u * 6u);
+  double worst = 0.0;
+  for (const auto& r : rows) {
+    core::ImpactOscillatorParameters par;
+    par.omega = r.parameter;
+    const test::ClosedFormOscillator o(par);
+    // The closed form's (tau, v) from the impact of one period of the run (a guess only).
+    const core::LinearLagrangianSystem sys(core::impactOscillatorExample(par));
+    const auto imp = analysis::impactSection(sys, Eigen::Map<const Eigen::VectorXd>(r.x.data(), 2),
+                                             0.0, o.T, {});
+    BOOST_REQUIRE(imp.size() == 1u);
+    const Eigen::Vector2d tv = o.solve({imp[0].phase, -imp[0].gamma_minus});
+    BOOST_REQUIRE(o.residual(tv(0), tv(1)).norm() <= 1e-14);
+    const Eigen::Vector2d ref = o.stateAtZero(tv(0), tv(1));
+    const double err = std::max(std::abs(r.x[0] - ref(0)), std::abs(r.x[1] - ref(1)));
+    worst = std::max(worst, err);
+    BOOST_TEST_INFO("omega " << r.parameter << " sample " << r.sample);
+    BOOST_TEST(err <= 1e-9);
+    BOOST_TEST(std::abs(std::remainder(r.t, o.T)) <= 1e-9 * r.t);  // at a multiple of T
+  }
+  BOOST_TEST_MESSAGE("largest distance to the closed-form orbit: " << worst);
+}
+
+BOOST_AUTO_TEST_CASE(the_diagram_shows_the_period_doubling_near_2_555) {
+  // The closed form's multiplier passes -1 between omega = 2.55 and 2.56
+  // (test_periodic_orbit.cpp): one section point per value up to 2.54, two from 2.56 to 2.60
+  // (the period-4 orbit follows near 2.605). Up only: started from rest at 2.60 (the down
+  // sweep's first value) the run settles on another attractor that coexists with the period-2
+  // orbit there (no period within 2000 periods; docs/periodic.md, "Basins").
+  const auto dir = scratch("doubling");
+  auto o = sweep(2.50, 2.60, 11, dir);
+  o.sample_periods = 16;
+  const auto out = analysis::runBifurcationDiagram(core::impactOscillatorExample(), o);
+  BOOST_REQUIRE(out.complete);
+  std::stringstream in(readText(dir / "values.jsonl"));
+  int lines = 0;
+  for (std::string line; std::getline(in, line);) {
+    const auto j = nlohmann::json::parse(line);
+    const double w = j["parameter"];
+    const int distinct = j["distinct"];
+    BOOST_TEST_INFO(j["direction"] << " omega = " << w << ": " << distinct);
+    if (w <= 2.545) BOOST_TEST(distinct == 1);
+    if (w >= 2.555) BOOST_TEST(distinct == 2);
+    ++lines;
+  }
+  BOOST_TEST(lines == 11);
+}
+
+BOOST_AUTO_TEST_CASE(results_do_not_depend_on_threads_and_survive_interruption) {
+  const auto d = core::impactOscillatorExample();
+  auto base = sweep(2.40, 2.70, 24, scratch("t1"));
+  base.up = base.down = true;
+  base.blocks = 2;
+  base.sample_periods = 8;
+  base.transient_periods = 40;
+  base.section = analysis::parseSection("impact[0]");
+  BOOST_REQUIRE(analysis::runBifurcationDiagram(d, base).complete);
+  const std::string samples = readText(base.out / "samples.csv");
+  const std::string values = readText(base.out / "values.jsonl");
+  BOOST_TEST(samples.size() > 1000u);
+
+  auto two = base;
+  two.out = scratch("t2");
+  two.threads = 2;
+  BOOST_REQUIRE(analysis::runBifurcationDiagram(d, two).complete);
+  BOOST_TEST(readText(two.out / "samples.csv") == samples);
+  BOOST_TEST(readText(two.out / "values.jsonl") == values);
+
+  // Stopped after 10 values (the interrupt flag), then resumed with 2 threads.
+  auto stopped = base;
+  stopped.out = scratch("stopped");
+  std::atomic<bool> stop{false};
+  stopped.stop = &stop;
+  stopped.on_progress = [&](std::size_t done, std::size_t) {
+    if (done >= 10) stop = true;
+  };
+  const auto first = analysis::runBifurcationDiagram(d, stopped);
+  BOOST_TEST(!first.complete);
+  BOOST_TEST(first.interrupted);
+  BOOST_TEST(first.values_done >= 10);
+  BOOST_TEST(first.values_done < 48);
+  stop = false;
+  stopped.on_progress = nullptr;
+  stopped.resume = true;
+  stopped.threads = 2;
+  BOOST_REQUIRE(analysis::runBifurcationDiagram(d, stopped).complete);
+  BOOST_TEST(readText(stopped.out / "samples.csv") == samples);
+  BOOST_TEST(readText(stopped.out / "values.jsonl") == values);
+
+  // A kill -9 in the middle of writing: values.jsonl cut inside a line, samples.csv holding
+  // rows of a value whose line never came. Resume gives the same files.
+  auto killed = base;
+  killed.out = scratch("killed");
+  fs::create_directories(killed.out);
+  fs::copy_file(base.out / "study.json", killed.out / "study.json");
+  const auto cut_values = values.substr(0, values.find('\n', values.size() / 3) + 25);
+  test::writeText(killed.out / "values.jsonl", cut_values);
+  test::writeText(killed.out / "samples.csv", samples.substr(0, samples.size() / 2 + 7));
+  killed.resume = true;
+  BOOST_REQUIRE(analysis::runBifurcationDiagram(d, killed).complete);
+  BOOST_TEST(readText(killed.out / "samples.csv") == samples);
+  BOOST_TEST(readText(killed.out / "values.jsonl") == values);
+
+  // Another study's directory is refused.
+  auto other = base;
+  other.out = base.out;
+  other.values = 25;
+  other.resume = true;
+  try {
+    (void)analysis::runBifurcationDiagram(d, other);
+    BOOST_FAIL("no throw");
+  } catch (const laws::InputError& e) {
+    BOOST_TEST(e.field() == "monte_carlo.resume");
+    BOOST_TEST(std::string(e.what()).find("values") != std::string::npos, e.what());
+  }
+}
+
+BOOST_AUTO_TEST_CASE(bad_options_name_their_field) {
+  const auto d = core::impactOscillatorExample();
+  auto expect = [&](analysis::BifurcationOptions o, const std::string& field) {
+    try {
+      (void)analysis::runBifurcationDiagram(d, o);
+      BOOST_FAIL("no throw for " << field);
+    } catch (const laws::InputError& e) {
+      BOOST_TEST(e.field() == field, e.what());
+    }
+  };
+  const auto dir = scratch("bad");
+  auto o = sweep(2.4, 2.5, 3, dir);
+  auto p = o;
+  p.parameter = "frequency";
+  expect(p, "continuation.parameter");
+  p = o;
+  p.values = 0;
+  expect(p, "bifurcation.values");
+  p = o;
+  p.sample_periods = 0;
+  expect(p, "bifurcation.sample_periods");
+  p = o;
+  p.blocks = 4;
+  expect(p, "bifurcation.blocks");
+  p = o;
+  p.coordinate = "q3";
+  expect(p, "bifurcation.coordinate");
+  p = o;
+  p.section = {analysis::SectionKind::Impact, 2};
+  expect(p, "bifurcation.section");
+  p = o;
+  p.from = -1.0;
+  expect(p, "continuation.parameter");
+  BOOST_CHECK_THROW((void)analysis::parseSection("impact[x]"), laws::InputError);
+}
