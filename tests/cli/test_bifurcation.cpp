@@ -18,7 +18,9 @@ fs::path scratch(const std::string& name) {
   return impactkit::test::scratchPath("cli_bifurcation", name);
 }
 std::string q(const fs::path& p) {
-  return "'" + p.string() + "'";
+  std::string s(1, '\'');
+  s.append(p.string()).push_back('\'');
+  return s;
 }
 const std::string kSweep =
     "bifurcation --example impact-oscillator --parameter omega --from 2.5 --to 2.6 --values 11 "
