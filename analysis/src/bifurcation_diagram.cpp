@@ -706,7 +706,7 @@ class Sweep {
             last.reset();
             continue;
           }
-          const std::string xy = fmt::format("{} {}\n", exact(p.parameter),
+          const std::string xy = fmt::format("{},{}\n", exact(p.parameter),
                                              exact(p.section[k].coordinate(coordinate_, f)));
           std::string* want = p.stable ? &stable_dat : &unstable_dat;
           if (want != cur) {
@@ -721,8 +721,8 @@ class Sweep {
       }
       a = b;
     }
-    if (stable_dat.empty()) stable_dat = "nan nan\n";
-    if (unstable_dat.empty()) unstable_dat = "nan nan\n";
+    if (stable_dat.empty()) stable_dat = "nan,nan\n";
+    if (unstable_dat.empty()) unstable_dat = "nan,nan\n";
     writeFileAtomically(o_.out / "overlay_stable.dat", stable_dat);
     writeFileAtomically(o_.out / "overlay_unstable.dat", unstable_dat);
   }

@@ -13,6 +13,7 @@
 #include "impact_oscillator_closed_form.hpp"
 #include "impactkit/analysis/bifurcation_diagram.hpp"
 #include "impactkit/analysis/impact_map.hpp"
+#include "impactkit/analysis/poincare_map.hpp"
 #include "impactkit/core/examples/examples.hpp"
 #include "impactkit/laws/errors.hpp"
 #include "scratch_path.hpp"
@@ -241,4 +242,31 @@ BOOST_AUTO_TEST_CASE(bad_options_name_their_field) {
   p.from = -1.0;
   expect(p, "continuation.parameter");
   BOOST_CHECK_THROW((void)analysis::parseSection("impact[x]"), laws::InputError);
+}
+
+BOOST_AUTO_TEST_CASE(overlay_points_are_the_orbits_section_points) {
+  // A branches.csv as impactkit continue writes it (columns in its order): a period-2 point's
+  // section points are x and P(x) at its parameter (the stroboscopic map run separately).
+  const auto dir = scratch("overlay");
+  fs::create_directories(dir);
+  test::writeText(dir / "branches.csv",
+                  "branch,point,parameter,period_multiple,norm,stable,x_0,x_1,mu_0_re,mu_0_im,"
+                  "mu_1_re,mu_1_im,event\n"
+                  "0,0,2.56,2,0.6,1,-0.52,0.05,0.4,0.1,0.4,-0.1,start\n"
+                  "0,1,2.57,2,0.6,0,-0.50,0.06,0.4,0.1,0.4,-0.1,\n");
+  const auto d = core::impactOscillatorExample();
+  const auto param = analysis::parseSystemParameter("omega");
+  const auto pts = analysis::overlayBranches(dir / "branches.csv", d, param, {},
+                                             analysis::BifurcationOptions{}.simulation);
+  BOOST_REQUIRE(pts.size() == 2u);
+  for (const auto& p : pts) {
+    BOOST_REQUIRE(p.section.size() == 2u);
+    const auto sys = analysis::systemAtParameter(param, d, p.parameter, true);
+    const analysis::StroboscopicMap P1(sys, {});
+    const Eigen::VectorXd x1 = P1(p.section[0].x);
+    BOOST_TEST((p.section[1].x - x1).lpNorm<Eigen::Infinity>() <= 1e-12);
+  }
+  BOOST_TEST(pts[0].stable);
+  BOOST_TEST(!pts[1].stable);
+  BOOST_TEST(pts[0].section[0].x(0) == -0.52);
 }
