@@ -22,5 +22,7 @@ Runner addLyapunovCommand(CLI::App& app);
 Runner addPeriodicCommand(CLI::App& app);
 Runner addContinueCommand(CLI::App& app);
 Runner addRobustnessCommand(CLI::App& app);
+Runner addBifurcationCommand(CLI::App& app);
+Runner addBasinsCommand(CLI::App& app);
 
 }  // namespace impactkit::cli

@@ -64,6 +64,12 @@ const std::map<std::string, std::string>& verdicts() {
        "Exit 0 when the branches end (at a bound, a grazing, max points or a failed step: the "
        "reason in summary.json); 2 for bad input; 3 when the first orbit is not found; 130/143 "
        "when interrupted (branches.csv and summary.json keep the points so far)."},
+      {"bifurcation",
+       "Exit 0 (a parameter value whose run fails is recorded in values.jsonl and "
+       "summary.json); 130/143 when interrupted (--resume continues)."},
+      {"basins",
+       "Exit 0 (a cell whose run fails is recorded as failed in cells.csv); 130/143 when "
+       "interrupted (--resume continues)."},
   };
   return v;
 }
@@ -144,6 +150,8 @@ int main(int argc, char** argv) {
   runners["periodic"] = addPeriodicCommand(app);
   runners["continue"] = addContinueCommand(app);
   runners["robustness"] = addRobustnessCommand(app);
+  runners["bifurcation"] = addBifurcationCommand(app);
+  runners["basins"] = addBasinsCommand(app);
   for (const auto& [name, verdict] : verdicts())
     app.get_subcommand(name)->footer(std::string(kExitCodes) + "\n" + verdict);
   return checkStdout(runCommand(app, runners, argc, argv));
