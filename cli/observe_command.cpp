@@ -25,6 +25,8 @@ struct ObserveOptions {
   double gating_floor = 0.0;
   int gating_memory = 16;
   int gating_reopen = 2;
+  std::string gating_move = "off", gating_fill = "off";
+  double gating_sync_v = 1e-6;
 };
 
 int runObserve(ObserveOptions& o) {
@@ -41,10 +43,18 @@ int runObserve(ObserveOptions& o) {
   rq.slave_options.gating.floor = o.gating_floor;
   rq.slave_options.gating.memory = o.gating_memory;
   rq.slave_options.gating.reopen_after = o.gating_reopen;
+  rq.slave_options.gating.move =
+      core::gatingSwitchFromString(o.gating_move, "slave_options.gating.move");
+  rq.slave_options.gating.fill =
+      core::gatingSwitchFromString(o.gating_fill, "slave_options.gating.fill");
+  rq.slave_options.gating.sync_v = o.gating_sync_v;
   core::validateGating(rq.slave_options.gating, system);
   // D's own check (analysis::compensateLatency's, on an empty log) before the pairing with
   // --events.
   (void)analysis::compensateLatency(core::EventLog(system.contacts()), o.latency_compensation);
+  if ((rq.slave_options.gating.move || rq.slave_options.gating.fill) && o.events.empty())
+    throw BadInput(std::string(rq.slave_options.gating.move ? "--gating-move" : "--gating-fill") +
+                   ": needs --events (moved times and filled-in misses act on a measured log)");
   if (o.latency_compensation != 0.0 && o.events.empty())
     throw BadInput("--latency-compensation: needs --events (it shifts a measured log)");
   core::InitialState slave;
@@ -127,6 +137,15 @@ Runner addObserveCommand(CLI::App& app) {
   cmd->add_option("--gating-reopen", o->gating_reopen,
                   "Consecutive rejected impacts after which the gate forgets V_hat and warms up "
                   "again (default 2; 0: never)");
+  cmd->add_option("--gating-move", o->gating_move,
+                  "on | off (default): with --gating window and --events, apply an accepted impact "
+                  "at the slave's own gap crossing within the window (docs/robustness.md)");
+  cmd->add_option("--gating-fill", o->gating_fill,
+                  "on | off (default): with --gating window and --events, apply the slave's own "
+                  "impact at a gap crossing the sensor did not report within the window");
+  cmd->add_option("--gating-sync-v", o->gating_sync_v,
+                  "V_hat at or below which moves and fills act (the slave counts itself "
+                  "synchronised; default 1e-6)");
   return [o] { return runObserve(*o); };
 }
 

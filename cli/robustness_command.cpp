@@ -27,6 +27,8 @@ struct RobustnessCliOptions {
   double gating_window = 10.0, gating_floor = 0.0;
   int gating_memory = 16;
   int gating_reopen = 2;
+  std::string gating_move = "off", gating_fill = "off";
+  double gating_sync_v = 1e-6;
   std::string box;
   double tail = 1.0 / 3.0, v_sync = 1e-6;
   bool resume = false;
@@ -62,6 +64,9 @@ int runRobustnessCommand(RobustnessCliOptions& o) {
   ro.gate.floor = o.gating_floor;
   ro.gate.memory = o.gating_memory;
   ro.gate.reopen_after = o.gating_reopen;
+  ro.gate.move = core::gatingSwitchFromString(o.gating_move, "slave_options.gating.move");
+  ro.gate.fill = core::gatingSwitchFromString(o.gating_fill, "slave_options.gating.fill");
+  ro.gate.sync_v = o.gating_sync_v;
   ro.trials = o.trials;
   ro.t_end = o.run.t_end;
   ro.seed = o.seed;
@@ -122,7 +127,10 @@ Runner addRobustnessCommand(CLI::App& app) {
                     : kind == "false-rate" ? "the spurious-impact rate [1/s]"
                     : kind == "latency"    ? "the detection latency [s]"
                     : kind == "dead-time"  ? "the sensor dead time [s]"
-                                           : "the contact-swap probability"));
+                    : kind == "clock"      ? "the sampler's clock period H [s]"
+                    : kind == "latency-known"
+                        ? "a detection latency [s] the slave compensates (--latency-compensation)"
+                        : "the contact-swap probability"));
   }
   cmd->add_option("--gating", o->gating, "Gates, each a sub-study: none | window | none,window")
       ->capture_default_str();
@@ -134,6 +142,15 @@ Runner addRobustnessCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--gating-reopen", o->gating_reopen,
                   "Consecutive rejections after which the gate warms up again (>= 0; 0: never)")
+      ->capture_default_str();
+  cmd->add_option("--gating-move", o->gating_move,
+                  "on | off: the window gate moves accepted impacts to the slave's own crossing")
+      ->capture_default_str();
+  cmd->add_option("--gating-fill", o->gating_fill,
+                  "on | off: the window gate fills in crossings the sensor did not report")
+      ->capture_default_str();
+  cmd->add_option("--gating-sync-v", o->gating_sync_v,
+                  "V_hat at or below which moves and fills act (>= 0)")
       ->capture_default_str();
   cmd->add_option("--trials", o->trials, "Trials per level and gate (>= 1)")->capture_default_str();
   cmd->add_option("--seed", o->seed,

@@ -226,6 +226,11 @@ class Study {
     f["gating-floor"] = o_.gate.floor;
     f["gating-memory"] = o_.gate.memory;
     f["gating-reopen"] = o_.gate.reopen_after;
+    if (o_.gate.move || o_.gate.fill) {  // absent when off: older studies resume unchanged
+      f["gating-move"] = o_.gate.move;
+      f["gating-fill"] = o_.gate.fill;
+      f["gating-sync-v"] = o_.gate.sync_v;
+    }
     f["trials"] = o_.trials;
     f["t-end"] = o_.t_end;
     f["seed"] = o_.seed;
@@ -308,6 +313,7 @@ class Study {
       core::SlaveOptions so;
       so.gating = o_.gate;
       so.gating.kind = sub.gating;
+      if (sub.gating == core::GatingKind::None) so.gating.move = so.gating.fill = false;
       std::vector<double> V(master_.t.size(), NAN);
       std::size_t j = 0;
       core::RunHooks hooks;
@@ -320,9 +326,13 @@ class Study {
         du = master_.u[j] - s.u_s;
         V[j] = sys_.incrementalEnergy(dq, du);
       };
+      // latency-known: a sensor whose latency d is known, compensated as observe
+      // --latency-compensation d does (compensateLatency).
+      const core::EventLog measured =
+          sub.kind == "latency-known" ? compensateLatency(c.measured, sub.level) : c.measured;
       const auto res =
-          core::simulateSlave(sys_, c.measured, core::InitialState{x0.head(f), x0.tail(f)},
-                              o_.t_end, o_.simulation, so, hooks);
+          core::simulateSlave(sys_, measured, core::InitialState{x0.head(f), x0.tail(f)}, o_.t_end,
+                              o_.simulation, so, hooks);
       r.rejected = res.slave.gate_rejected;
       metrics(V, r);
       r.ok = true;
@@ -654,8 +664,8 @@ RobustnessOutcome Study::writeResults() const {
 }  // namespace
 
 const std::vector<std::string>& robustnessKinds() {
-  static const std::vector<std::string> kinds{"jitter",  "miss",      "false-rate",
-                                              "latency", "dead-time", "swap"};
+  static const std::vector<std::string> kinds{"jitter",    "miss", "false-rate", "latency",
+                                              "dead-time", "swap", "clock",      "latency-known"};
   return kinds;
 }
 
@@ -667,16 +677,19 @@ MeasurementModel noiseModel(const std::string& kind, double level) {
     m.p_miss = level;
   } else if (kind == "false-rate") {
     m.false_rate = level;
-  } else if (kind == "latency") {
-    m.latency = level;
+  } else if (kind == "latency" || kind == "latency-known") {
+    m.latency = level;  // latency-known: the slave compensates it (runTrial)
+  } else if (kind == "clock") {
+    m.clock = level;
   } else if (kind == "dead-time") {
     m.dead_time = level;
   } else if (kind == "swap") {
     m.p_swap = level;
   } else {
-    throw laws::InputError("robustness.noise",
-                           "unknown noise kind '" + kind +
-                               "' (known: jitter, miss, false-rate, latency, dead-time, swap)");
+    throw laws::InputError(
+        "robustness.noise",
+        "unknown noise kind '" + kind +
+            "' (known: jitter, miss, false-rate, latency, dead-time, swap, clock, latency-known)");
   }
   return m;
 }

@@ -95,8 +95,12 @@ nlohmann::json summaryValue(const core::LinearLagrangianSystem& system,
       gate["rejected"] = result.slave.gate_rejected;
       gate["reopen_after"] = report.gating.reopen_after;
       gate["reopened"] = result.slave.gate_reopened;
-      gate["moved"] = 0;   // not implemented (docs/robustness.md)
-      gate["filled"] = 0;  // not implemented (docs/robustness.md)
+      gate["move"] = report.gating.move;
+      gate["fill"] = report.gating.fill;
+      gate["sync_v"] = report.gating.sync_v;
+      gate["moved"] = result.slave.gate_moved;
+      gate["filled"] = result.slave.gate_filled;
+      gate["move_dropped"] = result.slave.gate_move_dropped;
     }
     s["gating"] = gate;
     j["slave"] = s;
@@ -153,7 +157,11 @@ std::string gateCsv(const core::SlaveReport& slave) {
     } else {
       os << d.window;
     }
-    os << ',' << (d.accepted ? "accepted" : "rejected") << '\n';
+    if (d.action != core::GateAction::None) {
+      os << ',' << core::toString(d.action) << '\n';
+    } else {
+      os << ',' << (d.accepted ? "accepted" : "rejected") << '\n';
+    }
   }
   return os.str();
 }

@@ -374,3 +374,157 @@ BOOST_AUTO_TEST_CASE(the_V_floor_grows_as_sigma_squared) {
     BOOST_TEST(fit.half_width < 0.5);  // the fit says something
   }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Moved times and filled-in misses (GatingOptions::move, fill; docs/robustness.md, "Moved times
+// and filled-in misses").
+namespace {
+
+core::SlaveOptions gatedWith(bool move, bool fill) {
+  core::SlaveOptions so = gated();
+  so.gating.move = move;
+  so.gating.fill = fill;
+  return so;
+}
+
+double tailMedian(const std::map<double, double>& V, double from) {
+  std::vector<double> tail;
+  for (const auto& [t, v] : V)
+    if (t >= from) tail.push_back(v);
+  std::nth_element(tail.begin(), tail.begin() + static_cast<long>(tail.size() / 2), tail.end());
+  return tail[tail.size() / 2];
+}
+
+}  // namespace
+
+// A perfect sensor (the true log): filling in must change nothing. No crossing of the slave lacks
+// a measured impact within its window, so nothing is filled; the only difference to the plain
+// observer is that the exact flow stops at every crossing it watches (and goes on from there
+// without a restart), which changes its sample grid and so the round-off. Tolerance on the slave
+// state: 1e-12 absolute on every grid sample (positions and velocities are O(1); round-off of the
+// flow ~1e-16 per step, amplified by the impacts).
+// Moving is measured, not asserted equal: with a perfect sensor the slave's own crossing is worse
+// than the measured instant (docs/robustness.md reports the numbers).
+BOOST_AUTO_TEST_CASE(with_a_perfect_sensor_filling_changes_nothing_and_moving_is_measured) {
+  constexpr double kStateTolerance = 1e-12;
+  const auto& sys = doubleMass();
+  const double T = 200.0;
+  core::EventLog truth;
+  const Grid master = masterGrid(sys, T, &truth);
+  const auto plain = slaveRun(sys, truth, T);
+  const auto Vp = energy(sys, master, plain.grid);
+  for (const auto& [move, fill] :
+       {std::pair{false, true}, std::pair{true, false}, std::pair{true, true}}) {
+    const auto run = slaveRun(sys, truth, T, gatedWith(move, fill));
+    const auto V = energy(sys, master, run.grid);
+    BOOST_TEST_REQUIRE(V.size() == Vp.size());
+    double worst = 0.0, worst_t = 0.0, worst_state = 0.0;
+    bool identical = true;
+    for (const auto& [t, s] : plain.grid) {
+      const auto& o = run.grid.at(t);
+      identical = identical && sameBits(s.q_s, o.q_s) && sameBits(s.u_s, o.u_s);
+      worst_state = std::max({worst_state, (s.q_s - o.q_s).cwiseAbs().maxCoeff(),
+                              (s.u_s - o.u_s).cwiseAbs().maxCoeff()});
+      const double d = std::abs(V.at(t) - Vp.at(t)) / (Vp.at(t) + 1e-300);
+      if (d > worst) {
+        worst = d;
+        worst_t = t;
+      }
+    }
+    for (const auto& g : run.result.slave.gate)
+      if (g.action != core::GateAction::None)
+        BOOST_TEST_MESSAGE("  " << core::toString(g.action) << " t " << g.t << " contact "
+                                << g.contact << " dt " << g.gap << " window " << g.window);
+    const double t_last = Vp.rbegin()->first;
+    BOOST_TEST_MESSAGE("perfect sensor, move "
+                       << move << " fill " << fill << ": moved " << run.result.slave.gate_moved
+                       << ", filled " << run.result.slave.gate_filled << ", bit-identical "
+                       << identical << ", largest state difference " << worst_state
+                       << ", largest relative V difference " << worst << " at t = " << worst_t
+                       << "; V(" << t_last << ") " << V.at(t_last) << " against " << Vp.at(t_last));
+    BOOST_TEST(run.result.slave.gate_filled == 0);
+    if (!move) BOOST_TEST(worst_state <= kStateTolerance);
+    if (move) BOOST_TEST(run.result.slave.gate_moved > 0);  // the rule was exercised
+  }
+}
+
+// One true impact removed from a perfect log once the slave is close to synchronised (V below
+// sync_v): the plain observer shows the missed impact's jump (Delta V = gamma_e^T Lambda_m +
+// 1/2 Lambda_m^T G Lambda_m, docs/robustness.md), the filling gate applies the impact itself at
+// its own crossing and stays at the noiseless level. Bounds: the plain jump must exceed 1e3 times
+// the noiseless V there (measured below); the filled run must stay within kFillFactor of the
+// noiseless V on every later grid sample (the fill is applied at the slave's crossing, which is
+// off the true instant by ~ sqrt(2 c V) / |gamma|, so it leaves an error of the order of the one
+// already there: a factor of order 1, 10 with margin).
+BOOST_AUTO_TEST_CASE(a_filled_in_miss_restores_the_impact_the_sensor_missed) {
+  constexpr double kFillFactor = 10.0;
+  const auto& sys = doubleMass();
+  const double T = 200.0;
+  core::EventLog truth;
+  const Grid master = masterGrid(sys, T, &truth);
+  const auto V0 = energy(sys, master, slaveRun(sys, truth, T).grid);
+  // The first impact after t = 160 alone at its instant (no other entry there).
+  const auto& ev = truth.events();
+  std::size_t miss = ev.size();
+  for (std::size_t k = 1; k + 1 < ev.size(); ++k) {
+    if (ev[k].t > 160.0 && ev[k].kind == EventKind::Impact && ev[k - 1].t != ev[k].t &&
+        ev[k + 1].t != ev[k].t) {
+      miss = k;
+      break;
+    }
+  }
+  BOOST_TEST_REQUIRE(miss < ev.size());
+  core::EventLog missed(truth.contacts());
+  for (std::size_t k = 0; k < ev.size(); ++k)
+    if (k != miss) missed.append(ev[k]);
+  const double t_miss = ev[miss].t;
+  const auto Vp = energy(sys, master, slaveRun(sys, missed, T).grid);
+  const auto fill = slaveRun(sys, missed, T, gatedWith(false, true));
+  const auto Vf = energy(sys, master, fill.grid);
+  BOOST_TEST(fill.result.slave.gate_filled == 1);
+  double filled_at = -1.0;
+  for (const auto& g : fill.result.slave.gate)
+    if (g.action == core::GateAction::Filled) filled_at = g.t;
+  BOOST_TEST(std::abs(filled_at - t_miss) < 1e-3);
+  const auto after = V0.upper_bound(t_miss);
+  BOOST_TEST_REQUIRE((after != V0.end()));
+  const double t_after = after->first;
+  BOOST_TEST(Vp.at(t_after) > 1e3 * V0.at(t_after));  // the plain observer's jump
+  double worst = 0.0;
+  for (auto it = after; it != V0.end(); ++it) {
+    worst = std::max(worst, Vf.at(it->first) / it->second);
+    BOOST_TEST(Vf.at(it->first) <= kFillFactor * it->second, "t = " << it->first);
+  }
+  BOOST_TEST_MESSAGE("impact of contact "
+                     << ev[miss].contact << " at t = " << t_miss << " removed; filled at "
+                     << filled_at << "; V(" << t_after << ") noiseless " << V0.at(t_after)
+                     << ", plain " << Vp.at(t_after) << ", filled " << Vf.at(t_after)
+                     << "; largest V_fill / V_noiseless " << worst << "; V(" << V0.rbegin()->first
+                     << ") " << Vf.rbegin()->second << " against " << V0.rbegin()->second);
+}
+
+// Pure jitter: the plain observer, the gate, and the gate with moved times (and fill). Measured
+// and reported (docs/robustness.md), whichever way it goes; asserted: moves happen.
+BOOST_AUTO_TEST_CASE(moved_times_under_pure_jitter_are_measured) {
+  const auto& sys = doubleMass();
+  const double T = 300.0;
+  core::EventLog truth;
+  const Grid master = masterGrid(sys, T, &truth);
+  for (const double sigma : {1e-5, 1e-4}) {
+    for (const std::uint64_t seed : {1u, 2u}) {
+      analysis::MeasurementModel m;
+      m.jitter = sigma;
+      const auto log = analysis::corruptEventLog(truth, m, seed, T).measured;
+      const double plain = tailMedian(energy(sys, master, slaveRun(sys, log, T).grid), 200.0);
+      const double gate =
+          tailMedian(energy(sys, master, slaveRun(sys, log, T, gated()).grid), 200.0);
+      const auto mv = slaveRun(sys, log, T, gatedWith(true, false));
+      const double moved = tailMedian(energy(sys, master, mv.grid), 200.0);
+      BOOST_TEST(mv.result.slave.gate_moved > 0);
+      BOOST_TEST_MESSAGE("jitter " << sigma << " seed " << seed << ": median V over [200, 300] "
+                                   << "plain " << plain << ", gated " << gate << ", gated + move "
+                                   << moved << " (" << mv.result.slave.gate_moved << " moved, "
+                                   << mv.result.slave.gate_move_dropped << " dropped)");
+    }
+  }
+}

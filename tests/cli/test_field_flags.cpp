@@ -148,7 +148,14 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
   gate([](auto& g) { g.floor = -1.0; });
   gate([](auto& g) { g.memory = 0; });
   gate([](auto& g) { g.reopen_after = -1; });
+  gate([](auto& g) { g.sync_v = -1.0; });
   out.emplace_back("observe", fieldOf([] { (void)core::gatingKindFromString("x"); }));
+  for (const std::string cmd : {"observe", "robustness"}) {
+    out.emplace_back(
+        cmd, fieldOf([] { (void)core::gatingSwitchFromString("x", "slave_options.gating.move"); }));
+    out.emplace_back(
+        cmd, fieldOf([] { (void)core::gatingSwitchFromString("x", "slave_options.gating.fill"); }));
+  }
   out.emplace_back("observe",
                    fieldOf([] { (void)analysis::compensateLatency(core::EventLog(1), -1.0); }));
   // montecarlo: analysis::MonteCarloOptions (runMonteCarlo validates before touching --out).
@@ -321,6 +328,7 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
   rob([](auto& o) { o.gate.floor = -1.0; });
   rob([](auto& o) { o.gate.memory = 0; });
   rob([](auto& o) { o.gate.reopen_after = -1; });
+  rob([](auto& o) { o.gate.sync_v = -1.0; });
   rob([](auto& o) { o.trials = 0; });
   rob([](auto& o) { o.t_end = -1.0; });
   rob([](auto& o) { o.threads = -1; });

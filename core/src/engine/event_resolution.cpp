@@ -124,9 +124,14 @@ bool HybridEngine::handleRoots() {
       }
     }
   }
+  std::vector<int> crossings;  // the slave's own gap crossings (moved times, filled-in misses)
+  for (int i = 0; gap_roots_ && i < contacts_; ++i) {
+    if (rf[static_cast<std::size_t>(gap_root0_ + i)] != 0) crossings.push_back(i);
+  }
   notifyFlowed();  // the smooth phase up to this instant (after any move back to a crossing)
   if (gap_roots.empty() && lambda_roots.empty() && slave_hits.empty() && slave_released.empty()) {
-    return false;
+    // A crossing where the gate does nothing is no event: the flow goes on without a restart.
+    return !crossings.empty() && slaveCrossings(crossings);
   }
   emit(SampleKind::BeforeEvent);
   if (!gap_roots.empty() || !lambda_roots.empty()) {
@@ -135,6 +140,7 @@ bool HybridEngine::handleRoots() {
     if (has_slave_) applyLogEntries(before, result_.log.size(), slave_released);
     publishEvents();
   } else {
+    if (!crossings.empty()) slaveCrossings(crossings);
     resolveSlaveClutches(slave_released);
   }
   countEvent();
@@ -328,8 +334,36 @@ void HybridEngine::applyLogEntries(std::size_t first, std::size_t last,
   // completely inelastic impact (the Zeno cut): the slave's impacts of that sequence are
   // replaced the same way, so that a synchronised slave stays synchronised through the cut.
   laws::ImpactLaw law = slave_law_;
-  const std::vector<bool> rejected =
+  const bool sync_before = gate_sync_;
+  std::vector<bool> rejected =
       gated_ ? gateInstant(first, last) : std::vector<bool>(static_cast<std::size_t>(contacts_));
+  if (gap_roots_) {
+    // Entries a move applied at an earlier crossing of the slave are skipped; with `move`, an
+    // accepted impact the slave has not reached yet (g_s,i > 0, approaching) waits for its own
+    // crossing (slaveCrossings), at most tau_i = window_i / |gamma_s,i|.
+    std::vector<bool> closes_here(static_cast<std::size_t>(contacts_), false);
+    for (std::size_t k = first; k < last; ++k) {
+      const auto c = static_cast<std::size_t>(ev[k].contact);
+      if (consumed_[k]) rejected[c] = true;
+      if (ev[k].kind == EventKind::Close || ev[k].kind == EventKind::Accumulation)
+        closes_here[c] = true;
+    }
+    if (setup_.slave_options.gating.move && sync_before) {
+      slaveState(y_, q_s_, u_s_);
+      const Eigen::VectorXd gap = sys_.gap(q_s_, t_);
+      const Eigen::VectorXd gamma = sys_.constraintVelocity(u_s_, t_);
+      for (std::size_t k = first; k < last; ++k) {
+        if (ev[k].kind != EventKind::Impact || consumed_[k]) continue;
+        const int i = ev[k].contact;
+        const auto c = static_cast<std::size_t>(i);
+        if (rejected[c] || closes_here[c] || slave_clutch_[c]) continue;
+        if (!(gap(i) > 0.0 && gamma(i) < 0.0)) continue;
+        pending_deadline_[c] = t_ + gate_window_now_(i) / std::abs(gamma(i));
+        pending_measured_[c] = t_;
+        rejected[c] = true;  // not now: at the crossing
+      }
+    }
+  }
   for (std::size_t k = first; k < last; ++k) {
     const auto c = static_cast<std::size_t>(ev[k].contact);
     if (rejected[c] && (ev[k].kind == EventKind::Impact || ev[k].kind == EventKind::Accumulation))
@@ -345,24 +379,7 @@ void HybridEngine::applyLogEntries(std::size_t first, std::size_t last,
     if (gamma_s(i) < 0.0) impact = true;  // gamma_s,i < 0 when chi_i switches on: impact now
   }
   const laws::ContactSet Js = laws::ContactSet::fromMask(chi);
-  if (impact && !Js.empty()) {
-    double fastest = 0.0;
-    for (int j : Js) fastest = std::max(fastest, std::abs(gamma_s(j)));
-    slave_v_scale_ = std::max(slave_v_scale_, fastest);
-    const laws::ImpactOutcome out =
-        laws::applyImpactLaw(law, sys_.delassus(), gamma_s, Js, opt_.lcp);
-    changeSlaveVelocity(sys_.massInverseW() * out.Lambda);
-    ++result_.slave.impacts;
-    const double scale = slave_v_scale_ > 0.0 ? slave_v_scale_ : 1.0;
-    for (int j : Js) {
-      if (out.gamma_plus(j) < -setup_.slave_options.inadmissible_tolerance * scale) {
-        if (result_.slave.inadmissible_impacts == 0) result_.slave.first_inadmissible_t = t_;
-        ++result_.slave.inadmissible_impacts;
-        result_.slave.worst_inadmissible_gamma =
-            std::min(result_.slave.worst_inadmissible_gamma, out.gamma_plus(j));
-      }
-    }
-  }
+  if (impact && !Js.empty()) slaveImpact(Js, law);
   for (std::size_t k = first; k < last; ++k) {
     const auto c = static_cast<std::size_t>(ev[k].contact);
     if (ev[k].kind == EventKind::Close) slave_clutch_[c] = true;
@@ -372,6 +389,120 @@ void HybridEngine::applyLogEntries(std::size_t first, std::size_t last,
     }
   }
   resolveSlaveClutches(released);
+}
+
+void HybridEngine::slaveImpact(const laws::ContactSet& Js, const laws::ImpactLaw& law) {
+  slaveState(y_, q_s_, u_s_);
+  const Eigen::VectorXd gamma_s = sys_.constraintVelocity(u_s_, t_);
+  double fastest = 0.0;
+  for (int j : Js) fastest = std::max(fastest, std::abs(gamma_s(j)));
+  slave_v_scale_ = std::max(slave_v_scale_, fastest);
+  const laws::ImpactOutcome out = laws::applyImpactLaw(law, sys_.delassus(), gamma_s, Js, opt_.lcp);
+  changeSlaveVelocity(sys_.massInverseW() * out.Lambda);
+  ++result_.slave.impacts;
+  for (int j : Js) {
+    if (gap_roots_) last_applied_[static_cast<std::size_t>(j)] = t_;
+  }
+  const double scale = slave_v_scale_ > 0.0 ? slave_v_scale_ : 1.0;
+  for (int j : Js) {
+    if (out.gamma_plus(j) < -setup_.slave_options.inadmissible_tolerance * scale) {
+      if (result_.slave.inadmissible_impacts == 0) result_.slave.first_inadmissible_t = t_;
+      ++result_.slave.inadmissible_impacts;
+      result_.slave.worst_inadmissible_gamma =
+          std::min(result_.slave.worst_inadmissible_gamma, out.gamma_plus(j));
+    }
+  }
+}
+
+double HybridEngine::gateVhat() const {
+  double V_hat = 0.0;
+  for (const double r : gate_rho2_) V_hat = std::max(V_hat, r);
+  return V_hat;
+}
+
+double HybridEngine::gateWindow(int i) const {
+  const GatingOptions& g = setup_.slave_options.gating;
+  if (static_cast<int>(gate_rho2_.size()) < g.memory)
+    return std::numeric_limits<double>::infinity();
+  return g.ratio * std::sqrt(2.0 * gate_c_(i) * gateVhat()) + g.floor;
+}
+
+void HybridEngine::updateGateSync() {
+  const GatingOptions& g = setup_.slave_options.gating;
+  gate_sync_ =
+      gap_roots_ && static_cast<int>(gate_rho2_.size()) >= g.memory && gateVhat() <= g.sync_v;
+}
+
+bool HybridEngine::slaveCrossings(const std::vector<int>& contacts) {
+  // docs/robustness.md, "Moved times and filled-in misses". The slave's gap g_s,i came down
+  // through 0 at t_ while the gate counts it as synchronised.
+  const GatingOptions& g = setup_.slave_options.gating;
+  const auto& ev = eventLog().events();
+  slaveState(y_, q_s_, u_s_);
+  const Eigen::VectorXd gamma = sys_.constraintVelocity(u_s_, t_);
+  std::vector<bool> hit(static_cast<std::size_t>(contacts_), false);
+  bool any = false;
+  for (int i : contacts) {
+    const auto c = static_cast<std::size_t>(i);
+    if (slave_clutch_[c] || !(gamma(i) < 0.0)) continue;
+    const double window = gateWindow(i);
+    const double tau = window / std::abs(gamma(i));
+    // a) a measured impact that waits for this crossing (move)
+    if (!std::isnan(pending_deadline_[c])) {
+      const double measured = pending_measured_[c];
+      const bool in_time = t_ <= pending_deadline_[c];
+      pending_deadline_[c] = pending_measured_[c] = std::numeric_limits<double>::quiet_NaN();
+      if (in_time) {
+        hit[c] = any = true;
+        ++result_.slave.gate_moved;
+        result_.slave.gate.push_back(
+            {t_, i, t_ - measured, window, true, GateAction::Moved, measured});
+        continue;
+      }
+      ++result_.slave.gate_move_dropped;
+      result_.slave.gate.push_back(
+          {t_, i, t_ - measured, window, true, GateAction::MoveDropped, measured});
+    }
+    // b) a measured impact of contact i reported within tau after the crossing
+    std::size_t found = ev.size();
+    bool closes = false;
+    for (std::size_t k = log_cursor_; k < ev.size() && ev[k].t <= t_ + tau; ++k) {
+      if (ev[k].contact != i) continue;
+      if (ev[k].kind == EventKind::Impact && !consumed_[k] && found == ev.size()) found = k;
+      if (ev[k].kind == EventKind::Close || ev[k].kind == EventKind::Accumulation) closes = true;
+    }
+    if (found < ev.size()) {
+      if (!g.move || closes) continue;  // the measured impact is applied when it comes
+      const double tm = ev[found].t;
+      for (std::size_t k = found; k < ev.size() && ev[k].t == tm; ++k) {
+        if (ev[k].contact == i) consumed_[k] = true;
+      }
+      // The gate's residual of the measured impact: the slave's gap it would have had there.
+      const double residual = std::abs(gamma(i)) * (tm - t_);
+      gate_rho2_.push_back(residual * residual / (2.0 * gate_c_(i)));
+      while (static_cast<int>(gate_rho2_.size()) > g.memory) gate_rho2_.pop_front();
+      gate_streak_ = 0;
+      ++result_.slave.gate_accepted;
+      ++result_.slave.gate_moved;
+      result_.slave.gate.push_back({t_, i, t_ - tm, window, true, GateAction::Moved, tm});
+      hit[c] = any = true;
+      continue;
+    }
+    // c) nothing measured within tau on either side: a missed detection (fill)
+    if (g.fill && last_applied_[c] < t_ - tau) {
+      ++result_.slave.gate_filled;
+      result_.slave.gate.push_back({t_, i, 0.0, window, true, GateAction::Filled, t_});
+      hit[c] = any = true;
+    }
+  }
+  if (!any) return false;
+  emit(SampleKind::BeforeEvent);
+  slaveImpact(laws::ContactSet::fromMask(hit), slave_law_);
+  resolveSlaveClutches({});
+  updateGateSync();
+  countEvent();
+  emit(SampleKind::AfterEvent);
+  return true;
 }
 
 std::vector<bool> HybridEngine::gateInstant(std::size_t first, std::size_t last) {
@@ -388,6 +519,7 @@ std::vector<bool> HybridEngine::gateInstant(std::size_t first, std::size_t last)
   std::vector<double> rho2;
   for (std::size_t k = first; k < last; ++k) {
     if (ev[k].kind != EventKind::Impact) continue;
+    if (!consumed_.empty() && consumed_[k]) continue;  // moved to an earlier crossing
     const auto c = static_cast<std::size_t>(ev[k].contact);
     if (seen[c]) continue;  // one decision per contact and instant
     seen[c] = true;
@@ -395,6 +527,7 @@ std::vector<bool> HybridEngine::gateInstant(std::size_t first, std::size_t last)
     const double window = warm_up ? std::numeric_limits<double>::infinity()
                                   : g.ratio * std::sqrt(2.0 * ci * V_hat) + g.floor;
     const bool accept = std::abs(gap(ev[k].contact)) <= window;
+    if (gap_roots_) gate_window_now_(ev[k].contact) = window;
     result_.slave.gate.push_back({t_, ev[k].contact, gap(ev[k].contact), window, accept});
     if (accept) {
       ++result_.slave.gate_accepted;
@@ -421,6 +554,7 @@ std::vector<bool> HybridEngine::gateInstant(std::size_t first, std::size_t last)
       ++result_.slave.gate_reopened;
     }
   }
+  updateGateSync();
   return rejected;
 }
 

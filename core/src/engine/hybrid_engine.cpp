@@ -10,6 +10,7 @@
 
 #include "impactkit/core/engine/master_simulation.hpp"
 #include "impactkit/core/integrators/time_stepping.hpp"
+#include "impactkit/laws/errors.hpp"
 
 namespace impactkit::core {
 
@@ -71,6 +72,24 @@ HybridEngine::HybridEngine(const LinearLagrangianSystem& system, const Simulatio
   master_roots_ = has_master_ ? 2 * contacts_ : 0;
   slave_root0_ = master_roots_;
   nroots_ = master_roots_ + (has_slave_ ? contacts_ : 0);
+  const GatingOptions& gating = setup_.slave_options.gating;
+  if (gated_ && (gating.move || gating.fill)) {
+    if (has_master_) {
+      throw laws::InputError(
+          gating.move ? "slave_options.gating.move" : "slave_options.gating.fill",
+          "moved times and filled-in misses act on a measured log only (a "
+          "slave-only run: observe --events)");
+    }
+    gap_roots_ = true;
+    gap_root0_ = nroots_;
+    nroots_ += contacts_;
+    consumed_.assign(setup_.external_log->size(), false);
+    const auto m = static_cast<std::size_t>(contacts_);
+    pending_deadline_.assign(m, std::numeric_limits<double>::quiet_NaN());
+    pending_measured_.assign(m, std::numeric_limits<double>::quiet_NaN());
+    last_applied_.assign(m, -std::numeric_limits<double>::infinity());
+    gate_window_now_.setZero(contacts_);
+  }
   const int n = joint() ? 4 * f_ : 2 * f_;
   y_.setZero(n);
   if (has_master_) {
@@ -257,6 +276,13 @@ void HybridEngine::roots(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
       r(slave_root0_ + i) = value;
     }
   }
+  if (gap_roots_) {
+    sys_.gapOffset().value(t, r0_);
+    for (int i = 0; i < contacts_; ++i) {
+      const bool on = gate_sync_ && !slave_clutch_[static_cast<std::size_t>(i)];
+      r(gap_root0_ + i) = on ? sys_.W().col(i).dot(q_s_) + sys_.g_r()(i) + r0_(i) : 1.0;
+    }
+  }
 }
 
 bool HybridEngine::anyRootExactlyZero() {
@@ -268,6 +294,7 @@ const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
   std::vector<bool> key = master_stuck_;
   key.insert(key.end(), slave_stuck_.begin(), slave_stuck_.end());
   key.insert(key.end(), slave_clutch_.begin(), slave_clutch_.end());
+  key.push_back(gate_sync_);
   if (const auto it = exact_modes_.find(key); it != exact_modes_.end()) return it->second;
 
   // Master and slave modes over their own z = (x, h), x = (q, u): x' = A_xx x + A_xh h,
@@ -338,6 +365,14 @@ const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
       R(r, one) = 1.0;
     }
   }
+  for (int i = 0; gap_roots_ && i < contacts_; ++i) {
+    const int r = gap_root0_ + i;
+    if (gate_sync_ && !slave_clutch_[static_cast<std::size_t>(i)]) {
+      put(r, slave_flow->gapRows().row(i), false);
+    } else {
+      R(r, one) = 1.0;
+    }
+  }
   // A (hence the mode) depends on the stuck sets alone; the clutches change root rows only.
   std::vector<bool> flow_key = master_stuck_;
   flow_key.insert(flow_key.end(), slave_stuck_.begin(), slave_stuck_.end());
@@ -372,7 +407,7 @@ void HybridEngine::startPhase() {
   std::vector<int> dirs(static_cast<std::size_t>(nroots_), -1);
   for (int i = 0; i < master_roots_ / 2; ++i) {
     dirs[static_cast<std::size_t>(2 * i + 1)] = master_stuck_[static_cast<std::size_t>(i)] ? 0 : +1;
-  }
+  }  // gap roots of the slave (gap_roots_): -1, the gap coming down through 0
   integ_->setRootDirections(dirs);
   if (!has_master_) {
     // Slave-only: stop exactly at the next logged event.

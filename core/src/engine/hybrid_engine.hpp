@@ -204,6 +204,23 @@ class HybridEngine {
   int gate_streak_ = 0;  // consecutive rejected impacts (GatingOptions::reopen_after)
   /// The contacts whose logged impacts of entries [first, last) the gate rejects (recorded).
   std::vector<bool> gateInstant(std::size_t first, std::size_t last);
+  // Moved times and filled-in misses (GatingOptions::move, fill; slave-only runs): one root per
+  // contact on the slave's own gap g_s,i (rows gap_root0_ ..), active while gate_sync_.
+  bool gap_roots_ = false;
+  bool gate_sync_ = false;  // out of the warm-up and V_hat <= sync_v
+  int gap_root0_ = 0;
+  std::vector<bool> consumed_;            // log entries a move applied early (skipped later)
+  std::vector<double> pending_deadline_;  // a measured impact waiting for its crossing (NaN: none)
+  std::vector<double> pending_measured_;  // its measured instant
+  std::vector<double> last_applied_;      // the slave's latest impact instant per contact
+  Eigen::VectorXd gate_window_now_;       // the windows of the latest gate instant
+  [[nodiscard]] double gateVhat() const;
+  [[nodiscard]] double gateWindow(int contact) const;
+  void updateGateSync();
+  /// The slave's own crossings g_s,i = 0 (gap roots): moves and fills. True if it acted.
+  bool slaveCrossings(const std::vector<int>& contacts);
+  /// The slave's impact law on the set `contacts` (law `law`) at t_, from its current state.
+  void slaveImpact(const laws::ContactSet& contacts, const laws::ImpactLaw& law);
   // Passes the new log entries to hooks_.on_event (the master's log as it grows; for a
   // slave-only run, the given log up to log_cursor_).
   EventPublisher events_;

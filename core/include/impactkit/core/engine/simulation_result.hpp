@@ -57,6 +57,15 @@ struct RunHooks {
   EventSink on_event;
 };
 
+/// What the gate did beyond accepting or rejecting (GatingOptions::move, fill).
+enum class GateAction {
+  None,         ///< the measured impact applied at its measured instant (or rejected)
+  Moved,        ///< applied at the slave's own crossing (t below); `gap` is the time moved
+  Filled,       ///< no measured impact within the window: the slave's own impact at t
+  MoveDropped,  ///< waited for a crossing that did not come within the window: not applied
+};
+[[nodiscard]] const char* toString(GateAction action);
+
 /// One gate decision (one logged impact detection: contact and instant).
 struct GateDecision {
   double t = 0.0;
@@ -64,6 +73,8 @@ struct GateDecision {
   double gap = 0.0;     ///< g_s,i(t), the slave's own gap at the measured instant
   double window = 0.0;  ///< the window it was held against (+inf during the warm-up)
   bool accepted = true;
+  GateAction action = GateAction::None;
+  double t_measured = 0.0;  ///< the measured instant (Moved, MoveDropped; t otherwise)
 };
 
 /// Slave bookkeeping (empty for a master-only run).
@@ -77,6 +88,7 @@ struct SlaveReport {
   std::vector<GateDecision> gate;
   long gate_accepted = 0, gate_rejected = 0;
   long gate_reopened = 0;  ///< times the gate forgot V_hat after reopen_after rejections
+  long gate_moved = 0, gate_filled = 0, gate_move_dropped = 0;  ///< GatingOptions::move, fill
 };
 
 struct SimulationResult {

@@ -30,6 +30,8 @@ enum class GatingKind {
 /// "none" | "window"; throws laws::InputError("slave_options.gating.kind") otherwise.
 [[nodiscard]] GatingKind gatingKindFromString(const std::string& name);
 [[nodiscard]] std::string toString(GatingKind kind);
+/// "on" | "off" of GatingOptions::move / fill; throws laws::InputError(field) otherwise.
+[[nodiscard]] bool gatingSwitchFromString(const std::string& value, const std::string& field);
 
 /// The window gate. At a logged impact on contact i at t the slave's own gap g_s,i(t) is the
 /// master's gap (0 at a true impact) minus W_i^T e, and |W_i^T e| <= sqrt(2 c_i V) with
@@ -53,6 +55,21 @@ struct GatingOptions {
   /// fed only by accepted impacts, stays small, so every later true impact is rejected too.
   /// Isolated spurious impacts (between two true ones) never reach a streak of 2.
   int reopen_after = 2;
+  /// Moved times and filled-in misses (docs/robustness.md, "Moved times and filled-in
+  /// misses"): active only while the gate counts the slave as synchronised (out of its warm-up
+  /// and V_hat <= sync_v) and only in a slave-only run driven by a measured log (simulateSlave;
+  /// simulateObserver refuses them, slave_options.gating.move / .fill). The slave then watches
+  /// its own gaps g_s,i (root functions of its exact or CVODE flow, decreasing through 0) on
+  /// contacts whose clutch is off; tau_i = window_i / |gamma_s,i| is the window in time.
+  /// move: an accepted measured impact of contact i is applied at the slave's own crossing of
+  /// g_s,i = 0 when that crossing lies within tau_i of it (later: the measured impact waits for
+  /// the crossing; earlier: the crossing takes the measured impact, read tau_i ahead in the log).
+  bool move = false;
+  /// fill: a crossing of g_s,i = 0 with no measured impact of contact i within tau_i before or
+  /// after it gets the slave's impact at the crossing (a missed detection filled in).
+  bool fill = false;
+  /// V_hat (energy units of V, eq. 47) at or below which move and fill act (>= 0).
+  double sync_v = 1e-6;
 };
 
 struct SlaveOptions {
