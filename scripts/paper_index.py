@@ -292,6 +292,39 @@ claim("robustness.gate_spurious", "robustness-gated",
       f"V({g(t_r)}): plain {g(V_plain)}, gated {g(V_gated)}, noiseless {g(V_clean)}; "
       f"{gate['rejected']} rejected, {gate['accepted']} accepted", None)
 
+rb = load("robustness-study/summary.json")["results"]
+def rb_fit(kind, gating):
+    for f in rb["fits"]:
+        if f["kind"] == kind and f["gating"] == gating:
+            return f["median_floor_fit"]
+    return None
+def rb_level(kind, level, gating):
+    for L in rb["levels"]:
+        if L["kind"] == kind and L["gating"] == gating and abs(L["level"] - level) <= 1e-12 * level:
+            return L
+    return None
+fit = rb_fit("jitter", "none")
+slope_ok = None
+slope_text = "no fit"
+if fit and fit.get("slope") is not None:
+    hw = fit.get("ci95_half_width")
+    slope_text = f"slope {g(fit['slope'])} +- {g(hw) if hw is not None else '-'} (95 %)"
+    slope_ok = hw is not None and abs(fit["slope"] - 2.0) <= hw
+claim("robustness.jitter_slope", "robustness-study",
+      "the V floor grows as sigma^2 under timing jitter (double mass, 300 s, plain observer)",
+      "slope of log V_floor on log sigma (median floors) = 2 within its 95 % CI",
+      slope_text, slope_ok)
+parts = []
+for kind, level in [("jitter", 1e-4), ("miss", 0.01), ("false-rate", 0.05)]:
+    for gating in ["none", "window"]:
+        L = rb_level(kind, level, gating)
+        if L:
+            parts.append(f"{kind} {g(level)} {gating}: median floor {g(L['V_floor']['q50'])}, "
+                         f"reached {g(L['fraction_reached'])}")
+claim("robustness.study_gate", "robustness-study",
+      "plain observer against the window gate with filled-in misses (median V floor over the last third)",
+      "reported (docs/robustness.md, \"A worked study\")", "; ".join(parts), None)
+
 ok = sum(1 for c in claims if c["status"] == "as expected")
 notok = [c for c in claims if c["status"] == "NOT as expected"]
 reported = sum(1 for c in claims if c["status"] == "reported")
@@ -439,6 +472,10 @@ for step in ["robustness-master", "robustness-measure-false", "robustness-measur
     A(cmd(step))
     A("")
 A(files("robustness-gated", ["summary.json", "trajectory.csv", "gate.csv"]))
+A("")
+A(cmd("robustness-study"))
+A("")
+A(files("robustness-study", ["summary.json", "report.md", "floor.png", "vt.png"]))
 A("")
 A(table("robustness."))
 A("")
