@@ -1,6 +1,8 @@
 # The impactkit executable: main.cpp over impactkit_cli, a static library of every other
 # cli/*.cpp (one file per subcommand plus shared plumbing), which the tests of the CLI's own
 # units (tests/cli/test_field_flags.cpp) link as well. Not installed, not part of the API.
+# Under mpirun, the MPI calls run in the plugin impactkit-mpi.so (cli/mpi_plugin/*.cpp,
+# mpi_plugin.hpp): the executable links no MPI library even with IMPACTKIT_WITH_MPI=ON.
 # certify and check run in the plugin impactkit-certify.so (cli/plugin/*.cpp, proofs_plugin.hpp),
 # next to the executable: the executable itself does not link Ipopt, GLPK or LAPACK, so that a
 # simulate or observe process maps only the libraries it uses (docs/benchmarks.md, "Start-up").
@@ -15,8 +17,7 @@ target_link_libraries(impactkit_cli PUBLIC impactkit::analysis impactkit::core
 target_include_directories(impactkit_cli PUBLIC
   $<TARGET_PROPERTY:impactkit_checks,INTERFACE_INCLUDE_DIRECTORIES>
   $<TARGET_PROPERTY:impactkit_certification,INTERFACE_INCLUDE_DIRECTORIES>)
-if(IMPACTKIT_WITH_MPI)  # montecarlo_mpi.cpp: `mpirun -n R impactkit montecarlo ...`
-  target_link_libraries(impactkit_cli PUBLIC MPI::MPI_CXX)
+if(IMPACTKIT_WITH_MPI)  # montecarlo_mpi.cpp opens impactkit-mpi.so under mpirun (below)
   target_compile_definitions(impactkit_cli PRIVATE IMPACTKIT_WITH_MPI=1)
 endif()
 add_executable(impactkit ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
@@ -40,3 +41,18 @@ add_dependencies(impactkit impactkit_certify_plugin)
 # Next to the executable, where proofsPluginSymbol looks (the directory of /proc/self/exe); its
 # RUNPATH $ORIGIN/../lib finds the toolkit's libraries as the executable's does.
 install(TARGETS impactkit_certify_plugin LIBRARY DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# The MPI plugin (IMPACTKIT_WITH_MPI): the only target that links OpenMPI. Opened by
+# montecarlo_mpi.cpp from the executable's directory only in a process an MPI launcher started.
+if(IMPACTKIT_WITH_MPI)
+  file(GLOB mpi_plugin_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi_plugin/*.cpp)
+  add_library(impactkit_mpi_plugin MODULE ${mpi_plugin_sources})
+  set_target_properties(impactkit_mpi_plugin PROPERTIES PREFIX "" OUTPUT_NAME impactkit-mpi
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  target_include_directories(impactkit_mpi_plugin PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(impactkit_mpi_plugin PRIVATE MPI::MPI_CXX impactkit::analysis
+    impactkit_warnings)
+  target_link_options(impactkit_mpi_plugin PRIVATE -Wl,--as-needed)
+  add_dependencies(impactkit impactkit_mpi_plugin)
+  install(TARGETS impactkit_mpi_plugin LIBRARY DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

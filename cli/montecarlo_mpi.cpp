@@ -1,105 +1,48 @@
-// The MPI side of `impactkit montecarlo` (montecarlo_mpi.hpp): MPI point-to-point messages carry
-// each finished trials.jsonl line to rank 0 as it finishes, so an interrupted distributed run
-// loses only the trials still running (or in flight), never a written one.
+// MpiSession (montecarlo_mpi.hpp): decides whether this process is an MPI rank and, if so, opens
+// the MPI plugin (mpi_plugin.hpp). No MPI header or library here: the executable links none.
 
 #include "montecarlo_mpi.hpp"
+
+#include <dlfcn.h>
 
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
 
-#if IMPACTKIT_WITH_MPI
-#include <mpi.h>
-
-#include <climits>
-#endif
+#include "cli_support.hpp"
+#include "mpi_plugin.hpp"
+#include "plugin_loader.hpp"
 
 namespace impactkit::cli {
-namespace {
 
 bool launchedByMpi() {
-  return std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMIX_RANK") != nullptr;
+  return std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMIX_RANK") != nullptr ||
+         std::getenv("PMI_SIZE") != nullptr;
 }
 
-#if IMPACTKIT_WITH_MPI
-// Message tags on MPI_COMM_WORLD: a trials.jsonl line, and "this rank has sent its last line".
-// MPI keeps messages from one sender in order, so a rank's lines all arrive before its kDone.
-constexpr int kLineTag = 1, kDoneTag = 2;
-
-// MPI calls are not checked one by one: MPI_COMM_WORLD keeps its default error handler,
-// MPI_ERRORS_ARE_FATAL, which aborts the whole job (and mpirun reports it) on any MPI error.
-class MpiDistributor final : public analysis::TrialDistributor {
- public:
-  MpiDistributor() {
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
-    MPI_Comm_size(MPI_COMM_WORLD, &ranks_);
-  }
-  [[nodiscard]] int rank() const override { return rank_; }
-  [[nodiscard]] int ranks() const override { return ranks_; }
-
-  [[nodiscard]] std::string broadcast(const std::string& text) override {
-    unsigned long long size = text.size();
-    MPI_Bcast(&size, 1, MPI_UNSIGNED_LONG_LONG, 0, MPI_COMM_WORLD);
-    if (size > static_cast<unsigned long long>(INT_MAX))
-      throw std::runtime_error("MPI: a broadcast of more than INT_MAX bytes");
-    std::string result = rank_ == 0 ? text : std::string(size, '\0');
-    MPI_Bcast(result.data(), static_cast<int>(size), MPI_CHAR, 0, MPI_COMM_WORLD);
-    return result;
-  }
-
-  void send(const std::string& line) override {
-    if (line.size() > static_cast<std::size_t>(INT_MAX))
-      throw std::runtime_error("MPI: a trials.jsonl line of more than INT_MAX bytes");
-    MPI_Send(line.data(), static_cast<int>(line.size()), MPI_CHAR, 0, kLineTag, MPI_COMM_WORLD);
-  }
-
-  void finish() override { MPI_Send(nullptr, 0, MPI_CHAR, 0, kDoneTag, MPI_COMM_WORLD); }
-
-  [[nodiscard]] std::optional<std::string> receive() override {
-    for (;;) {
-      int arrived = 0;
-      MPI_Status status;
-      MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &arrived, &status);
-      if (!arrived) return std::nullopt;
-      int count = 0;
-      MPI_Get_count(&status, MPI_CHAR, &count);
-      std::string message(static_cast<std::size_t>(count), '\0');
-      // Only this thread receives, so the probed message is the one received here.
-      MPI_Recv(message.data(), count, MPI_CHAR, status.MPI_SOURCE, status.MPI_TAG, MPI_COMM_WORLD,
-               MPI_STATUS_IGNORE);
-      if (status.MPI_TAG == kDoneTag) {
-        ++finished_;
-        continue;
-      }
-      return message;
-    }
-  }
-
-  [[nodiscard]] bool othersFinished() const override { return finished_ == ranks_ - 1; }
-
- private:
-  int rank_ = 0, ranks_ = 1;
-  int finished_ = 0;  // ranks whose kDoneTag has arrived
-};
-#endif
-
-}  // namespace
-
 MpiSession::MpiSession() {
-#if IMPACTKIT_WITH_MPI
   if (!launchedByMpi()) return;
-  int provided = 0;
-  MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
-  if (provided < MPI_THREAD_FUNNELED) {
-    MPI_Finalize();
-    throw std::runtime_error("MPI: the library does not provide MPI_THREAD_FUNNELED");
+#if IMPACTKIT_WITH_MPI
+  static void* handle = nullptr;
+  const auto path = pluginPath(kMpiPluginName);
+  if (handle == nullptr) {
+    setPhase("loading " + path.string());
+    // RTLD_GLOBAL: OpenMPI's own components (dlopened by MPI_Init) resolve libmpi's symbols.
+    handle = openPlugin(path, RTLD_NOW | RTLD_GLOBAL,
+                        "MPI plugin (a process started by mpirun needs it)");
   }
-  distributor_ = std::make_unique<MpiDistributor>();
+  const auto open =
+      reinterpret_cast<MpiOpenEntry>(pluginSymbol(handle, kMpiOpenSymbol, path, "MPI plugin"));
+  const auto close =
+      reinterpret_cast<MpiCloseEntry>(pluginSymbol(handle, kMpiCloseSymbol, path, "MPI plugin"));
+  distributor_ = open();
+  close_ = close;
 #else
   // Built without MPI but started by mpirun with several ranks: each process would run the whole
   // study into the same directory.
   const char* size = std::getenv("OMPI_COMM_WORLD_SIZE");
-  if (launchedByMpi() && size != nullptr && std::string(size) != "1") {
+  if (size == nullptr) size = std::getenv("PMI_SIZE");
+  if (size != nullptr && std::string(size) != "1") {
     throw std::invalid_argument(
         "mpirun: this impactkit was built without MPI (configure with -DIMPACTKIT_WITH_MPI=ON)");
   }
@@ -107,12 +50,7 @@ MpiSession::MpiSession() {
 }
 
 MpiSession::~MpiSession() {
-#if IMPACTKIT_WITH_MPI
-  if (distributor_) {
-    distributor_.reset();
-    MPI_Finalize();
-  }
-#endif
+  if (distributor_ != nullptr && close_ != nullptr) close_(distributor_);
 }
 
 }  // namespace impactkit::cli

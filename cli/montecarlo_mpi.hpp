@@ -1,12 +1,13 @@
 #pragma once
 /// \file
 /// \brief MPI for `mpirun -n R impactkit montecarlo ...`: an MPI session and the
-/// analysis::TrialDistributor over its ranks (the only place the toolkit touches MPI).
+/// analysis::TrialDistributor over its ranks, from the plugin impactkit-mpi.so (mpi_plugin.hpp).
 ///
-/// MPI is initialised only when this process was started by an MPI launcher (OpenMPI's mpirun
-/// sets OMPI_COMM_WORLD_SIZE, PMIx launchers PMIX_RANK): a plain `impactkit montecarlo` runs
-/// exactly as without MPI, without the ~1 s of an MPI singleton start-up. Without
-/// IMPACTKIT_WITH_MPI at build time the session is always empty.
+/// MPI is initialised only when this process was started by an MPI launcher (launchedByMpi: the
+/// environment variables that OpenMPI's mpirun, PMIx and PMI launchers set): a plain
+/// `impactkit montecarlo` runs exactly as without MPI, without the ~1 s of an MPI singleton
+/// start-up, and without loading the plugin or any MPI library. Without IMPACTKIT_WITH_MPI at
+/// build time the session is always empty (and several ranks are refused).
 
 #include <memory>
 
@@ -14,24 +15,31 @@
 
 namespace impactkit::cli {
 
+/// This process is an MPI rank: OMPI_COMM_WORLD_SIZE (OpenMPI's mpirun), PMIX_RANK (PMIx
+/// launchers, srun --mpi=pmix) or PMI_SIZE (PMI-1/2 launchers: MPICH's hydra, srun) is set.
+[[nodiscard]] bool launchedByMpi();
+
 class MpiSession {
  public:
-  /// MPI_Init_thread (MPI_THREAD_FUNNELED: only the calling thread talks to MPI) when launched
-  /// by mpirun; nothing otherwise. Throws std::runtime_error if MPI cannot give that level.
+  /// When launched by MPI: loads impactkit-mpi.so beside the executable (RTLD_NOW |
+  /// RTLD_GLOBAL) and initialises MPI through it (MPI_THREAD_FUNNELED). Nothing otherwise.
+  /// Throws core::IoError (exit 4, one line, before any MPI call) when the plugin is missing,
+  /// not loadable or of another version; std::runtime_error if MPI cannot give that level.
   MpiSession();
-  /// MPI_Finalize (collective: every rank leaves through here, also on a failure that the study
-  /// has broadcast to every rank).
+  /// MPI_Finalize through the plugin (collective: every rank leaves through here, also on a
+  /// failure that the study has broadcast to every rank). The plugin stays loaded.
   ~MpiSession();
   MpiSession(const MpiSession&) = delete;
   MpiSession& operator=(const MpiSession&) = delete;
 
   /// The ranks of MPI_COMM_WORLD, or nullptr without MPI (this process alone).
-  [[nodiscard]] analysis::TrialDistributor* distributor() const { return distributor_.get(); }
+  [[nodiscard]] analysis::TrialDistributor* distributor() const { return distributor_; }
   /// This process's rank (0 without MPI): only rank 0 prints the summary line.
-  [[nodiscard]] int rank() const { return distributor_ ? distributor_->rank() : 0; }
+  [[nodiscard]] int rank() const { return distributor_ != nullptr ? distributor_->rank() : 0; }
 
  private:
-  std::unique_ptr<analysis::TrialDistributor> distributor_;
+  analysis::TrialDistributor* distributor_ = nullptr;  // owned by the plugin's close entry
+  void (*close_)(analysis::TrialDistributor*) = nullptr;
 };
 
 }  // namespace impactkit::cli

@@ -55,6 +55,11 @@ endforeach()
 if(IMPACTKIT_WITH_MPI AND TARGET test_cli.montecarlo_mpi)
   target_compile_definitions(test_cli.montecarlo_mpi PRIVATE IMPACTKIT_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 endif()
+# cli.mpi_plugin runs in both trees; with MPI it also runs mpirun and needs the plugin built.
+if(IMPACTKIT_WITH_MPI AND TARGET test_cli.mpi_plugin)
+  target_compile_definitions(test_cli.mpi_plugin PRIVATE IMPACTKIT_TEST_WITH_MPI=1
+    IMPACTKIT_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
 
 # A downstream project built against the installed tree: find_package(impactkit) must work.
 # (Not in sanitized trees: the downstream program is built without the sanitizer runtime.)
