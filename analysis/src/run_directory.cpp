@@ -154,6 +154,8 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   };
   hooks.on_progress = rq.progress;
   hooks.on_event = [&](const core::Event& e) { events_ahead.push_back(e); };
+  // Between samples too: a large system's first step is one CVode call of many steps.
+  hooks.stop = rq.stop;
   RunOutcome out;
   const auto start = std::chrono::steady_clock::now();
   core::SimulationOptions options = rq.options;
@@ -192,6 +194,14 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
     }
     return note;
   };
+  auto interrupted = [&] {
+    const std::string note = stopped("interrupted", "interrupted");
+    throw RunInterrupted(
+        fmt::format("{} interrupted; last good state {}; partial output in {} "
+                    "(summary.json status interrupted){}",
+                    report.command, stateText(last_good, good_samples), rq.out_dir.string(), note),
+        good_samples > 0 ? last_good.t : 0.0);
+  };
   try {
     switch (rq.mode) {
       case RunMode::Simulate:
@@ -207,12 +217,9 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
         break;
     }
   } catch (const StopRequested&) {
-    const std::string note = stopped("interrupted", "interrupted");
-    throw RunInterrupted(
-        fmt::format("{} interrupted; last good state {}; partial output in {} "
-                    "(summary.json status interrupted){}",
-                    report.command, stateText(last_good, good_samples), rq.out_dir.string(), note),
-        good_samples > 0 ? last_good.t : 0.0);
+    interrupted();
+  } catch (const core::RunStopped&) {  // inside the integrator, between samples (RunHooks::stop)
+    interrupted();
   } catch (const std::invalid_argument&) {
     throw;  // bad input the engine found before running: nothing to keep
   } catch (const core::IoError&) {

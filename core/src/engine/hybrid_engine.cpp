@@ -352,6 +352,50 @@ const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
   return exact_modes_.emplace(std::move(key), std::move(model)).first->second;
 }
 
+Eigen::MatrixXd HybridEngine::runJacobian(const std::vector<bool>& stuck) {
+  if (minv_kc_.size() == 0) {
+    Eigen::MatrixXd kc(f_, 2 * f_);
+    kc.leftCols(f_) = -sys_.K();
+    kc.rightCols(f_) = -sys_.C();
+    minv_kc_ = sys_.massFactor().solve(kc);
+  }
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(2 * f_, 2 * f_);
+  J.block(0, f_, f_, f_).setIdentity();
+  J.bottomRows(f_) = minv_kc_;
+  const laws::ContactSet S = setOf(stuck);
+  if (!S.empty()) {
+    // a -= M^-1 W_S G_SS^-1 W_S^T a, column by column of the linear part (StuckContactForces).
+    Eigen::MatrixXd W_S(f_, S.size()), MinvW_S(f_, S.size());
+    for (int k = 0; k < S.size(); ++k) {
+      W_S.col(k) = sys_.W().col(S[k]);
+      MinvW_S.col(k) = sys_.massInverseW().col(S[k]);
+    }
+    const Eigen::LLT<Eigen::MatrixXd> G_SS(sys_.delassusBlock(S));
+    const Eigen::MatrixXd b = G_SS.solve(W_S.transpose() * minv_kc_);
+    J.bottomRows(f_).noalias() -= MinvW_S * b;
+  }
+  return J;
+}
+
+const Eigen::MatrixXd& HybridEngine::cvodeJacobian() {
+  std::vector<bool> key = master_stuck_;
+  key.insert(key.end(), slave_stuck_.begin(), slave_stuck_.end());
+  if (const auto it = cvode_jacobians_.find(key); it != cvode_jacobians_.end()) return it->second;
+  const int x = 2 * f_;
+  Eigen::MatrixXd J;
+  if (joint()) {
+    const Eigen::MatrixXd J_m = runJacobian(master_stuck_);
+    const Eigen::MatrixXd J_s = runJacobian(slave_stuck_);
+    J = Eigen::MatrixXd::Zero(2 * x, 2 * x);
+    J.topLeftCorner(x, x) = J_m;
+    J.bottomLeftCorner(x, x) = J_m - J_s;
+    J.bottomRightCorner(x, x) = J_s;
+  } else {
+    J = runJacobian(has_master_ ? master_stuck_ : slave_stuck_);
+  }
+  return cvode_jacobians_.emplace(std::move(key), std::move(J)).first->second;
+}
+
 void HybridEngine::startPhase() {
   master_forces_.reset(sys_, setOf(master_stuck_));
   slave_forces_.reset(sys_, setOf(slave_stuck_));
@@ -366,6 +410,8 @@ void HybridEngine::startPhase() {
       if (slave_clutch_[ii] && !slave_stuck_[ii]) R(slave_root0_ + i, one) += slave_root_offset_;
     }
     exact_->setPhase(*model.mode, std::move(R));
+  } else {
+    integ_->setJacobian(&cvodeJacobian());
   }
   integ_->reinit(t_, y_);
   phase_start_ = t_;
@@ -589,6 +635,7 @@ bool HybridEngine::advanceToward(double target) {
 
 void HybridEngine::start(const RunHooks& hooks) {
   hooks_ = hooks;
+  integ_->setStopFlag(hooks.stop);
   t_ = setup_.t0;
   const auto& ev = result_.log.events();
   if (replay_) {
@@ -707,6 +754,7 @@ SimulationResult simulateObserver(const LinearLagrangianSystem& system, const In
   track.log = &master_engine.eventLog();
   RunHooks master_hooks;
   master_hooks.on_event = hooks.on_event;
+  master_hooks.stop = hooks.stop;
   master_hooks.on_sample = [&track](const Sample& s) {
     track.samples.push_back({s.t, s.kind, s.q_m, s.u_m});
     track.t_known = s.t;

@@ -147,6 +147,14 @@ class HybridEngine {
     Eigen::MatrixXd roots;
   };
   const ExactPhaseModel& exactPhase();
+  /// CVODE: the Jacobian of rhs() over the state y for the current stuck sets (constant over a
+  /// phase: the right-hand side is affine in y). Per run x = (q, u) of a stuck set S:
+  /// [[0, I], [P M^-1 (-K), P M^-1 (-C)]], P = I - M^-1 W_S G_SS^-1 W_S^T (the bilateral forces
+  /// of StuckContactForces); a joint state (x_m, x_m - x_s) has [[J_m, 0], [J_m - J_s, J_s]]
+  /// (the generator exactPhase() builds, without the harmonic tail). Cached per stuck sets.
+  const Eigen::MatrixXd& cvodeJacobian();
+  /// The 2f x 2f block of one run with stuck set `stuck` (above).
+  [[nodiscard]] Eigen::MatrixXd runJacobian(const std::vector<bool>& stuck);
 
   // --- event resolution (event_resolution.cpp) -----------------------------------------------
   /// The roots the integrator stopped at: true if something changed (then a new phase starts).
@@ -184,6 +192,8 @@ class HybridEngine {
   std::optional<ModeFlow> tail_flow_;       // the harmonic tail of Z at a given time
   std::map<std::vector<bool>, ExactPhaseModel> exact_modes_;  // key: stuck sets and clutches
   std::map<std::vector<bool>, LinearMode> exact_flows_;       // key: master and slave stuck sets
+  std::map<std::vector<bool>, Eigen::MatrixXd> cvode_jacobians_;  // key: as exact_flows_
+  Eigen::MatrixXd minv_kc_;  // M^-1 [-K, -C], f x 2f (the first cvodeJacobian)
 
   // master contact state
   std::vector<bool> master_stuck_;

@@ -7,6 +7,7 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <exception>
@@ -42,7 +43,10 @@ struct CvodeIntegrator::Impl {
   std::string last_message;    // CVODE's error message (from the error handler)
   std::string callback_error;  // an exception escaping a user callback
   long reinits = 0;
-  IntegratorStatistics finished;  // counters of the phases before the last reinit
+  const Eigen::MatrixXd* jacobian = nullptr;  // the phase's constant Jacobian (setJacobian)
+  const std::atomic<bool>* stop = nullptr;    // setStopFlag
+  bool stopped = false;                       // a callback saw the stop flag
+  IntegratorStatistics finished;              // counters of the phases before the last reinit
 
   IntegratorStatistics current() const {
     IntegratorStatistics s;
@@ -76,8 +80,15 @@ struct CvodeIntegrator::Impl {
     }
   }
 
+  /// The stop flag is set: remember it, so that advance() reports a stop, not a failure.
+  bool stopRequested() {
+    if (stop != nullptr && stop->load(std::memory_order_relaxed)) stopped = true;
+    return stopped;
+  }
+
   static int rhsCallback(realtype t, N_Vector yv, N_Vector ydot, void* data) {
     auto* self = static_cast<Impl*>(data);
+    if (self->stopRequested()) return -1;  // unrecoverable: CVode returns at once
     try {
       const Eigen::Map<const Eigen::VectorXd> ym(N_VGetArrayPointer(yv), self->n);
       Eigen::Map<Eigen::VectorXd> dm(N_VGetArrayPointer(ydot), self->n);
@@ -91,6 +102,7 @@ struct CvodeIntegrator::Impl {
 
   static int rootCallback(realtype t, N_Vector yv, realtype* gout, void* data) {
     auto* self = static_cast<Impl*>(data);
+    if (self->stopRequested()) return -1;
     try {
       const Eigen::Map<const Eigen::VectorXd> ym(N_VGetArrayPointer(yv), self->n);
       Eigen::Map<Eigen::VectorXd> gm(gout, self->nroots);
@@ -100,6 +112,17 @@ struct CvodeIntegrator::Impl {
       self->callback_error = e.what();
       return -1;
     }
+  }
+
+  /// The phase's constant Jacobian into CVODE's dense matrix (both column-major, n x n): O(n^2)
+  /// instead of n right-hand sides of difference quotients.
+  static int jacobianCallback(realtype /*t*/, N_Vector /*y*/, N_Vector /*fy*/, SUNMatrix J,
+                              void* data, N_Vector /*tmp1*/, N_Vector /*tmp2*/, N_Vector /*tmp3*/) {
+    auto* self = static_cast<Impl*>(data);
+    if (self->stopRequested()) return -1;
+    const Eigen::MatrixXd& source = *self->jacobian;
+    std::copy(source.data(), source.data() + source.size(), SUNDenseMatrix_Data(J));
+    return 0;
   }
 
   static void errorHandler(int /*code*/, const char* /*module*/, const char* /*function*/,
@@ -168,6 +191,22 @@ void CvodeIntegrator::reinit(double t0, const Eigen::Ref<const Eigen::VectorXd>&
     p.check(CVodeReInit(p.mem, t0, p.y), "CVodeReInit");
     ++p.reinits;
   }
+  // nullptr restores CVODE's difference quotients. After CVode(Re)Init CVODE evaluates a fresh
+  // Jacobian at its first step, so a new phase never uses the last phase's matrix.
+  p.check(CVodeSetJacFn(p.mem, p.jacobian != nullptr ? &Impl::jacobianCallback : nullptr),
+          "CVodeSetJacFn");
+}
+
+void CvodeIntegrator::setJacobian(const Eigen::MatrixXd* jacobian) {
+  auto& p = *impl_;
+  if (jacobian != nullptr && (jacobian->rows() != p.n || jacobian->cols() != p.n)) {
+    throw std::invalid_argument("CvodeIntegrator::setJacobian: expected an n x n matrix");
+  }
+  p.jacobian = jacobian;
+}
+
+void CvodeIntegrator::setStopFlag(const std::atomic<bool>* stop) {
+  impl_->stop = stop;
 }
 
 void CvodeIntegrator::setRootDirections(const std::vector<int>& directions) {
@@ -191,6 +230,14 @@ CvodeIntegrator::Status CvodeIntegrator::advance(double t_out, double& t,
   realtype tret = 0.0;
   p.last_message.clear();
   const int flag = CVode(p.mem, t_out, p.y, &tret, CV_NORMAL);
+  if (flag < 0 && p.stopped) {
+    realtype t_stopped = tret;
+    (void)CVodeGetCurrentTime(p.mem, &t_stopped);
+    std::ostringstream os;
+    os.precision(17);
+    os << "stop requested; CVODE stopped at t = " << t_stopped;
+    throw RunStopped(os.str(), t_stopped);
+  }
   if (flag < 0) {
     std::ostringstream os;
     // tret is not set when CVode fails: report the integrator's own time.

@@ -29,6 +29,10 @@ class SmoothIntegrator {
   [[nodiscard]] virtual double internalTime() const = 0;
   [[nodiscard]] virtual double lastStepSize() const = 0;
   [[nodiscard]] virtual IntegratorStatistics statistics() const = 0;
+  /// CVODE only (no-ops for the exact flow, whose phases are closed forms): the phase's
+  /// constant Jacobian (CvodeIntegrator::setJacobian) and the stop flag polled by its callbacks.
+  virtual void setJacobian(const Eigen::MatrixXd* /*jacobian*/) {}
+  virtual void setStopFlag(const std::atomic<bool>* /*stop*/) {}
 };
 
 class CvodeSmoothIntegrator final : public SmoothIntegrator {
@@ -47,6 +51,8 @@ class CvodeSmoothIntegrator final : public SmoothIntegrator {
   [[nodiscard]] double internalTime() const override { return c_.internalTime(); }
   [[nodiscard]] double lastStepSize() const override { return c_.lastStepSize(); }
   [[nodiscard]] IntegratorStatistics statistics() const override { return c_.statistics(); }
+  void setJacobian(const Eigen::MatrixXd* jacobian) override { c_.setJacobian(jacobian); }
+  void setStopFlag(const std::atomic<bool>* stop) override { c_.setStopFlag(stop); }
 
  private:
   CvodeIntegrator c_;

@@ -4,6 +4,7 @@
 /// event log, the accumulation reports and the integrator's counters.
 
 #include <Eigen/Core>
+#include <atomic>
 #include <functional>
 #include <stdexcept>
 #include <vector>
@@ -55,6 +56,11 @@ struct RunHooks {
   SampleSink on_sample;
   ProgressSink on_progress;
   EventSink on_event;
+  /// Polled inside the integrator's long phases (CVODE's right-hand side, root and Jacobian
+  /// callbacks: the first step of a large system is one CVode call of many steps), where no
+  /// sample is emitted: once true the run throws core::RunStopped (cvode_integrator.hpp), the
+  /// caller's samples so far stay valid. nullptr: only the caller's own hooks can stop a run.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 /// One gate decision (one logged impact detection: contact and instant).

@@ -3,8 +3,15 @@
 /// \brief CvodeIntegrator: one RAII owner of everything SUNDIALS CVODE needs for a smooth phase
 /// (SUNContext, N_Vector, CVODE memory, dense SUNMatrix and dense linear solver), with root
 /// finding, stop times and dense output. CVODE types stay behind a pimpl.
+///
+/// For a linear smooth phase (the toolkit's systems, eq. 1 between events) the engine hands over
+/// the phase's constant Jacobian (setJacobian): CVODE then copies it instead of building it by 2n
+/// difference quotients of the right-hand side. A stop flag (setStopFlag) is polled by every
+/// callback (right-hand side, roots, Jacobian), so that one long CVode call ends within one
+/// callback of the flag being set: advance() then throws RunStopped.
 
 #include <Eigen/Core>
+#include <atomic>
 #include <functional>
 #include <memory>
 #include <stdexcept>
@@ -19,6 +26,18 @@ namespace impactkit::core {
 class IntegratorError : public laws::NumericalError {
  public:
   using laws::NumericalError::NumericalError;
+};
+
+/// The run's stop flag (RunHooks::stop, a SIGINT/SIGTERM) was seen inside the integrator: the
+/// integration ended at `t` (the last accepted step), nothing after it is valid. Not a numerical
+/// failure: the caller reports it as an interrupted run.
+class RunStopped : public std::runtime_error {
+ public:
+  RunStopped(const std::string& message, double t) : std::runtime_error(message), t_(t) {}
+  [[nodiscard]] double t() const { return t_; }
+
+ private:
+  double t_;
 };
 
 /// Counters over the integrator's whole life (summed across reinitialisations).
@@ -58,6 +77,13 @@ class CvodeIntegrator {
   void setRootDirections(const std::vector<int>& directions);
   /// CVODE will not step past t_stop (cleared by CVODE once reached).
   void setStopTime(double t_stop);
+  /// The Jacobian d rhs / d y, constant over the phases that follow (a linear right-hand side),
+  /// n x n; nullptr: CVODE's own difference quotients. Not copied: it must stay valid (and
+  /// unchanged) until the next call. Takes effect at the next reinit().
+  void setJacobian(const Eigen::MatrixXd* jacobian);
+  /// Polled by every CVODE callback (relaxed load); once true the callback fails and advance()
+  /// throws RunStopped. nullptr: never stopped.
+  void setStopFlag(const std::atomic<bool>* stop);
 
   /// Integrates towards t_out; returns why it stopped and writes the time and state there.
   Status advance(double t_out, double& t, Eigen::Ref<Eigen::VectorXd> y);
