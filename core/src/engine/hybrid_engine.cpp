@@ -26,6 +26,15 @@ namespace detail {
 
 namespace {
 
+/// CVODE gets the phase's constant Jacobian (cvodeJacobian) from this many degrees of freedom on;
+/// below, its own difference quotients as before. The difference quotients cost 2f right-hand
+/// sides of O(f^2) per Jacobian against O(f^2) per step, so they matter only for large f (a few
+/// per cent of the CPU at f = 10, ~20 % at f = 100, the dominant cost at f = 500:
+/// docs/benchmarks.md). The two Jacobians agree to round-off (the right-hand side is affine),
+/// but CVODE's Newton iterates, and so its results, differ at the tolerance level: below the
+/// threshold every run stays bit-identical to the difference-quotient runs.
+constexpr int kConstantJacobianMinDofs = 30;
+
 laws::ContactSet setOf(const std::vector<bool>& mask) {
   return laws::ContactSet::fromMask(mask);
 }
@@ -410,7 +419,7 @@ void HybridEngine::startPhase() {
       if (slave_clutch_[ii] && !slave_stuck_[ii]) R(slave_root0_ + i, one) += slave_root_offset_;
     }
     exact_->setPhase(*model.mode, std::move(R));
-  } else {
+  } else if (f_ >= kConstantJacobianMinDofs) {
     integ_->setJacobian(&cvodeJacobian());
   }
   integ_->reinit(t_, y_);
