@@ -47,7 +47,7 @@ find_package(Boost 1.74 REQUIRED)  # header-only Boost.Math root finding and qua
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 if(IMPACTKIT_WITH_MPI)
-  find_package(MPI REQUIRED COMPONENTS CXX)  # linked privately by the cli executable only
+  find_package(MPI REQUIRED COMPONENTS CXX)  # linked only by the plugin impactkit-mpi.so (cli/)
 endif()
 
 # Warnings for our own targets only.
