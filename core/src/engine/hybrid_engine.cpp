@@ -27,6 +27,15 @@ namespace detail {
 
 namespace {
 
+/// CVODE gets the phase's constant Jacobian (cvodeJacobian) from this many degrees of freedom on;
+/// below, its own difference quotients as before. The difference quotients cost 2f right-hand
+/// sides of O(f^2) per Jacobian against O(f^2) per step, so they matter only for large f (a few
+/// per cent of the CPU at f = 10, ~20 % at f = 100, the dominant cost at f = 500:
+/// docs/benchmarks.md). The two Jacobians agree to round-off (the right-hand side is affine),
+/// but CVODE's Newton iterates, and so its results, differ at the tolerance level: below the
+/// threshold every run stays bit-identical to the difference-quotient runs.
+constexpr int kConstantJacobianMinDofs = 30;
+
 laws::ContactSet setOf(const std::vector<bool>& mask) {
   return laws::ContactSet::fromMask(mask);
 }
@@ -387,6 +396,50 @@ const HybridEngine::ExactPhaseModel& HybridEngine::exactPhase() {
   return exact_modes_.emplace(std::move(key), std::move(model)).first->second;
 }
 
+Eigen::MatrixXd HybridEngine::runJacobian(const std::vector<bool>& stuck) {
+  if (minv_kc_.size() == 0) {
+    Eigen::MatrixXd kc(f_, 2 * f_);
+    kc.leftCols(f_) = -sys_.K();
+    kc.rightCols(f_) = -sys_.C();
+    minv_kc_ = sys_.massFactor().solve(kc);
+  }
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(2 * f_, 2 * f_);
+  J.block(0, f_, f_, f_).setIdentity();
+  J.bottomRows(f_) = minv_kc_;
+  const laws::ContactSet S = setOf(stuck);
+  if (!S.empty()) {
+    // a -= M^-1 W_S G_SS^-1 W_S^T a, column by column of the linear part (StuckContactForces).
+    Eigen::MatrixXd W_S(f_, S.size()), MinvW_S(f_, S.size());
+    for (int k = 0; k < S.size(); ++k) {
+      W_S.col(k) = sys_.W().col(S[k]);
+      MinvW_S.col(k) = sys_.massInverseW().col(S[k]);
+    }
+    const Eigen::LLT<Eigen::MatrixXd> G_SS(sys_.delassusBlock(S));
+    const Eigen::MatrixXd b = G_SS.solve(W_S.transpose() * minv_kc_);
+    J.bottomRows(f_).noalias() -= MinvW_S * b;
+  }
+  return J;
+}
+
+const Eigen::MatrixXd& HybridEngine::cvodeJacobian() {
+  std::vector<bool> key = master_stuck_;
+  key.insert(key.end(), slave_stuck_.begin(), slave_stuck_.end());
+  if (const auto it = cvode_jacobians_.find(key); it != cvode_jacobians_.end()) return it->second;
+  const int x = 2 * f_;
+  Eigen::MatrixXd J;
+  if (joint()) {
+    const Eigen::MatrixXd J_m = runJacobian(master_stuck_);
+    const Eigen::MatrixXd J_s = runJacobian(slave_stuck_);
+    J = Eigen::MatrixXd::Zero(2 * x, 2 * x);
+    J.topLeftCorner(x, x) = J_m;
+    J.bottomLeftCorner(x, x) = J_m - J_s;
+    J.bottomRightCorner(x, x) = J_s;
+  } else {
+    J = runJacobian(has_master_ ? master_stuck_ : slave_stuck_);
+  }
+  return cvode_jacobians_.emplace(std::move(key), std::move(J)).first->second;
+}
+
 void HybridEngine::startPhase() {
   master_forces_.reset(sys_, setOf(master_stuck_));
   slave_forces_.reset(sys_, setOf(slave_stuck_));
@@ -401,6 +454,8 @@ void HybridEngine::startPhase() {
       if (slave_clutch_[ii] && !slave_stuck_[ii]) R(slave_root0_ + i, one) += slave_root_offset_;
     }
     exact_->setPhase(*model.mode, std::move(R));
+  } else if (f_ >= kConstantJacobianMinDofs) {
+    integ_->setJacobian(&cvodeJacobian());
   }
   integ_->reinit(t_, y_);
   phase_start_ = t_;
@@ -624,6 +679,7 @@ bool HybridEngine::advanceToward(double target) {
 
 void HybridEngine::start(const RunHooks& hooks) {
   hooks_ = hooks;
+  integ_->setStopFlag(hooks.stop);
   t_ = setup_.t0;
   const auto& ev = result_.log.events();
   if (replay_) {
@@ -742,6 +798,7 @@ SimulationResult simulateObserver(const LinearLagrangianSystem& system, const In
   track.log = &master_engine.eventLog();
   RunHooks master_hooks;
   master_hooks.on_event = hooks.on_event;
+  master_hooks.stop = hooks.stop;
   master_hooks.on_sample = [&track](const Sample& s) {
     track.samples.push_back({s.t, s.kind, s.q_m, s.u_m});
     track.t_known = s.t;
