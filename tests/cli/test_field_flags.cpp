@@ -17,9 +17,9 @@
 #include "error_report.hpp"
 #include "field_flags.hpp"
 #include "impactkit/analysis/accuracy_study.hpp"
-#include "impactkit/analysis/continuation.hpp"
 #include "impactkit/analysis/basins.hpp"
 #include "impactkit/analysis/bifurcation_diagram.hpp"
+#include "impactkit/analysis/continuation.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
 #include "impactkit/analysis/lyapunov_study.hpp"
 #include "impactkit/analysis/measurement_model.hpp"
@@ -492,17 +492,18 @@ BOOST_AUTO_TEST_CASE(every_row_names_a_flag_that_exists) {
   const std::vector<std::string> commands{"impact",     "certify",  "simulate",   "observe",
                                           "montecarlo", "check",    "accuracy",   "measure",
                                           "lyapunov",   "periodic", "robustness", "continue"};
-                                          "lyapunov",   "periodic", "robustness", "bifurcation"};
-  for (const auto& row : cli::fieldFlags()) {
-    const std::string flag(row.flag);
-    if (!row.command.empty()) {
-      BOOST_TEST(c.knows(std::string(row.command), flag), row.command << ": " << flag);
-      continue;
-    }
-    bool somewhere = false;
-    for (const auto& command : commands) somewhere = somewhere || c.knows(command, flag);
-    BOOST_TEST(somewhere, flag << " is no command's option");
+  "lyapunov", "periodic", "robustness", "bifurcation"
+};
+for (const auto& row : cli::fieldFlags()) {
+  const std::string flag(row.flag);
+  if (!row.command.empty()) {
+    BOOST_TEST(c.knows(std::string(row.command), flag), row.command << ": " << flag);
+    continue;
   }
+  bool somewhere = false;
+  for (const auto& command : commands) somewhere = somewhere || c.knows(command, flag);
+  BOOST_TEST(somewhere, flag << " is no command's option");
+}
 }
 
 BOOST_AUTO_TEST_CASE(paths_map_part_by_part_and_per_command) {
