@@ -489,21 +489,19 @@ BOOST_AUTO_TEST_CASE(every_thrown_path_maps_to_a_flag_of_its_command) {
 
 BOOST_AUTO_TEST_CASE(every_row_names_a_flag_that_exists) {
   Cli c;
-  const std::vector<std::string> commands{"impact",     "certify",  "simulate",   "observe",
-                                          "montecarlo", "check",    "accuracy",   "measure",
-                                          "lyapunov",   "periodic", "robustness", "continue"};
-  "lyapunov", "periodic", "robustness", "bifurcation"
-};
-for (const auto& row : cli::fieldFlags()) {
-  const std::string flag(row.flag);
-  if (!row.command.empty()) {
-    BOOST_TEST(c.knows(std::string(row.command), flag), row.command << ": " << flag);
-    continue;
+  const std::vector<std::string> commands{
+      "impact",  "certify",  "simulate", "observe",    "montecarlo", "check",       "accuracy",
+      "measure", "lyapunov", "periodic", "robustness", "continue",   "bifurcation", "basins"};
+  for (const auto& row : cli::fieldFlags()) {
+    const std::string flag(row.flag);
+    if (!row.command.empty()) {
+      BOOST_TEST(c.knows(std::string(row.command), flag), row.command << ": " << flag);
+      continue;
+    }
+    bool somewhere = false;
+    for (const auto& command : commands) somewhere = somewhere || c.knows(command, flag);
+    BOOST_TEST(somewhere, flag << " is no command's option");
   }
-  bool somewhere = false;
-  for (const auto& command : commands) somewhere = somewhere || c.knows(command, flag);
-  BOOST_TEST(somewhere, flag << " is no command's option");
-}
 }
 
 BOOST_AUTO_TEST_CASE(paths_map_part_by_part_and_per_command) {
