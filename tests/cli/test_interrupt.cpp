@@ -26,10 +26,15 @@ using namespace impactkit::test;
 
 namespace {
 
-std::size_t newlines(const fs::path& file) {
-  std::size_t n = 0;
-  for (char c : readText(file)) n += c == '\n';
-  return n;
+/// True once `file` has more than `n` newlines, reading no further than that: the run writes
+/// its trajectory at ~100 MB/s, so counting the whole file at every poll fell behind the run
+/// (the signal then came after it had finished).
+bool hasMoreLinesThan(const fs::path& file, std::size_t n) {
+  std::ifstream in(file);
+  std::string line;
+  std::size_t lines = 0;
+  while (lines <= n && std::getline(in, line)) lines += !in.eof();
+  return lines > n;
 }
 
 /// True once the process `pid` catches `signo` (its handler installed: /proc/PID/status, SigCgt),
@@ -69,10 +74,9 @@ void interruptObserve(int signo, const std::string& name) {
   // does between this poll and the kill. (Waiting for 100 lines, t >= 1 s, flaked under load:
   // a signal at t < 3.117 s left events.csv with its header only.)
   constexpr std::size_t kLinesPastFirstImpact = 500;
-  for (int k = 0;
-       k < 1200 && (!fs::exists(csv_path) || newlines(csv_path) <= kLinesPastFirstImpact); ++k)
+  for (int k = 0; k < 1200 && !hasMoreLinesThan(csv_path, kLinesPastFirstImpact); ++k)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  BOOST_TEST_REQUIRE(newlines(csv_path) > kLinesPastFirstImpact, "the run passed t = 4.9 s");
+  BOOST_TEST_REQUIRE(hasMoreLinesThan(csv_path, kLinesPastFirstImpact), "the run passed t = 4.9 s");
   BOOST_TEST_REQUIRE(waitForHandler(pid, signo, 60), "the run polls the signal");
   BOOST_TEST_REQUIRE(::kill(pid, signo) == 0);
   const int status = waitExit(pid, 60);
