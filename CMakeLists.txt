@@ -100,6 +100,34 @@ add_subdirectory(analysis)
 add_subdirectory(proofs_checks)
 add_subdirectory(cli)
 
+# The Python module (python/, docs/python.md): on by default when pybind11 (Debian's pybind11-dev
+# CMake config), the Python 3 interpreter and headers and numpy are found. /usr/bin/python3 is
+# preferred when the user names no interpreter: a pyenv python3 first on PATH may lack numpy.
+# Off in sanitized trees (scripts/test): an uninstrumented interpreter cannot load an ASan module.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python 3 interpreter (module, tests)")
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module NumPy QUIET)
+if(Python3_FOUND)
+  find_package(pybind11 2.6 CONFIG QUIET)
+endif()
+if(Python3_FOUND AND pybind11_FOUND)
+  set(impactkit_python_default ON)
+else()
+  set(impactkit_python_default OFF)
+endif()
+option(IMPACTKIT_PYTHON "Build the Python module impactkit (pybind11, numpy)" ${impactkit_python_default})
+if(IMPACTKIT_PYTHON)
+  if(NOT (Python3_FOUND AND pybind11_FOUND))
+    message(FATAL_ERROR "IMPACTKIT_PYTHON=ON needs pybind11 (pybind11-dev), Python 3 with its headers "
+                        "(python3-dev) and numpy (python3-numpy): scripts/setup installs them")
+  endif()
+  add_subdirectory(python)
+else()
+  message(STATUS "impactkit: the Python module is off (IMPACTKIT_PYTHON=OFF, or pybind11, the "
+                 "Python 3 headers or numpy not found)")
+endif()
+
 if(IMPACTKIT_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(benchmarks)

@@ -87,38 +87,13 @@ core::SystemDescription SystemSource::loadDescription() const {
   const LoadPhase interruptible;
   if (file.empty() && example.empty())
     throw BadInput("one of --system FILE or --example NAME is required");
-  if (const std::string variant = variantString(); !variant.empty() && example != "beam") {
-    // The first option given, by name.
-    throw BadInput(variant.substr(1, variant.find(' ', 1) - 1) + ": only with --example beam");
-  }
-  if (example == "beam") {
-    core::BeamParameters p;
-    if (beam_node != 0) {
-      if (beam_node != 1 && beam_node != 2)
-        throw BadInput("--node: " + std::to_string(beam_node) + " (expected 1 or 2)");
-      p.node = beam_node;
-    }
-    if (!beam_stop.empty()) {
-      if (beam_stop != "fixed" && beam_stop != "moving")
-        throw BadInput("--beam-stop: '" + beam_stop + "' (expected fixed or moving)");
-      p.frame_in_gap = beam_stop == "fixed";
-    }
-    if (beam_modes) {
-      if (*beam_modes < core::kMinBeamModes || *beam_modes > core::kMaxBeamModes)
-        throw BadInput("--modes: " + std::to_string(*beam_modes) + " (expected " +
-                       std::to_string(core::kMinBeamModes) + ".." +
-                       std::to_string(core::kMaxBeamModes) + ")");
-      p.modes = *beam_modes;
-    }
-    if (beam_contacts) {
-      if (*beam_contacts < 1 || *beam_contacts > core::kMaxBeamContacts)
-        throw BadInput("--contacts: " + std::to_string(*beam_contacts) + " (expected 1.." +
-                       std::to_string(core::kMaxBeamContacts) + ")");
-      if (beam_node != 0 && *beam_contacts != 1)
-        throw BadInput("--node: only with one support (--contacts 1)");
-      p.contacts = *beam_contacts;
-    }
-    return core::beamExample(p);
+  if (example == "beam" || !variantString().empty()) {
+    core::ExampleVariant variant;
+    variant.node = beam_node;
+    variant.beam_stop = beam_stop;
+    variant.modes = beam_modes;
+    variant.contacts = beam_contacts;
+    return core::exampleByName(example, variant);  // "example.node" ... name the flags
   }
   // core::SystemFileError names the file and line; an unknown example is field "example".
   if (!(max_file_mib > 0.0 && max_file_mib <= kMaxFileSizeMiB)) {

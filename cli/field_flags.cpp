@@ -14,6 +14,10 @@ constexpr std::array kRows{
     // Every command running simulations (simulate, observe, montecarlo; RunOptions).
     FieldFlag{"", "t_end", "--t-end"},
     FieldFlag{"", "example", "--example"},
+    FieldFlag{"", "example.node", "--node"},
+    FieldFlag{"", "example.beam_stop", "--beam-stop"},
+    FieldFlag{"", "example.modes", "--modes"},
+    FieldFlag{"", "example.contacts", "--contacts"},
     FieldFlag{"", "impact_law.kind", "--law"},
     FieldFlag{"", "integrator.kind", "--integrator"},
     FieldFlag{"", "integrator.method", "--method"},
@@ -26,6 +30,11 @@ constexpr std::array kRows{
     FieldFlag{"", "dt_output", "--dt-output"},
     FieldFlag{"", "zeno_velocity_tolerance", "--zeno-tolerance"},
     FieldFlag{"", "max_events_per_second", "--max-events-per-second"},
+    // impact (core::evaluateImpact).
+    FieldFlag{"impact", "impact.consistency_tolerance", "--consistency-tolerance"},
+    FieldFlag{"impact", "impact.restitution", "--restitution"},
+    FieldFlag{"impact", "impact.gamma_minus", "--gamma-minus"},
+    FieldFlag{"impact", "impact.closed", "--closed"},
     // observe: the slave given by flags (core::validate of the description with that slave).
     FieldFlag{"observe", "slave.q0", "--slave-q0"},
     FieldFlag{"observe", "slave.u0", "--slave-u0"},

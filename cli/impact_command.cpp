@@ -1,7 +1,5 @@
 // impactkit impact: one impact of the system's law, printed as JSON.
 
-#include <fmt/format.h>
-
 #include <nlohmann/json.hpp>
 
 #include <iostream>
@@ -9,7 +7,7 @@
 
 #include "cli_support.hpp"
 #include "commands.hpp"
-#include "impactkit/laws/impact_map.hpp"
+#include "impactkit/core/model/single_impact.hpp"
 
 namespace impactkit::cli {
 namespace {
@@ -28,51 +26,32 @@ struct ImpactOptions {
 };
 
 int runImpact(const ImpactOptions& o) {
-  // A relative slack on gamma+ >= 0: round-off is ~1e-15; beyond 1e-3 an inconsistent
-  // (penetrating) post-impact velocity would pass as consistent.
-  if (!(o.consistency_tolerance >= 0.0 && o.consistency_tolerance <= 1e-3)) {
-    throw BadInput(fmt::format("--consistency-tolerance: {:g} (must be in [0, 1e-3])",
-                               o.consistency_tolerance));
-  }
   const auto system = o.source.load();
-  const int m = system.contacts();
-  const laws::ImpactLaw law = impactLawWithOverrides(system, o.law, o.restitution);
-  const Eigen::VectorXd gamma_minus = parseVector(o.gamma_minus, "--gamma-minus");
-  if (gamma_minus.size() != m) {
-    throw BadInput("--gamma-minus: " + std::to_string(gamma_minus.size()) + " entries for " +
-                   std::to_string(m) + " contacts");
-  }
-  laws::ContactSet closed = laws::ContactSet::all(m);
-  if (!o.closed.empty()) {
-    closed = laws::ContactSet(parseIndexList(o.closed, "--closed"));
-    if (closed.requiredContacts() > m) {
-      throw BadInput("--closed: contact " + std::to_string(closed.requiredContacts() - 1) +
-                     " does not exist (" + contactRange(m) + ")");
-    }
-  }
-  const auto outcome = laws::applyImpactLaw(law, system.delassus(), gamma_minus, closed);
-  const double T_minus = laws::constraintKineticEnergy(system.delassusFactor(), gamma_minus);
-  const double T_plus = laws::constraintKineticEnergy(system.delassusFactor(), outcome.gamma_plus);
-  const double scale = std::max(gamma_minus.cwiseAbs().maxCoeff(), 1.0);
-  bool consistent = true;
-  for (int j : closed)
-    consistent = consistent && outcome.gamma_plus(j) >= -o.consistency_tolerance * scale;
+  // The checks and the evaluation are the library's (core/model/single_impact.hpp), as in
+  // Python; its field paths name --consistency-tolerance, --gamma-minus, --closed (field_flags).
+  core::SingleImpactRequest rq;
+  rq.consistency_tolerance = o.consistency_tolerance;
+  rq.law = impactLawWithOverrides(system, o.law, o.restitution);
+  rq.gamma_minus = parseVector(o.gamma_minus, "--gamma-minus");
+  if (!o.closed.empty()) rq.closed = parseIndexList(o.closed, "--closed");
+  const core::SingleImpact impact = core::evaluateImpact(system, rq);
+  const laws::ImpactOutcome& outcome = impact.outcome;
 
   nlohmann::json j;
-  j["law"] = laws::toString(law.kind);
-  j["restitution"] = toJson(law.restitution);
-  j["closed"] = closed.indices();
-  j["gamma_minus"] = toJson(gamma_minus);
+  j["law"] = laws::toString(impact.law.kind);
+  j["restitution"] = toJson(impact.law.restitution);
+  j["closed"] = impact.closed.indices();
+  j["gamma_minus"] = toJson(rq.gamma_minus);
   j["gamma_plus"] = toJson(outcome.gamma_plus);
   j["Lambda"] = toJson(outcome.Lambda);
-  if (law.kind == laws::ImpactLawKind::Poisson) {
+  if (impact.law.kind == laws::ImpactLawKind::Poisson) {
     j["Lambda_C"] = toJson(outcome.Lambda_C);
     j["Lambda_E"] = toJson(outcome.Lambda_E);
     j["gamma_C"] = toJson(outcome.gamma_C);
   }
-  j["T_minus"] = T_minus;
-  j["T_plus"] = T_plus;
-  j["kinematically_consistent"] = consistent;
+  j["T_minus"] = impact.T_minus;
+  j["T_plus"] = impact.T_plus;
+  j["kinematically_consistent"] = impact.kinematically_consistent;
   j["complementarity_residual"] = outcome.complementarity_residual;
   std::cout << j.dump() << '\n';
   return kOk;

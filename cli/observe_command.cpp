@@ -4,7 +4,7 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "impactkit/analysis/measurement_model.hpp"
+#include "impactkit/analysis/run_setup.hpp"
 #include "impactkit/core/engine/slave_simulation.hpp"
 #include "impactkit/core/model/validation.hpp"
 #include "interrupt.hpp"
@@ -32,71 +32,30 @@ struct ObserveOptions {
 int runObserve(ObserveOptions& o) {
   o.run.check();
   const auto system = o.run.source.load();
-  const auto& d = system.description();
-  const int f = system.dofs();
-  analysis::RunRequest rq;
-  rq.mode = o.events.empty() ? analysis::RunMode::Observe : analysis::RunMode::ObserveLog;
+  analysis::ObserveSetup setup;
   if (!o.slave_law.empty())
-    rq.slave_options.law = laws::impactLawKindFromString(o.slave_law, "slave_options.law");
-  rq.slave_options.gating.kind = core::gatingKindFromString(o.gating);
-  rq.slave_options.gating.ratio = o.gating_window;
-  rq.slave_options.gating.floor = o.gating_floor;
-  rq.slave_options.gating.memory = o.gating_memory;
-  rq.slave_options.gating.reopen_after = o.gating_reopen;
-  rq.slave_options.gating.move =
-      core::gatingSwitchFromString(o.gating_move, "slave_options.gating.move");
-  rq.slave_options.gating.fill =
-      core::gatingSwitchFromString(o.gating_fill, "slave_options.gating.fill");
-  rq.slave_options.gating.sync_v = o.gating_sync_v;
-  core::validateGating(rq.slave_options.gating, system);
-  // D's own check (analysis::compensateLatency's, on an empty log) before the pairing with
-  // --events.
-  (void)analysis::compensateLatency(core::EventLog(system.contacts()), o.latency_compensation);
-  if ((rq.slave_options.gating.move || rq.slave_options.gating.fill) && o.events.empty())
-    throw BadInput(std::string(rq.slave_options.gating.move ? "--gating-move" : "--gating-fill") +
-                   ": needs --events (moved times and filled-in misses act on a measured log)");
-  if (o.latency_compensation != 0.0 && o.events.empty())
-    throw BadInput("--latency-compensation: needs --events (it shifts a measured log)");
-  core::InitialState slave;
-  if (d.slave) slave = *d.slave;
-  if (!o.slave_q0.empty()) slave.q0 = parseVector(o.slave_q0, "--slave-q0");
-  if (!o.slave_u0.empty()) slave.u0 = parseVector(o.slave_u0, "--slave-u0");
-  if (slave.q0.size() == 0 && slave.u0.size() == 0) {
-    throw BadInput("the system has no slave initial state: give --slave-q0 and --slave-u0");
-  }
-  if (slave.q0.size() == 0) slave.q0 = Eigen::VectorXd::Zero(f);
-  if (slave.u0.size() == 0) slave.u0 = Eigen::VectorXd::Zero(f);
-  // The slave as given: dimensions, finite energies and, against the master, a finite V0
-  // (eq. 47), by core::validate's rules for a system file's slave (the flags bypass the file's
-  // validation). The file's own slave passed them when it was loaded, so a ValidationError on
-  // slave.q0 or slave.u0 is the flag's (cli/field_flags.cpp names it).
-  {
-    core::SystemDescription given = d;
-    given.slave = slave;
-    if (rq.mode == analysis::RunMode::ObserveLog) given.master.reset();  // no V to compute
-    core::validate(given);
-  }
-  rq.slave = slave;
-  core::EventLog log;
-  if (rq.mode == analysis::RunMode::ObserveLog) {
+    setup.slave_law = laws::impactLawKindFromString(o.slave_law, "slave_options.law");
+  setup.gating.kind = core::gatingKindFromString(o.gating);
+  setup.gating.ratio = o.gating_window;
+  setup.gating.floor = o.gating_floor;
+  setup.gating.memory = o.gating_memory;
+  setup.gating.reopen_after = o.gating_reopen;
+  setup.gating.move = core::gatingSwitchFromString(o.gating_move, "slave_options.gating.move");
+  setup.gating.fill = core::gatingSwitchFromString(o.gating_fill, "slave_options.gating.fill");
+  setup.gating.sync_v = o.gating_sync_v;
+  setup.latency_compensation = o.latency_compensation;
+  if (!o.slave_q0.empty()) setup.slave_q0 = parseVector(o.slave_q0, "--slave-q0");
+  if (!o.slave_u0.empty()) setup.slave_u0 = parseVector(o.slave_u0, "--slave-u0");
+  if (!o.events.empty()) {
     try {
-      log = core::EventLog::readCsvFile(o.events, system.contacts());
+      setup.events = core::EventLog::readCsvFile(o.events, system.contacts());
     } catch (const core::EventLogError& e) {
       throw BadInput(std::string("--events: ") + e.what());
     }
-    log = analysis::compensateLatency(log, o.latency_compensation);
-    rq.latency_compensation = o.latency_compensation;
-    rq.log = &log;
-  } else {
-    if (!d.master)
-      throw BadInput(
-          "the system has no master initial state (master.q0, master.u0); give --events FILE to "
-          "replay a log");
-    rq.master = d.master;
   }
+  // The checks and the request are the library's (analysis/run_setup.hpp), as in Python.
+  analysis::RunRequest rq = analysis::observeRequest(system, setup, o.run.t_end, o.run.sim);
   o.run.checkLimits(system, rq.mode != analysis::RunMode::ObserveLog, true);
-  rq.t_end = o.run.t_end;
-  rq.options = o.run.sim;
   rq.out_dir = o.run.out_dir;
   rq.system_label = o.run.source.file.empty() ? o.run.source.example : o.run.source.file;
   rq.figure = !o.run.no_figure;

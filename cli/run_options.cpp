@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "impactkit/analysis/run_estimate.hpp"
+#include "impactkit/analysis/run_setup.hpp"
 
 namespace impactkit::cli {
 
@@ -60,14 +61,9 @@ void RunOptions::addOptions(CLI::App& cmd) {
 
 void RunOptions::check() {
   checkOutOption(out_dir);
-  if (!std::isfinite(t_end) || !(t_end > 0.0))
-    throw BadInput("--t-end: must be a finite number > 0");
-  // The library's errors name the SimulationOptions paths; cli/field_flags.cpp names the flags.
-  sim.integrator.method = core::integrationMethodFromString(method, "integrator.method");
-  sim.integrator.kind = core::integratorKindFromString(integrator, "integrator.kind");
-  sim.integrator.time_stepping.scheme =
-      core::timeSteppingSchemeFromString(scheme, "integrator.time_stepping.scheme");
-  core::validateSimulationOptions(sim);
+  // The library's errors name t_end and the SimulationOptions paths; cli/field_flags.cpp names
+  // the flags.
+  analysis::checkRunOptions(t_end, {method, integrator, scheme}, sim);
 }
 
 void RunOptions::checkLimits(const core::LinearLagrangianSystem& system, bool has_master,

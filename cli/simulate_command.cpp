@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "impactkit/analysis/run_setup.hpp"
 #include "interrupt.hpp"
 #include "run_options.hpp"
 
@@ -16,15 +17,8 @@ Runner addSimulateCommand(CLI::App& app) {
   return [o] {
     o->check();
     const auto system = o->source.load();
-    if (!system.description().master) {
-      throw BadInput("the system has no master initial state (master.q0, master.u0)");
-    }
+    analysis::RunRequest rq = analysis::simulateRequest(system, o->t_end, o->sim);
     o->checkLimits(system, true, false);
-    analysis::RunRequest rq;
-    rq.mode = analysis::RunMode::Simulate;
-    rq.master = system.description().master;
-    rq.t_end = o->t_end;
-    rq.options = o->sim;
     rq.out_dir = o->out_dir;
     rq.system_label = o->source.file.empty() ? o->source.example : o->source.file;
     rq.figure = !o->no_figure;

@@ -67,9 +67,16 @@ endif()
 # A downstream project built against the installed tree: find_package(impactkit) must work.
 # (Not in sanitized trees: the downstream program is built without the sanitizer runtime.)
 if(NOT IMPACTKIT_SANITIZE)
+# With the Python module, the installed package is imported from outside the tree too.
+set(impactkit_package_python "")
+if(IMPACTKIT_PYTHON)
+  set(impactkit_package_python -DPYTHON=${Python3_EXECUTABLE}
+      -DPYTHON_INSTALL_DIR=${IMPACTKIT_PYTHON_INSTALL_DIR})
+endif()
 add_test(NAME package.downstream
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
-          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run.cmake)
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package ${impactkit_package_python}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run.cmake)
 set_tests_properties(package.downstream PROPERTIES LABELS package)
 endif()
 
@@ -81,4 +88,22 @@ foreach(unit reproduce_paper tutorial)
            $<TARGET_FILE:impactkit> ${PROJECT_SOURCE_DIR})
   set_tests_properties(scripts.${unit} PROPERTIES LABELS scripts TIMEOUT 600)
 endforeach()
+endif()
+
+# The Python module's tests (tests/python/test_*.py, pytest through /usr/bin/python3 or the
+# interpreter CMake found), one ctest entry python.<file> per file (found by a glob: a new file
+# needs no change here), with the build's package on PYTHONPATH and the CLI to compare with.
+# Not in sanitized trees (IMPACTKIT_PYTHON=OFF there): an uninstrumented interpreter cannot load
+# an ASan module. A file without tests yet (pytest's exit code 5) is reported as skipped.
+if(IMPACTKIT_PYTHON)
+  file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  foreach(py IN LISTS python_tests)
+    get_filename_component(unit ${py} NAME_WE)
+    string(REGEX REPLACE "^test_" "" unit ${unit})
+    add_test(NAME python.${unit}
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${py}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(python.${unit} PROPERTIES LABELS python TIMEOUT 600 SKIP_RETURN_CODE 5
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;IMPACTKIT_CLI=$<TARGET_FILE:impactkit>;IMPACTKIT_SOURCE_DIR=${PROJECT_SOURCE_DIR};IMPACTKIT_BUILD_DIR=${PROJECT_BINARY_DIR};MPLBACKEND=Agg")
+  endforeach()
 endif()

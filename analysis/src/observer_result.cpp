@@ -166,6 +166,28 @@ void ObserverRecorder::operator()(const core::Sample& s) {
       ++next_report_;
     }
   }
+  if (table_ != nullptr) {
+    auto& row = table_->values;
+    row.push_back(s.t);
+    row.push_back(static_cast<double>(static_cast<int>(s.kind)));
+    auto put = [&](const Eigen::VectorXd& x) {
+      row.insert(row.end(), x.data(), x.data() + x.size());
+    };
+    if (has_master_) {
+      put(s.q_m);
+      put(s.u_m);
+    }
+    if (has_slave_) {
+      put(s.q_s);
+      put(s.u_s);
+    }
+    if (has_master_) put(sys_.gap(s.q_m, s.t));
+    if (has_slave_) put(sys_.gap(s.q_s, s.t));
+    if (sum_.has_error) {
+      row.push_back(V);
+      put(Vi_);
+    }
+  }
   if (csv_ == nullptr) return;
   std::string& line = buffer_;
   // Formatted straight into the line buffer: no temporary string per number.
@@ -193,6 +215,11 @@ void ObserverRecorder::operator()(const core::Sample& s) {
   }
   line += '\n';
   if (buffer_.size() > (1u << 16)) flushBuffer();
+}
+
+void ObserverRecorder::collect(RunTable* table) {
+  table_ = table;
+  if (table_ != nullptr) table_->columns = columns_;
 }
 
 ObserverSummary ObserverRecorder::finish() {

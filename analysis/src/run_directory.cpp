@@ -87,6 +87,13 @@ std::string stoppedSummaryJson(const core::LinearLagrangianSystem& system,
   return j.dump(2) + "\n";
 }
 
+/// "; partial output in DIR (summary.json status S)" of a stopped run's message, "" in memory.
+std::string partialOutput(const RunRequest& rq, const char* status) {
+  if (rq.out_dir.empty()) return "";
+  return fmt::format("; partial output in {} (summary.json status {})", rq.out_dir.string(),
+                     status);
+}
+
 }  // namespace
 
 std::vector<std::string> runDirectoryFiles() {
@@ -103,24 +110,32 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   if (has_slave && !rq.slave) throw laws::InputError("run", "the slave's initial state is missing");
   if (rq.mode == RunMode::ObserveLog && rq.log == nullptr)
     throw laws::InputError("run", "no event log");
+  // No directory: a run in memory (RunRequest::out_dir), no file is touched.
+  const bool files = !rq.out_dir.empty();
   // The run owns its directory: no file of an earlier run stays beside this run's (a figure of
   // another system, the summary of a run that got further), also when this run fails.
-  prepareOutputDirectory(rq.out_dir, runDirectoryFiles());
+  if (files) prepareOutputDirectory(rq.out_dir, runDirectoryFiles());
   const auto csv_path = rq.out_dir / "trajectory.csv";
-  std::ofstream csv(csv_path, std::ios::binary | std::ios::trunc);
-  if (!csv) throw core::IoError(csv_path.string() + ": cannot open for writing");
+  std::ofstream csv;
+  if (files) {
+    csv.open(csv_path, std::ios::binary | std::ios::trunc);
+    if (!csv) throw core::IoError(csv_path.string() + ": cannot open for writing");
+  }
 
   // events.csv is streamed in whole lines as the engine resolves each event instant, so that a
   // run that stops early keeps the events it had (and no stale file of an earlier run stays).
   // Like trajectory.csv it goes out in blocks of complete lines (one write per 64 KiB, not one
   // per event), and whatever is pending is written when the run stops.
   const auto events_path = rq.out_dir / "events.csv";
-  std::ofstream events_csv(events_path, std::ios::binary | std::ios::trunc);
-  if (!events_csv) throw core::IoError(events_path.string() + ": cannot open for writing");
+  std::ofstream events_csv;
+  if (files) {
+    events_csv.open(events_path, std::ios::binary | std::ios::trunc);
+    if (!events_csv) throw core::IoError(events_path.string() + ": cannot open for writing");
+  }
   std::string events_pending = core::EventLog::csvHeader();
   long events_streamed = 0;
   auto flushEvents = [&] {
-    events_csv << events_pending << std::flush;
+    if (files) events_csv << events_pending << std::flush;
     events_pending.clear();
   };
   // An observer's master runs ahead of the samples (the replay engine follows it): an event is
@@ -136,7 +151,8 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
     if (events_pending.size() > (1u << 16)) flushEvents();
   };
 
-  ObserverRecorder recorder(system, has_master, has_slave, &csv);
+  ObserverRecorder recorder(system, has_master, has_slave, files ? &csv : nullptr);
+  recorder.collect(rq.table);
   // The last sample that passed the NaN/Inf check (same sizes every time: no allocation after
   // the first copy).
   core::Sample last_good;
@@ -186,9 +202,9 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
       if (good_samples > 0) releaseEvents(last_good.t);
       flushEvents();
       events_csv.close();
-      writeFileAtomically(rq.out_dir / "summary.json",
-                          stoppedSummaryJson(system, last_good, good_samples, summary, effective,
-                                             report, rq.t_end, status, error, events_streamed));
+      out.summary_json = stoppedSummaryJson(system, last_good, good_samples, summary, effective,
+                                            report, rq.t_end, status, error, events_streamed);
+      if (files) writeFileAtomically(rq.out_dir / "summary.json", out.summary_json);
     } catch (const std::exception& e) {
       note = fmt::format("; summary.json not written: {}", e.what());
     }
@@ -197,9 +213,8 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   auto interrupted = [&] {
     const std::string note = stopped("interrupted", "interrupted");
     throw RunInterrupted(
-        fmt::format("{} interrupted; last good state {}; partial output in {} "
-                    "(summary.json status interrupted){}",
-                    report.command, stateText(last_good, good_samples), rq.out_dir.string(), note),
+        fmt::format("{} interrupted; last good state {}{}{}", report.command,
+                    stateText(last_good, good_samples), partialOutput(rq, "interrupted"), note),
         good_samples > 0 ? last_good.t : 0.0);
   };
   try {
@@ -228,15 +243,14 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
     const std::string error = e.what();
     const std::string note = stopped("incomplete", error);
     throw RunFailed(
-        fmt::format("{}; last good state {}; partial output in {} (summary.json "
-                    "status incomplete){}",
-                    error, stateText(last_good, good_samples), rq.out_dir.string(), note),
+        fmt::format("{}; last good state {}{}{}", error, stateText(last_good, good_samples),
+                    partialOutput(rq, "incomplete"), note),
         good_samples > 0 ? last_good.t : 0.0);
   }
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   out.summary = recorder.finish();
   csv.close();
-  if (!csv) throw core::IoError(csv_path.string() + ": write failed");
+  if (files && !csv) throw core::IoError(csv_path.string() + ": write failed");
 
   report.wall_time_s = out.wall_time_s;
   // writeRunReport's two files, with "status": "complete" so that every summary.json says
@@ -244,12 +258,14 @@ RunOutcome runToDirectory(const core::LinearLagrangianSystem& system, const RunR
   // The whole log (for a slave replaying a log, also its entries after t_end), over the
   // streamed copy.
   events_csv.close();
-  writeFileAtomically(events_path, out.result.log.toCsv());
+  if (files) writeFileAtomically(events_path, out.result.log.toCsv());
   auto summary_json = summaryValue(system, out.result, out.summary, effective, report);
   summary_json["status"] = "complete";
+  out.summary_json = summary_json.dump(2) + "\n";
+  if (!files) return out;
   if (rq.slave_options.gating.kind != core::GatingKind::None)
     writeFileAtomically(rq.out_dir / "gate.csv", gateCsv(out.result.slave));
-  writeFileAtomically(rq.out_dir / "summary.json", summary_json.dump(2) + "\n");
+  writeFileAtomically(rq.out_dir / "summary.json", out.summary_json);
   if (rq.figure) {
     const FigureLayout layout = chooseLayout(system.dofs(), has_master, has_slave);
     // The system's own name (any text: figureScript quotes it for gnuplot), else the label.

@@ -28,10 +28,12 @@
 #include "impactkit/analysis/robustness_study.hpp"
 #include "impactkit/analysis/run_directory.hpp"
 #include "impactkit/analysis/run_estimate.hpp"
+#include "impactkit/analysis/run_setup.hpp"
 #include "impactkit/analysis/system_parameter.hpp"
 #include "impactkit/core/examples/examples.hpp"
 #include "impactkit/core/integrators/integrator_options.hpp"
 #include "impactkit/core/io/io_error.hpp"
+#include "impactkit/core/model/single_impact.hpp"
 #include "impactkit/core/model/validation.hpp"
 #include "impactkit/laws/errors.hpp"
 #include "impactkit/laws/lcp.hpp"
@@ -166,6 +168,63 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
   }
   out.emplace_back("observe",
                    fieldOf([] { (void)analysis::compensateLatency(core::EventLog(1), -1.0); }));
+  // analysis/run_setup.hpp: the horizon, and observe's assembly (a gate switch or D without a
+  // log, no slave state), which the CLI and the Python module share.
+  for (const std::string cmd : {"simulate", "observe"}) {
+    core::SimulationOptions o;
+    out.emplace_back(cmd, fieldOf([&] { analysis::checkRunOptions(0.0, {}, o); }));
+  }
+  auto setup = [&](auto change) {
+    analysis::ObserveSetup s;
+    change(s);
+    out.emplace_back("observe", fieldOf([&] {
+                       (void)analysis::observeRequest(system, s, 1.0, core::SimulationOptions{});
+                     }));
+  };
+  setup([](auto& s) {
+    s.gating.kind = core::GatingKind::Window;
+    s.gating.move = true;
+  });
+  setup([](auto& s) {
+    s.gating.kind = core::GatingKind::Window;
+    s.gating.fill = true;
+  });
+  setup([](auto& s) { s.latency_compensation = 1e-3; });
+  {
+    core::SystemDescription no_slave = core::doubleMassExample();
+    no_slave.slave.reset();
+    const core::LinearLagrangianSystem bare(no_slave);
+    analysis::ObserveSetup s;
+    out.emplace_back("observe", fieldOf([&] {
+                       (void)analysis::observeRequest(bare, s, 1.0, core::SimulationOptions{});
+                     }));
+  }
+  // core::evaluateImpact (impact's --consistency-tolerance, --gamma-minus, --closed).
+  {
+    auto impact = [&](auto change) {
+      core::SingleImpactRequest rq;
+      rq.law = system.impactLaw();
+      rq.gamma_minus = Eigen::Vector2d(-1.0, -1.0);
+      change(rq);
+      out.emplace_back("impact", fieldOf([&] { (void)core::evaluateImpact(system, rq); }));
+    };
+    impact([](auto& rq) { rq.consistency_tolerance = 1.0; });
+    impact([](auto& rq) { rq.law.restitution = Eigen::Vector3d(0.5, 0.5, 0.5); });
+    impact([](auto& rq) { rq.gamma_minus = Eigen::VectorXd::Zero(1); });
+    impact([](auto& rq) { rq.closed = std::vector<int>{0, 2}; });
+  }
+  // core::exampleByName's variant options (--node, --beam-stop, --modes, --contacts).
+  auto variant = [&](const std::string& name, auto change) {
+    core::ExampleVariant v;
+    change(v);
+    for (const std::string cmd : {"impact", "example", "simulate"})
+      out.emplace_back(cmd, fieldOf([&] { (void)core::exampleByName(name, v); }));
+  };
+  variant("double-mass", [](auto& v) { v.node = 1; });
+  variant("beam", [](auto& v) { v.node = 3; });
+  variant("beam", [](auto& v) { v.beam_stop = "loose"; });
+  variant("beam", [](auto& v) { v.modes = 0; });
+  variant("beam", [](auto& v) { v.contacts = 0; });
   // montecarlo: analysis::MonteCarloOptions (runMonteCarlo validates before touching --out).
   auto mc = [&](auto change) {
     analysis::MonteCarloOptions o;

@@ -10,7 +10,11 @@ first on PATH (so `impactkit` is this tree's built CLI; nothing is rebuilt):
 - <!-- expect --> then ```text: every non-blank line must occur in the output of the last sh block;
 - ```console       the one-time setup (clone, build, PATH): not run; every scripts/... and docs/...
                    path the tutorial names must exist in SOURCE_DIR, and the built CLI must be
-                   build-tree/cli/impactkit as the setup block says.
+                   build-tree/cli/impactkit as the setup block says;
+- ```python        run with /usr/bin/python3 (IMPACTKIT_TEST_PYTHON overrides it) with the build
+                   tree's package (build-tree/python) on PYTHONPATH, like an sh block (its output
+                   is the last output); skipped, and said so, when the tree has no Python module
+                   (IMPACTKIT_PYTHON=OFF).
 """
 import os
 import re
@@ -79,6 +83,12 @@ def main():
     if n_sh < 8:
         failures.append(f"only {n_sh} sh blocks: the parser or the tutorial is broken")
     env = dict(os.environ, PATH=os.path.dirname(cli) + os.pathsep + os.environ.get("PATH", ""))
+    # The Python blocks: the build tree's package (<build>/python/impactkit beside <build>/cli).
+    python = os.environ.get("IMPACTKIT_TEST_PYTHON", "/usr/bin/python3")
+    python_dir = os.path.join(os.path.dirname(os.path.dirname(cli)), "python", "impactkit")
+    env["PYTHONPATH"] = os.path.dirname(python_dir) + (
+        os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    env["MPLBACKEND"] = "Agg"
     with tempfile.TemporaryDirectory(prefix="impactkit-tutorial-") as work:
         last_output = None
         for n, (kind, marker, body) in enumerate(blocks, 1):
@@ -93,9 +103,16 @@ def main():
                     if line.strip() and line.strip() not in last_output:
                         failures.append(f"block {n}: expected '{line.strip()}' in the output of the "
                                         f"command before it")
-            elif kind == "sh":
-                r = subprocess.run(["bash", "-euo", "pipefail", "-c", body], cwd=work, env=env,
-                                   capture_output=True, text=True)
+            elif kind in ("sh", "python"):
+                if kind == "python":
+                    if not os.path.isdir(python_dir):
+                        print(f"block {n}: skipped (no Python module in {python_dir})")
+                        last_output = None
+                        continue
+                    command = [python, "-c", body]
+                else:
+                    command = ["bash", "-euo", "pipefail", "-c", body]
+                r = subprocess.run(command, cwd=work, env=env, capture_output=True, text=True)
                 last_output = r.stdout + r.stderr
                 print(f"$ {body.strip()}\n{last_output}", end="" if last_output.endswith("\n") else "\n")
                 if r.returncode != 0:

@@ -120,4 +120,45 @@ SystemDescription exampleByName(const std::string& name) {
       "example", "unknown example '" + name + "' (known: double-mass, beam, impact-oscillator)");
 }
 
+SystemDescription exampleByName(const std::string& name, const ExampleVariant& variant) {
+  if (!variant.empty() && name != "beam") {
+    // The first option given, by its path.
+    const char* first = variant.node != 0            ? "example.node"
+                        : !variant.beam_stop.empty() ? "example.beam_stop"
+                        : variant.modes              ? "example.modes"
+                                                     : "example.contacts";
+    throw laws::InputError(first, "only with the example beam");
+  }
+  if (name != "beam") return exampleByName(name);
+  BeamParameters p;
+  if (variant.node != 0) {
+    if (variant.node != 1 && variant.node != 2)
+      throw laws::InputError("example.node", std::to_string(variant.node) + " (expected 1 or 2)");
+    p.node = variant.node;
+  }
+  if (!variant.beam_stop.empty()) {
+    if (variant.beam_stop != "fixed" && variant.beam_stop != "moving")
+      throw laws::InputError("example.beam_stop",
+                             "'" + variant.beam_stop + "' (expected fixed or moving)");
+    p.frame_in_gap = variant.beam_stop == "fixed";
+  }
+  if (variant.modes) {
+    if (*variant.modes < kMinBeamModes || *variant.modes > kMaxBeamModes)
+      throw laws::InputError("example.modes", std::to_string(*variant.modes) + " (expected " +
+                                                  std::to_string(kMinBeamModes) + ".." +
+                                                  std::to_string(kMaxBeamModes) + ")");
+    p.modes = *variant.modes;
+  }
+  if (variant.contacts) {
+    if (*variant.contacts < 1 || *variant.contacts > kMaxBeamContacts)
+      throw laws::InputError("example.contacts", std::to_string(*variant.contacts) +
+                                                     " (expected 1.." +
+                                                     std::to_string(kMaxBeamContacts) + ")");
+    if (variant.node != 0 && *variant.contacts != 1)
+      throw laws::InputError("example.node", "only with one support (contacts 1)");
+    p.contacts = *variant.contacts;
+  }
+  return beamExample(p);
+}
+
 }  // namespace impactkit::core

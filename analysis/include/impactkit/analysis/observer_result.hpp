@@ -57,6 +57,17 @@ struct ObserverSummary {
   long samples = 0;
 };
 
+/// A run's samples in memory (the Python module's arrays): the columns of trajectory.csv in
+/// its order, each sample's row appended to `values` (row-major, the same doubles as the CSV's
+/// text; the kind column as 0 grid, 1 pre, 2 post: core::SampleKind's order).
+struct RunTable {
+  std::vector<std::string> columns;
+  std::vector<double> values;
+  [[nodiscard]] std::size_t rows() const {
+    return columns.empty() ? 0 : values.size() / columns.size();
+  }
+};
+
 /// Consumes a run's samples: computes V and V_i, writes one CSV line per sample, and collects
 /// the summary. Columns: t, kind, q_m*, u_m*, q_s*, u_s*, g_m*, g_s* (gaps W^T q + g_r + r(t)
 /// of master and slave), V, V_1..V_f, as far as the run has them.
@@ -70,6 +81,8 @@ class ObserverRecorder {
   ObserverRecorder& operator=(const ObserverRecorder&) = delete;
 
   void operator()(const core::Sample& s);
+  /// Also appends every sample's row to `table` (columns set here); null: none.
+  void collect(RunTable* table);
   /// Flushes the CSV and returns the summary (call once, after the run).
   [[nodiscard]] ObserverSummary finish();
   /// Column names of the CSV, in order.
@@ -82,6 +95,7 @@ class ObserverRecorder {
   const core::LinearLagrangianSystem& sys_;
   bool has_master_, has_slave_;
   std::ostream* csv_;
+  RunTable* table_ = nullptr;
   ModalBasis basis_;
   std::vector<std::string> columns_;
   std::string buffer_;

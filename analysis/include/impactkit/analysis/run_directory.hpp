@@ -38,6 +38,8 @@ struct RunRequest {
   core::SlaveOptions slave_options;
   /// The D the given log was shifted by (analysis::compensateLatency; reported in summary.json).
   double latency_compensation = 0.0;
+  /// The run directory; empty: a run in memory (no file is written or removed; the figure is
+  /// not drawn), its results in RunOutcome and `table`.
   std::filesystem::path out_dir;
   std::string system_label;
   bool figure = true;
@@ -45,6 +47,8 @@ struct RunRequest {
   /// Polled at every sample (e.g. set by a SIGINT handler); once true the run stops at the next
   /// sample and runToDirectory throws RunInterrupted. Null: the run is never stopped.
   const std::atomic<bool>* stop = nullptr;
+  /// Every sample's row (trajectory.csv's columns) is appended here; null: none.
+  RunTable* table = nullptr;
 };
 
 /// A run that ended before t_end. trajectory.csv holds every sample up to t_reached (whole
@@ -80,6 +84,8 @@ class RunInterrupted : public RunStopped {
 struct RunOutcome {
   core::SimulationResult result;
   ObserverSummary summary;
+  /// summary.json's text, as written (also for a run in memory).
+  std::string summary_json;
   double wall_time_s = 0.0;
 };
 

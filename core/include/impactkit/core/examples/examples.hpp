@@ -2,6 +2,7 @@
 /// \file
 /// \brief The paper's two examples (Section 7), built from their physical parameters.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -74,5 +75,21 @@ struct ImpactOscillatorParameters {
 [[nodiscard]] std::vector<std::string> exampleNames();
 /// The example with default parameters; throws std::invalid_argument naming the unknown name.
 [[nodiscard]] SystemDescription exampleByName(const std::string& name);
+
+/// The variant options of a built-in example (the CLI's --node, --beam-stop, --modes, --contacts;
+/// Python's System.example keywords): beam only; unset members keep the example's defaults.
+struct ExampleVariant {
+  int node = 0;                 ///< 1 | 2 (BeamParameters::node); 0: the default
+  std::string beam_stop;        ///< "fixed" | "moving" (BeamParameters::frame_in_gap); "": default
+  std::optional<int> modes;     ///< BeamParameters::modes, kMinBeamModes..kMaxBeamModes
+  std::optional<int> contacts;  ///< BeamParameters::contacts, 1..kMaxBeamContacts
+  [[nodiscard]] bool empty() const { return node == 0 && beam_stop.empty() && !modes && !contacts; }
+};
+
+/// The example `name` with `variant` applied. Throws laws::InputError: "example" for an unknown
+/// name, "example.node", "example.beam_stop", "example.modes", "example.contacts" for a variant
+/// option out of range or given for an example other than the beam (the first one given).
+[[nodiscard]] SystemDescription exampleByName(const std::string& name,
+                                              const ExampleVariant& variant);
 
 }  // namespace impactkit::core

@@ -1,0 +1,186 @@
+# Type stubs of impactkit (the extension _impactkit re-exported); docs/python.md.
+from os import PathLike
+from typing import Any, Callable, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+ArrayLike = npt.ArrayLike
+Progress = Optional[Callable[[float, float], Any]]
+PathArg = Union[str, PathLike]
+
+class InputError(ValueError):
+    field: str
+
+class NumericalError(RuntimeError): ...
+class IoError(OSError): ...
+
+class System:
+    def __init__(
+        self,
+        *,
+        M: ArrayLike,
+        C: ArrayLike,
+        K: ArrayLike,
+        W: ArrayLike,
+        restitution: ArrayLike,
+        g_r: Optional[ArrayLike] = ...,
+        forcing: Optional[Union[dict, Sequence[dict]]] = ...,
+        gap_offset: Optional[Union[dict, Sequence[dict]]] = ...,
+        law: str = "poisson",
+        master: Optional[Union[dict, tuple]] = ...,
+        slave: Optional[Union[dict, tuple]] = ...,
+        name: str = "",
+        allow_undamped: bool = False,
+        max_dofs: int = 500,
+    ) -> None: ...
+    @staticmethod
+    def from_file(path: PathArg, max_file_size: float = 32.0, max_dofs: int = 500) -> "System": ...
+    @staticmethod
+    def example(
+        name: str,
+        *,
+        node: Optional[int] = ...,
+        beam_stop: Optional[str] = ...,
+        modes: Optional[int] = ...,
+        contacts: Optional[int] = ...,
+        max_dofs: int = 500,
+    ) -> "System": ...
+    @staticmethod
+    def examples() -> list[str]: ...
+    @property
+    def M(self) -> np.ndarray: ...
+    @property
+    def C(self) -> np.ndarray: ...
+    @property
+    def K(self) -> np.ndarray: ...
+    @property
+    def W(self) -> np.ndarray: ...
+    @property
+    def g_r(self) -> np.ndarray: ...
+    @property
+    def G(self) -> np.ndarray: ...
+    @property
+    def Minv_W(self) -> np.ndarray: ...
+    @property
+    def restitution(self) -> np.ndarray: ...
+    @property
+    def dofs(self) -> int: ...
+    @property
+    def contacts(self) -> int: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def label(self) -> str: ...
+    @property
+    def law(self) -> str: ...
+    @property
+    def allow_undamped(self) -> bool: ...
+    @property
+    def master(self) -> Optional[dict]: ...
+    @property
+    def slave(self) -> Optional[dict]: ...
+    def gap(self, q: ArrayLike, t: float = 0.0) -> np.ndarray: ...
+    def to_yaml(self) -> str: ...
+
+class ImpactResult:
+    law: str
+    restitution: np.ndarray
+    closed: list[int]
+    gamma_minus: np.ndarray
+    gamma_plus: np.ndarray
+    Lambda: np.ndarray
+    Lambda_C: Optional[np.ndarray]
+    Lambda_E: Optional[np.ndarray]
+    gamma_C: Optional[np.ndarray]
+    T_minus: float
+    T_plus: float
+    kinematically_consistent: bool
+    complementarity_residual: float
+
+def impact(
+    system: System,
+    gamma_minus: ArrayLike,
+    closed: Optional[Sequence[int]] = None,
+    law: Optional[str] = None,
+    restitution: Optional[ArrayLike] = None,
+    consistency_tolerance: float = 1e-12,
+) -> ImpactResult: ...
+
+class RunResult:
+    columns: list[str]
+    table: np.ndarray
+    t: np.ndarray
+    kind: np.ndarray
+    # simulate: the master
+    q: np.ndarray
+    u: np.ndarray
+    g: np.ndarray
+    # observe: master (None when the slave replays a log), slave, V (eq. 47), V_i (eq. 53)
+    q_m: Optional[np.ndarray]
+    u_m: Optional[np.ndarray]
+    g_m: Optional[np.ndarray]
+    q_s: np.ndarray
+    u_s: np.ndarray
+    g_s: np.ndarray
+    V: Optional[np.ndarray]
+    V_i: Optional[np.ndarray]
+    events: np.ndarray
+    summary: dict[str, Any]
+    out: Optional[str]
+
+def simulate(
+    system: System,
+    *,
+    t_end: float,
+    out: Optional[PathArg] = None,
+    integrator: str = "cvode",
+    step: float = 1e-4,
+    scheme: str = "v-preserving",
+    theta: float = 0.5,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    method: str = "adams",
+    max_step: float = 0.0,
+    dt_output: float = 0.01,
+    zeno_tolerance: float = 1e-5,
+    max_events_per_second: int = 20000,
+    force: bool = False,
+    no_figure: bool = False,
+    progress: Progress = None,
+) -> RunResult: ...
+def observe(
+    system: System,
+    *,
+    t_end: float,
+    out: Optional[PathArg] = None,
+    events: Optional[Union[PathArg, np.ndarray]] = None,
+    slave_q0: Optional[ArrayLike] = None,
+    slave_u0: Optional[ArrayLike] = None,
+    slave_law: Optional[str] = None,
+    latency_compensation: float = 0.0,
+    gating: str = "none",
+    gating_window: float = 10.0,
+    gating_floor: float = 0.0,
+    gating_memory: int = 16,
+    gating_reopen: int = 2,
+    gating_move: Union[str, bool] = "off",
+    gating_fill: Union[str, bool] = "off",
+    gating_sync_v: float = 1e-6,
+    integrator: str = "cvode",
+    step: float = 1e-4,
+    scheme: str = "v-preserving",
+    theta: float = 0.5,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    method: str = "adams",
+    max_step: float = 0.0,
+    dt_output: float = 0.01,
+    zeno_tolerance: float = 1e-5,
+    max_events_per_second: int = 20000,
+    force: bool = False,
+    no_figure: bool = False,
+    progress: Progress = None,
+) -> RunResult: ...

@@ -1,0 +1,2 @@
+"""The studies of impactkit from Python (certify, check, montecarlo, ...): added by their own
+change (docs/python.md)."""
