@@ -15,6 +15,7 @@
 #include "impactkit/analysis/continuation.hpp"
 #include "impactkit/analysis/continuation_report.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
+#include "impactkit/analysis/study_setup.hpp"
 #include "interrupt.hpp"
 
 namespace impactkit::cli {
@@ -44,20 +45,12 @@ int runContinue(ContinueCliOptions& o) {
   const core::LinearLagrangianSystem at_from =
       analysis::systemAtParameter(o.c.parameter, description, o.c.from);
   const analysis::StroboscopicMap map(at_from, o.c.orbit.map);
-  Eigen::VectorXd guess;
-  if (!o.x0.empty()) {
-    guess = parseVector(o.x0, "--x0");
-    if (guess.size() != map.dimension())
-      throw BadInput(fmt::format("--x0: {} values given, the state (q, u) has {}", guess.size(),
-                                 map.dimension()));
-  } else {
-    if (!description.master)
-      throw BadInput("the system has no master initial state (master.q0, master.u0); give --x0");
-    Eigen::VectorXd x(map.dimension());
-    x << description.master->q0, description.master->u0;
-    setPhase("running the transient");
-    guess = analysis::stroboscopicTransient(map, x, o.transient_periods);
-  }
+  // The guess: --x0, or the master after a transient (shared with periodic and Python).
+  analysis::PeriodicGuessSetup guess_setup;
+  if (!o.x0.empty()) guess_setup.x0 = parseVector(o.x0, "--x0");
+  guess_setup.transient_periods = o.transient_periods;
+  setPhase("running the transient");
+  const Eigen::VectorXd guess = analysis::periodicInitialGuess(map, description, guess_setup).x;
   analysis::prepareOutputDirectory(o.out, analysis::continuationOutputFiles());
   const std::filesystem::path dir(o.out);
   const std::atomic<bool>& interrupted = installInterruptHandlers();

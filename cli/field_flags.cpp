@@ -61,6 +61,12 @@ constexpr std::array kRows{
     FieldFlag{"montecarlo", "monte_carlo.out", "--out"},
     FieldFlag{"montecarlo", "monte_carlo.resume", "--resume"},
     FieldFlag{"montecarlo", "monte_carlo.path", "--path"},
+    FieldFlag{"montecarlo", "monte_carlo.center", "--center"},
+    FieldFlag{"montecarlo", "monte_carlo.control", "--control"},
+    // periodic and continue: the initial guess (analysis::periodicInitialGuess).
+    FieldFlag{"periodic", "guess.x0", "--x0"},
+    FieldFlag{"periodic", "guess.from_run", "--from-run"},
+    FieldFlag{"continue", "guess.x0", "--x0"},
     // measure (analysis::MeasurementModel, corruptEventLog).
     FieldFlag{"measure", "measurement.jitter", "--jitter"},
     FieldFlag{"measure", "measurement.jitter_kind", "--jitter-kind"},

@@ -11,6 +11,7 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "impactkit/analysis/lyapunov_study.hpp"
+#include "impactkit/analysis/study_setup.hpp"
 #include "interrupt.hpp"
 #include "progress.hpp"
 #include "run_options.hpp"
@@ -42,24 +43,17 @@ int runLyapunovCommand(LyapunovCliOptions& o) {
   o.run.check();
   const auto system = o.run.source.load();
   const auto& d = system.description();
-  if (!d.master)
-    throw BadInput(
-        "the system has no master initial state (master.q0, master.u0): the spectrum is that of "
-        "the master's trajectory");
-  // One master run with the tangent over t_end (and, with --observer, a master and the slave
-  // segments over it again).
-  o.run.checkLimits(system, true, o.observer);
   analysis::LyapunovStudyOptions so;
   so.spectrum = o.spectrum;
   so.spectrum.t_end = o.run.t_end;
   so.spectrum.transient = o.transient;
   so.tangent.simulation = o.run.sim;
-  so.tangent.keep_saltation_matrices = false;
-  so.checkpoint_every = o.checkpoint_every;
   so.observer = o.observer;
+  // The master's presence and the run limits (shared with Python).
+  analysis::prepareLyapunovStudy(system, so, o.run.force);
+  so.checkpoint_every = o.checkpoint_every;
   so.observer_options.interval = o.observer_interval;
   so.observer_options.size = o.observer_size;
-  so.observer_options.simulation = o.run.sim;
   so.montecarlo = o.montecarlo;
   so.out = o.run.out_dir;
   so.resume = o.resume;

@@ -11,7 +11,7 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
-#include "impactkit/analysis/run_estimate.hpp"
+#include "impactkit/analysis/study_setup.hpp"
 #include "impactkit/core/model/validation.hpp"
 #include "interrupt.hpp"
 #include "montecarlo_mpi.hpp"
@@ -56,38 +56,13 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   const MpiSession mpi;
   o.run.check();
   const auto system = o.run.source.loadDescription();
-  // Every trial is one observer run over t_end (the master's runs are shared).
-  {
-    const auto built = o.run.source.build(system);
-    checkRunLimits(built, o.run.t_end, o.run.sim, true, true, o.run.force);
-    // The study as a whole: trials x the work of a trial, and trials.jsonl.
-    if (!o.run.force && o.trials >= 1) {
-      analysis::checkStudyLimits(analysis::estimateRun(built, o.run.t_end, o.run.sim, true, true),
-                                 o.trials, built.dofs());
-    }
-  }
   analysis::MonteCarloOptions mc;
   mc.trials = o.trials;
   mc.t_end = o.run.t_end;
   mc.seed = o.seed;
   mc.threads = o.threads;
   mc.simulation = o.run.sim;
-  // The path (docs/montecarlo.md, "Two paths"): auto = the ensemble unless --integrator asks
-  // for cvode or timestep, which then runs per trial (the independent cross-check). The
-  // ensemble's master runs with --integrator if given, else exact.
-  if (o.path == "auto") {
-    mc.path = !o.integrator_given || o.run.sim.integrator.kind == core::IntegratorKind::Exact
-                  ? analysis::MonteCarloPath::Ensemble
-                  : analysis::MonteCarloPath::PerTrial;
-  } else if (o.path == "ensemble") {
-    mc.path = analysis::MonteCarloPath::Ensemble;
-  } else if (o.path == "per-trial") {
-    mc.path = analysis::MonteCarloPath::PerTrial;
-  } else {
-    throw BadInput("--path: '" + o.path + "' (expected auto, ensemble or per-trial)");
-  }
-  if (mc.path == analysis::MonteCarloPath::Ensemble && !o.integrator_given)
-    mc.simulation.integrator.kind = core::IntegratorKind::Exact;
+  analysis::checkMonteCarloLimits(o.run.source.build(system), mc, o.run.force);
   mc.out = o.run.out_dir;
   mc.resume = o.resume;
   mc.pairs = o.pairs;
@@ -96,37 +71,19 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   mc.figure = !o.run.no_figure;
   mc.command_line = o.command_line;
   mc.distributor = mpi.distributor();
-  if (!o.box.empty() && !o.gauss.empty())
-    throw BadInput("--slave-box and --slave-gauss exclude each other");
-  if (!o.box.empty()) mc.box = parseBox(o.box);
+  // The path, the draws, the varied parameters and the control: shared with the Python module.
+  analysis::MonteCarloSetup setup;
+  setup.path = o.path;
+  setup.integrator_given = o.integrator_given;
+  if (!o.box.empty()) setup.box = parseBox(o.box);
   if (!o.gauss.empty()) {
     const auto s = parseVector(o.gauss, "--slave-gauss");
-    mc.sigma.assign(s.data(), s.data() + s.size());
+    setup.sigma.assign(s.data(), s.data() + s.size());
   }
-  if (mc.box.empty() && mc.sigma.empty()) {
-    // Default: a box of +-1 around the center on every component.
-    mc.box.assign(2 * static_cast<std::size_t>(system.dofs()), {-1.0, 1.0});
-  }
-  if (o.center != "slave" && o.center != "master")
-    throw BadInput("--center: '" + o.center + "' (expected slave or master)");
-  mc.center_on_master = o.center == "master";
-  for (const auto& v : o.vary) mc.vary.push_back(analysis::parseParameterRange(v, system.dofs()));
-  if (o.control == "none") {
-    mc.control = analysis::NegativeControl::None;
-  } else if (o.control == "newton-slave") {
-    mc.control = analysis::NegativeControl::NewtonSlave;
-  } else if (o.control.rfind("hold-closed:", 0) == 0) {
-    mc.control = analysis::NegativeControl::HoldClosed;
-    const auto v = parseVector(o.control.substr(12), "--control hold-closed");
-    if (v.size() != 2 || v(0) < 0 || v(0) != std::floor(v(0))) {
-      throw BadInput("--control: expected hold-closed:CONTACT,T (e.g. hold-closed:0,50)");
-    }
-    mc.hold_contact = static_cast<int>(v(0));
-    mc.hold_from = v(1);
-  } else {
-    throw BadInput("--control: '" + o.control +
-                   "' (expected none, newton-slave or hold-closed:CONTACT,T)");
-  }
+  setup.center = o.center;
+  setup.vary = o.vary;
+  setup.control = o.control;
+  analysis::applyMonteCarloSetup(setup, system, mc);
   // SIGINT/SIGTERM: the study stops taking new trials and keeps every finished one.
   mc.stop = &installInterruptHandlers();
   analysis::MonteCarloOutcome outcome;

@@ -13,6 +13,7 @@
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/periodic_orbit.hpp"
 #include "impactkit/analysis/periodic_report.hpp"
+#include "impactkit/analysis/study_setup.hpp"
 #include "interrupt.hpp"
 
 namespace impactkit::cli {
@@ -35,35 +36,19 @@ int runPeriodic(PeriodicCliOptions& o) {
   checkOutOption(o.out);
   o.orbit.map.tangent.grazing_tolerance = o.orbit.grazing_velocity_tolerance;
   analysis::validatePeriodicOrbitOptions(o.orbit);
-  if (!o.x0.empty() && o.from_run >= 0.0)
-    throw BadInput("--x0, --from-run: give one initial guess, not both");
-  if (o.from_run >= 0.0 && !std::isfinite(o.from_run))
-    throw BadInput("--from-run: must be a finite number >= 0");
   setPhase("loading the system");
   const auto system = o.source.load();
   const analysis::StroboscopicMap map(system, o.orbit.map);
-  Eigen::VectorXd guess;
-  std::string guess_source;
-  if (!o.x0.empty()) {
-    guess = parseVector(o.x0, "--x0");
-    if (guess.size() != map.dimension())
-      throw BadInput(fmt::format("--x0: {} values given, the state (q, u) has {}", guess.size(),
-                                 map.dimension()));
-    guess_source = "--x0";
-  } else {
-    if (!system.description().master)
-      throw BadInput("the system has no master initial state (master.q0, master.u0); give --x0");
-    const auto& m = *system.description().master;
-    Eigen::VectorXd x(map.dimension());
-    x << m.q0, m.u0;
-    const int periods = o.from_run >= 0.0
-                            ? static_cast<int>(std::floor(o.from_run / map.forcingPeriod()))
-                            : o.transient_periods;
-    setPhase("running the transient");
-    guess = analysis::stroboscopicTransient(map, x, periods);
-    guess_source = fmt::format("the master's initial state after {} forcing periods ({} s)",
-                               periods, periods * map.forcingPeriod());
-  }
+  // The guess: --x0, or the master after a transient (shared with continue and Python).
+  analysis::PeriodicGuessSetup guess_setup;
+  if (!o.x0.empty()) guess_setup.x0 = parseVector(o.x0, "--x0");
+  guess_setup.from_run = o.from_run;
+  guess_setup.transient_periods = o.transient_periods;
+  setPhase("running the transient");
+  const analysis::PeriodicGuess initial =
+      analysis::periodicInitialGuess(map, system.description(), guess_setup);
+  const Eigen::VectorXd& guess = initial.x;
+  const std::string& guess_source = initial.source;
   analysis::prepareOutputDirectory(o.out, analysis::periodicOutputFiles());
   const std::atomic<bool>& interrupted = installInterruptHandlers();
   const bool quiet = o.quiet;

@@ -19,6 +19,7 @@
 #include "impactkit/core/model/single_impact.hpp"
 #include "interruptible.hpp"
 #include "json_to_python.hpp"
+#include "run_keywords.hpp"
 
 namespace impactkit::python {
 
@@ -79,16 +80,7 @@ py::object impact(py::handle system_obj, py::handle gamma_minus_obj, py::handle 
   return r;
 }
 
-/// The options simulate and observe share (the CLI's RunOptions), read from `o`.
-struct RunKeywords {
-  double t_end = 0.0;
-  core::SimulationOptions sim;
-  analysis::IntegratorNames names;
-  std::string out;
-  bool figure = true;
-  bool force = false;
-  py::object progress = py::none();
-};
+}  // namespace
 
 RunKeywords runKeywords(KeywordOptions& o) {
   RunKeywords k;
@@ -114,6 +106,8 @@ RunKeywords runKeywords(KeywordOptions& o) {
     throw KeywordError("progress", "expected a callable progress(done, total) or None");
   return k;
 }
+
+namespace {
 
 /// "on" | "off" | True | False (the CLI's on/off switches).
 bool switchKeyword(KeywordOptions& o, const std::string& name, const std::string& field) {

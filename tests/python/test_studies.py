@@ -1,2 +1,191 @@
-"""The studies of impactkit from Python (certify, check, montecarlo, ...): added by their own
-change (docs/python.md)."""
+"""The studies of impactkit from Python (docs/python.md): montecarlo against the CLI on the same
+input (summary.json field by field, trials.jsonl line by line), under Ctrl-C (a resumable study
+that resume=True finishes with an uninterrupted run's summary), and on bad input (InputError
+naming the keyword)."""
+
+import json
+import os
+import signal
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import impactkit
+
+# Keys of a summary that measure the machine or name the front end, not the study.
+MACHINE_KEYS = {"wall_time_s", "trials_per_second", "command_line", "command"}
+
+
+def run_cli(cli, *args):
+    r = subprocess.run([cli, *args], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return r
+
+
+def assert_same_summary(expected, actual, path="summary"):
+    """Field by field, recursively: the same keys and the same numbers (both files are written
+    by the same code from the same doubles), apart from MACHINE_KEYS."""
+    if isinstance(expected, dict):
+        assert isinstance(actual, dict), path
+        assert set(expected) == set(actual), path
+        for key in expected:
+            if key not in MACHINE_KEYS:
+                assert_same_summary(expected[key], actual[key], f"{path}.{key}")
+    else:
+        assert actual == expected, path
+
+
+def read_trials(path):
+    with open(path) as f:
+        return sorted((json.loads(line) for line in f if line.strip()), key=lambda t: t["index"])
+
+
+MC_CASES = [
+    ("double-mass", ["--t-end", "40", "--trials", "6", "--seed", "3", "--sync-tol", "1e-2"]),
+    ("beam", ["--t-end", "4", "--trials", "4", "--seed", "5", "--slave-gauss",
+              ",".join(["0.5"] * 6)]),
+]
+
+
+@pytest.mark.parametrize("example,args", MC_CASES)
+def test_montecarlo_same_numbers_as_the_cli(cli, tmp_path, example, args):
+    run_cli(cli, "montecarlo", "--example", example, *args, "--threads", "2", "--no-figure",
+            "--quiet", "--out", str(tmp_path / "cli"))
+    kwargs = dict(t_end=float(args[1]), trials=int(args[3]), seed=int(args[5]), threads=2)
+    if "--slave-gauss" in args:
+        kwargs["slave_gauss"] = [0.5] * 6
+    if "--sync-tol" in args:
+        kwargs["sync_tol"] = 1e-2
+    r = impactkit.montecarlo(impactkit.System.example(example), **kwargs)
+    assert r.out is None
+    with open(tmp_path / "cli" / "summary.json") as f:
+        assert_same_summary(json.load(f), r.summary)
+    trials = read_trials(tmp_path / "cli" / "trials.jsonl")
+    assert r.trials_done == len(trials) == kwargs["trials"] and r.complete
+    # The trials as columns, in index order: the CLI's lines' values.
+    np.testing.assert_array_equal(r.trials["index"], [t["index"] for t in trials])
+    for key in trials[0]:
+        if key in MACHINE_KEYS or isinstance(trials[0][key], (dict, str)):
+            continue
+        expected = [np.nan if t[key] is None else t[key] for t in trials]  # null: NaN
+        np.testing.assert_array_equal(r.trials[key], np.asarray(expected), key)
+    # The fraction is the share of trials with a synchronisation time (NaN: never); the
+    # double-mass case has some of each (2 of 6 at sync_tol 1e-2 in 40 s).
+    assert r.fraction_synchronized == np.mean(np.isfinite(r.trials["sync_time"]))
+    assert r.summary["results"]["fraction_synchronized"] == r.fraction_synchronized
+
+
+def test_montecarlo_out_writes_the_cli_files(cli, tmp_path):
+    r = impactkit.montecarlo(impactkit.System.example("double-mass"), t_end=10, trials=3,
+                             threads=1, out=tmp_path / "py", no_figure=True, path="per-trial",
+                             integrator="cvode")
+    assert r.out == str(tmp_path / "py")
+    run_cli(cli, "montecarlo", "--example", "double-mass", "--t-end", "10", "--trials", "3",
+            "--threads", "1", "--path", "per-trial", "--integrator", "cvode", "--no-figure",
+            "--quiet", "--out", str(tmp_path / "cli"))
+    with open(tmp_path / "py" / "summary.json") as f:
+        written = json.load(f)
+    assert written == r.summary
+    with open(tmp_path / "cli" / "summary.json") as f:
+        assert_same_summary(json.load(f), written)
+    for py_trial, cli_trial in zip(read_trials(tmp_path / "py" / "trials.jsonl"),
+                                   read_trials(tmp_path / "cli" / "trials.jsonl"), strict=True):
+        assert_same_summary(cli_trial, py_trial, "trial")
+
+
+def test_montecarlo_ctrl_c_leaves_a_resumable_study(tmp_path):
+    system = impactkit.System.example("double-mass")
+    # Per trial with CVODE: each trial takes milliseconds, the whole study a few seconds, so
+    # the signal arrives in the middle of it.
+    options = dict(t_end=20.0, trials=200, seed=11, threads=1, path="per-trial",
+                   integrator="cvode", no_figure=True)
+    started = threading.Event()
+
+    def progress(done, total):
+        if done >= 3:
+            started.set()
+
+    def interrupt():
+        if started.wait(60):  # a safety timeout, not a measurement
+            os.kill(os.getpid(), signal.SIGINT)
+
+    out = tmp_path / "study"
+    killer = threading.Thread(target=interrupt)
+    killer.start()
+    begin = time.monotonic()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            impactkit.montecarlo(system, out=out, progress=progress, **options)
+    finally:
+        started.set()
+        killer.join()
+    assert time.monotonic() - begin < 120  # safety bound
+    kept = read_trials(out / "trials.jsonl")
+    assert 3 <= len(kept) < options["trials"]  # whole lines only (json.loads read each)
+    resumed = impactkit.montecarlo(system, out=out, resume=True, **options)
+    assert resumed.complete and resumed.trials_done == options["trials"]
+    reference = impactkit.montecarlo(system, **options)
+    assert_same_summary(reference.summary, resumed.summary)
+    for key in ("index", "synchronized", "V0"):
+        if key in reference.trials:
+            np.testing.assert_array_equal(reference.trials[key], resumed.trials[key], key)
+
+
+def test_montecarlo_progress_counts_trials():
+    calls = []
+    impactkit.montecarlo(impactkit.System.example("double-mass"), t_end=5, trials=4, threads=1,
+                         progress=lambda done, total: calls.append((done, total)))
+    assert calls and calls[-1] == (4, 4)
+    assert all(d <= t for d, t in calls)
+
+
+@pytest.mark.parametrize("kwargs,field", [
+    (dict(bogus=1), "bogus"),
+    (dict(trials="many"), "trials"),
+    (dict(trials=0), "trials"),
+    (dict(threads=-4), "threads"),
+    (dict(sync_tol=0.5), "sync_tol"),
+    (dict(path="fast"), "path"),
+    (dict(path="ensemble", integrator="timestep"), "path"),
+    (dict(center="middle"), "center"),
+    (dict(control="hold-closed:x"), "control"),
+    (dict(control="sometimes"), "control"),
+    (dict(slave_box=[[-1, 1, 2]] * 4), "slave_box"),
+    (dict(slave_box=[[-1, 1]] * 4, slave_gauss=[1.0] * 4), "slave_box, slave_gauss"),
+    (dict(slave_gauss=[1.0, float("nan"), 1.0, 1.0]), "slave_gauss"),
+    (dict(vary="restitution"), "vary"),
+    (dict(vary=3), "vary"),
+    (dict(seed=-1), "seed"),
+    (dict(seed=1.5), "seed"),
+    (dict(resume=True), "resume"),
+    (dict(t_end=-1.0), "t_end"),
+    (dict(trials=10**8, t_end=200), "trials, t_end"),
+])
+def test_montecarlo_bad_input_names_the_keyword(kwargs, field):
+    options = dict(t_end=1.0, trials=1, threads=1)
+    options.update(kwargs)
+    with pytest.raises(impactkit.InputError) as e:
+        impactkit.montecarlo(impactkit.System.example("double-mass"), **options)
+    assert e.value.field == field, str(e.value)
+    assert str(e.value).startswith(field + ":"), str(e.value)
+
+
+def test_montecarlo_resume_into_another_study(tmp_path):
+    system = impactkit.System.example("double-mass")
+    impactkit.montecarlo(system, t_end=2, trials=2, seed=7, threads=1, out=tmp_path, no_figure=True)
+    with pytest.raises(impactkit.InputError) as e:
+        impactkit.montecarlo(system, t_end=2, trials=2, seed=8, threads=1, out=tmp_path,
+                             resume=True, no_figure=True)
+    assert e.value.field == "resume"
+    assert "seed is 7 there, 8 here" in str(e.value)
+
+
+def test_montecarlo_help_is_complete():
+    doc = impactkit.montecarlo.__doc__
+    for name in ("t_end", "trials", "seed", "threads", "slave_box", "slave_gauss", "center",
+                 "vary", "trials_per_master", "pairs", "sync_tol", "control", "path", "out",
+                 "resume", "progress"):
+        assert name + "=" in doc or name + ":" in doc, name

@@ -1,0 +1,31 @@
+#pragma once
+/// \file
+/// \brief The keyword options every simulating call shares (simulate, observe, the studies that
+/// run observers: montecarlo, ...): the CLI's RunOptions in snake_case, read by runKeywords
+/// (runs.cpp).
+
+#include <string>
+
+#include <pybind11/pybind11.h>
+
+#include "arrays.hpp"
+#include "impactkit/analysis/run_setup.hpp"
+#include "impactkit/core/integrators/integrator_options.hpp"
+
+namespace impactkit::python {
+
+/// The options simulate and observe share (the CLI's RunOptions), read from `o`.
+struct RunKeywords {
+  double t_end = 0.0;
+  core::SimulationOptions sim;
+  analysis::IntegratorNames names;
+  std::string out;
+  bool figure = true;
+  bool force = false;
+  py::object progress = py::none();
+};
+
+/// Reads t_end (required), out, the integrator's options, force, no_figure and progress from `o`.
+[[nodiscard]] RunKeywords runKeywords(KeywordOptions& o);
+
+}  // namespace impactkit::python
