@@ -189,3 +189,109 @@ def test_montecarlo_help_is_complete():
                  "vary", "trials_per_master", "pairs", "sync_tol", "control", "path", "out",
                  "resume", "progress"):
         assert name + "=" in doc or name + ":" in doc, name
+
+
+def test_periodic_same_numbers_as_the_cli(cli, tmp_path):
+    run_cli(cli, "periodic", "--example", "impact-oscillator", "--no-figure", "--quiet", "--out",
+            str(tmp_path / "cli"))
+    r = impactkit.periodic(impactkit.System.example("impact-oscillator"))
+    assert r.out is None
+    with open(tmp_path / "cli" / "summary.json") as f:
+        cli_summary = json.load(f)
+    assert_same_summary(cli_summary, r.summary)
+    # The arrays are the summary's numbers.
+    np.testing.assert_array_equal(r.x0, cli_summary["orbit"]["x0"])
+    np.testing.assert_array_equal(r.multipliers.real, [mu["re"] for mu in cli_summary["multipliers"]])
+    np.testing.assert_array_equal(r.multipliers.imag, [mu["im"] for mu in cli_summary["multipliers"]])
+    assert r.period == cli_summary["orbit"]["period"]
+    # A second algorithm: the multipliers are the monodromy matrix's eigenvalues (numpy's LAPACK
+    # against the library's Eigen solver), and their product its determinant.
+    eig = np.linalg.eigvals(r.monodromy)
+    np.testing.assert_allclose(np.sort_complex(eig), np.sort_complex(r.multipliers), rtol=1e-12)
+    np.testing.assert_allclose(np.prod(r.multipliers).real, np.linalg.det(r.monodromy), rtol=1e-12)
+    assert r.stable == all(abs(r.multipliers) < 1)
+    # One period sampled: it closes (x(kT) = x(0) up to the shooting's residual).
+    np.testing.assert_allclose(r.x[-1], r.x[0], atol=10 * max(r.summary["orbit"]["residual"], 1e-12))
+
+
+def test_periodic_out_writes_the_cli_files(cli, tmp_path):
+    system = impactkit.System.example("impact-oscillator")
+    r = impactkit.periodic(system, x0=[-0.6, 0.07], out=tmp_path / "py", no_figure=True)
+    run_cli(cli, "periodic", "--example", "impact-oscillator", "--x0", "-0.6,0.07", "--no-figure",
+            "--quiet", "--out", str(tmp_path / "cli"))
+    for name in ("orbit.csv", "orbit_events.csv"):
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
+    with open(tmp_path / "py" / "summary.json") as f:
+        assert json.load(f) == r.summary
+    assert r.summary["orbit"]["x0"] == pytest.approx(list(r.x0), abs=0)
+
+
+@pytest.mark.parametrize("kwargs,field,error", [
+    (dict(bogus=1), "bogus", impactkit.InputError),
+    (dict(x0=[1, 2, 3]), "x0", impactkit.InputError),
+    (dict(x0=[0, 0], from_run=10), "x0, from_run", impactkit.InputError),
+    (dict(from_run=-1.0), "from_run", impactkit.InputError),
+    (dict(from_run=float("inf")), "from_run", impactkit.InputError),
+    (dict(max_iterations="many"), "max_iterations", impactkit.InputError),
+    (dict(period_multiple=0), "period_multiple", impactkit.InputError),
+    (dict(tolerance=-1.0), "tolerance", impactkit.InputError),
+    (dict(x0=[-1, 2], max_iterations=1), None, impactkit.NumericalError),
+])
+def test_periodic_bad_input(kwargs, field, error):
+    with pytest.raises(error) as e:
+        impactkit.periodic(impactkit.System.example("impact-oscillator"), **kwargs)
+    if field is not None:
+        assert e.value.field == field, str(e.value)
+        assert str(e.value).startswith(field + ":"), str(e.value)
+
+
+LYAPUNOV_CASES = [
+    ("double-mass", ["--t-end", "60", "--transient", "10"]),
+    ("double-mass", ["--t-end", "40", "--transient", "5", "--observer"]),
+    ("beam", ["--t-end", "5"]),
+]
+
+
+@pytest.mark.parametrize("example,args", LYAPUNOV_CASES)
+def test_lyapunov_same_numbers_as_the_cli(cli, tmp_path, example, args):
+    run_cli(cli, "lyapunov", "--example", example, *args, "--no-figure", "--quiet", "--out",
+            str(tmp_path / "cli"))
+    kwargs = dict(t_end=float(args[1]), observer="--observer" in args)
+    if "--transient" in args:
+        kwargs["transient"] = float(args[3])
+    r = impactkit.lyapunov(impactkit.System.example(example), **kwargs)
+    with open(tmp_path / "cli" / "summary.json") as f:
+        cli_summary = json.load(f)
+    assert_same_summary(cli_summary, r.summary)
+    exponents = [-np.inf if x == "-inf" else x for x in cli_summary["spectrum"]["exponents"]]
+    np.testing.assert_array_equal(r.exponents, exponents)
+    assert (r.observer_exponent is not None) == kwargs["observer"]
+    # running.csv's last row is the final estimate (a finite exponent: the same number).
+    last = r.running[-1]
+    for i, x in enumerate(exponents):
+        if np.isfinite(x):
+            assert last[f"lambda_{i + 1}"] == pytest.approx(x, rel=1e-9)
+
+
+@pytest.mark.parametrize("kwargs,field", [
+    (dict(bogus=1), "bogus"),
+    (dict(exponents=-1), "exponents"),
+    (dict(windows=1), "windows"),
+    (dict(renormalise=0.0), "renormalise"),
+    (dict(observer="yes"), "observer"),
+    (dict(resume=True), "resume"),
+    (dict(montecarlo="/nonexistent"), "montecarlo"),
+])
+def test_lyapunov_bad_input_names_the_keyword(kwargs, field):
+    options = dict(t_end=5.0)
+    options.update(kwargs)
+    with pytest.raises(impactkit.InputError) as e:
+        impactkit.lyapunov(impactkit.System.example("double-mass"), **options)
+    assert e.value.field == field, str(e.value)
+
+
+def test_lyapunov_needs_a_master_state():
+    s = impactkit.System(M=[[1.0]], C=[[0.1]], K=[[1.0]], W=[[1.0]], g_r=[1.0], restitution=[0.5])
+    with pytest.raises(impactkit.InputError) as e:
+        impactkit.lyapunov(s, t_end=5.0)
+    assert e.value.field == "master"
