@@ -184,3 +184,115 @@ def observe(
     no_figure: bool = False,
     progress: Progress = None,
 ) -> RunResult: ...
+
+# ---- The studies (python/src/studies.cpp; engineer h29's block) -------------------------------
+
+class StudyResult:
+    summary: dict
+    out: Optional[str]
+    # montecarlo
+    trials: dict
+    trials_done: int
+    trials_failed: int
+    complete: bool
+    fraction_synchronized: float
+    # periodic
+    x0: np.ndarray
+    guess: np.ndarray
+    period: float
+    stable: bool
+    multipliers: np.ndarray
+    monodromy: np.ndarray
+    t: np.ndarray
+    kind: np.ndarray
+    x: np.ndarray
+    g: np.ndarray
+    # lyapunov
+    exponents: np.ndarray
+    uncertainty: np.ndarray
+    observer_exponent: Optional[float]
+    running: Optional[np.ndarray]
+    windows: Optional[np.ndarray]
+    histogram: Optional[np.ndarray]
+
+def montecarlo(
+    system: System,
+    *,
+    t_end: float,
+    trials: int = 100,
+    seed: int = 1,
+    threads: int = 0,
+    slave_box: Optional[ArrayLike] = None,
+    slave_gauss: Optional[ArrayLike] = None,
+    center: str = "slave",
+    vary: Optional[Union[str, Sequence[str]]] = None,
+    trials_per_master: int = 0,
+    pairs: int = 0,
+    sync_tol: float = 1e-6,
+    control: str = "none",
+    path: str = "auto",
+    out: Optional[PathArg] = None,
+    resume: bool = False,
+    integrator: str = "cvode",
+    step: float = 1e-4,
+    scheme: str = "v-preserving",
+    theta: float = 0.5,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    method: str = "adams",
+    max_step: float = 0.0,
+    dt_output: float = 0.01,
+    zeno_tolerance: float = 1e-5,
+    max_events_per_second: int = 20000,
+    force: bool = False,
+    no_figure: bool = False,
+    progress: Progress = None,
+) -> StudyResult: ...
+def periodic(
+    system: System,
+    *,
+    period_multiple: int = 1,
+    x0: Optional[ArrayLike] = None,
+    from_run: Optional[float] = None,
+    transient_periods: int = 100,
+    tolerance: float = 1e-12,
+    max_iterations: int = 40,
+    grazing_gap_tol: float = 1e-6,
+    grazing_velocity_tol: float = 1e-6,
+    samples: int = 1000,
+    out: Optional[PathArg] = None,
+    no_figure: bool = False,
+    progress: Progress = None,
+) -> StudyResult: ...
+def lyapunov(
+    system: System,
+    *,
+    t_end: float,
+    transient: float = 0.0,
+    exponents: int = 0,
+    renormalise: float = 0.5,
+    windows: int = 10,
+    ft_intervals: int = 10,
+    bins: int = 30,
+    capture_tol: float = 1e-9,
+    checkpoint_every: int = 0,
+    observer: bool = False,
+    observer_interval: float = 1.0,
+    observer_size: float = 1e-6,
+    montecarlo: Optional[PathArg] = None,
+    out: Optional[PathArg] = None,
+    resume: bool = False,
+    integrator: str = "exact",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    method: str = "adams",
+    max_step: float = 0.0,
+    dt_output: float = 0.01,
+    zeno_tolerance: float = 1e-5,
+    max_events_per_second: int = 20000,
+    force: bool = False,
+    no_figure: bool = False,
+    progress: Progress = None,
+) -> StudyResult: ...
+
+# ---- end of the studies' block ----------------------------------------------------------------
