@@ -145,10 +145,21 @@ constexpr std::array kRows{
     FieldFlag{"lyapunov", "tangent.simulation.integrator.max_step", "--max-step"},
     FieldFlag{"lyapunov", "tangent.simulation.zeno_velocity_tolerance", "--zeno-tolerance"},
     FieldFlag{"lyapunov", "tangent.simulation.max_events_per_second", "--max-events-per-second"},
-    // certify (proofs_checks::CertificationProblem's domain).
+    // certify (proofs_checks::runCertifyStudy's CertifyRequest).
     FieldFlag{"certify", "certification.domain", "--domain"},
+    FieldFlag{"certify", "certification.restitution", "--restitution"},
+    FieldFlag{"certify", "certification.closed", "--closed"},
+    FieldFlag{"certify", "certification.all_subsets", "--all-subsets"},
+    FieldFlag{"certify", "certification.samples", "--samples"},
+    FieldFlag{"certify", "certification.sweep", "--sweep"},
+    FieldFlag{"certify", "certification.sweep_resolution", "--sweep-resolution"},
+    FieldFlag{"certify", "certification.margin_starts", "--margin-starts"},
+    FieldFlag{"certify", "certification.monotonicity_tolerance", "--monotonicity-tolerance"},
+    FieldFlag{"certify", "certification.full_dimension_tolerance", "--full-dimension-tolerance"},
     // check (proofs_checks::CheckSuiteOptions).
     FieldFlag{"check", "check_suite.only", "--only"},
+    FieldFlag{"check", "check_suite.t_end", "--t-end"},
+    FieldFlag{"check", "check_suite.samples", "--samples"},
     // periodic (analysis::PeriodicOrbitOptions, PoincareMapOptions; the tangent's grazing
     // tolerance is set from --grazing-velocity-tol).
     FieldFlag{"periodic", "poincare.period_multiple", "--period-multiple"},

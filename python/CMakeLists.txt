@@ -7,11 +7,11 @@
 # cli/field_flags.cpp is compiled in too: the one table of field paths to option names.
 set(impactkit_python_dir ${PROJECT_BINARY_DIR}/python/impactkit)
 pybind11_add_module(_impactkit MODULE
-  src/module.cpp src/errors.cpp src/system.cpp src/runs.cpp src/studies.cpp
+  src/module.cpp src/errors.cpp src/system.cpp src/runs.cpp src/studies.cpp src/studies_proofs.cpp
   src/interruptible.cpp src/json_to_python.cpp ${PROJECT_SOURCE_DIR}/cli/field_flags.cpp)
 target_include_directories(_impactkit PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src
   ${PROJECT_SOURCE_DIR}/cli ${Python3_NumPy_INCLUDE_DIRS})
-target_link_libraries(_impactkit PRIVATE impactkit::analysis impactkit::core impactkit::laws
+target_link_libraries(_impactkit PRIVATE impactkit::proofs_checks impactkit::analysis impactkit::core impactkit::laws
   nlohmann_json::nlohmann_json fmt::fmt impactkit_warnings)
 set_target_properties(_impactkit PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${impactkit_python_dir})
 # The pure-Python part next to the extension, so that the build tree is an importable package.

@@ -9,8 +9,6 @@
 
 #include "cli_support.hpp"
 #include "impactkit/analysis/atomic_file.hpp"
-#include "impactkit/analysis/run_estimate.hpp"
-#include "impactkit/core/integrators/integrator_options.hpp"
 #include "impactkit/proofs_checks/check_suite.hpp"
 #include "progress.hpp"
 #include "proofs_plugin.hpp"
@@ -20,21 +18,8 @@ namespace {
 
 int runCheck(CheckOptions& o) {
   const auto system = o.source.load();
-  if (!(o.suite.t_end > 0) || !std::isfinite(o.suite.t_end))
-    throw BadInput("--t-end: must be a positive number");
-  if (o.suite.samples < 1) throw BadInput("--samples: must be >= 1");
-  // The largest run of the suite is the observer (master and slave over t_end, trajectory.csv on
-  // the default grid): analysis::RunLimits as simulate and observe apply them, --force beyond.
-  if (!o.force) {
-    try {
-      analysis::checkRunLimits(
-          analysis::estimateRun(system, o.suite.t_end, core::SimulationOptions{}, true, true),
-          core::SimulationOptions{});
-    } catch (const analysis::RunTooLarge& e) {
-      // check has no --dt-output or --max-step: the horizon is the one option that sets it.
-      throw analysis::RunTooLarge("t_end", e.message() + " (the observer run of the suite)");
-    }
-  }
+  // --t-end, --samples and the run limits (shared with Python).
+  proofs_checks::checkCheckSuiteOptions(system, o.suite, o.force);
   checkOutOption(o.out);
   o.suite.out = o.out;
   o.suite.only.clear();

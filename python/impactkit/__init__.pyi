@@ -214,6 +214,17 @@ class StudyResult:
     running: Optional[np.ndarray]
     windows: Optional[np.ndarray]
     histogram: Optional[np.ndarray]
+    # certify
+    verdict: str
+    monotone: bool
+    L_S: float
+    L_Z: float
+    agree: bool
+    verdict_line: str
+    sweep_L_S: Optional[np.ndarray]
+    # check
+    checks: dict
+    passed: bool
 
 def montecarlo(
     system: System,
@@ -292,6 +303,37 @@ def lyapunov(
     max_events_per_second: int = 20000,
     force: bool = False,
     no_figure: bool = False,
+    progress: Progress = None,
+) -> StudyResult: ...
+
+def certify(
+    system: System,
+    *,
+    law: Optional[str] = None,
+    restitution: Optional[ArrayLike] = None,
+    domain: str = "switched",
+    closed: Optional[Sequence[int]] = None,
+    all_subsets: bool = False,
+    samples: int = 100000,
+    seed: int = 1,
+    margin: bool = False,
+    margin_starts: int = 4,
+    sweep: bool = False,
+    sweep_resolution: int = 101,
+    monotonicity_tolerance: float = 1e-9,
+    full_dimension_tolerance: float = 1e-9,
+    out: Optional[PathArg] = None,
+    progress: Progress = None,
+) -> StudyResult: ...
+def check(
+    system: System,
+    *,
+    t_end: float = 200.0,
+    samples: int = 2000,
+    seed: int = 1,
+    only: Optional[Union[str, Sequence[str]]] = None,
+    out: Optional[PathArg] = None,
+    force: bool = False,
     progress: Progress = None,
 ) -> StudyResult: ...
 

@@ -32,48 +32,61 @@
 #include "interruptible.hpp"
 #include "json_to_python.hpp"
 #include "run_keywords.hpp"
+#include "studies.hpp"
 
 namespace impactkit::python {
 
-namespace {
-
 namespace fs = std::filesystem;
 
-/// What a study returns: a plain attribute holder (py::dynamic_attr).
-struct StudyResult {};
+StudyDirectory::StudyDirectory(const std::string& out) : path_(out) {
+  if (!path_.empty()) return;
+  std::string pattern = (fs::temp_directory_path() / "impactkit-study-XXXXXX").string();
+  if (::mkdtemp(pattern.data()) == nullptr)
+    throw core::IoError("cannot create a temporary study directory in " +
+                        fs::temp_directory_path().string());
+  path_ = pattern;
+  temporary_ = true;
+}
 
-/// A study's directory: the user's `out`, or a fresh temporary one removed when the call ends
-/// (whatever it ends with).
-class StudyDirectory {
- public:
-  explicit StudyDirectory(const std::string& out) : path_(out) {
-    if (!path_.empty()) return;
-    std::string pattern = (fs::temp_directory_path() / "impactkit-study-XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr)
-      throw core::IoError("cannot create a temporary study directory in " +
-                          fs::temp_directory_path().string());
-    path_ = pattern;
-    temporary_ = true;
-  }
-  StudyDirectory(const StudyDirectory&) = delete;
-  StudyDirectory& operator=(const StudyDirectory&) = delete;
-  ~StudyDirectory() {
-    std::error_code ignored;
-    if (temporary_) fs::remove_all(path_, ignored);
-  }
-  [[nodiscard]] const fs::path& path() const { return path_; }
-  [[nodiscard]] bool temporary() const { return temporary_; }
+StudyDirectory::~StudyDirectory() {
+  std::error_code ignored;
+  if (temporary_) fs::remove_all(path_, ignored);
+}
 
- private:
-  fs::path path_;
-  bool temporary_ = false;
-};
-
-nlohmann::json readJson(const fs::path& file) {
+nlohmann::json readJsonFile(const fs::path& file) {
   std::ifstream in(file);
   if (!in) throw core::IoError("cannot read " + file.string());
   return nlohmann::json::parse(in);
 }
+
+py::object csvArray(const fs::path& file) {
+  if (!fs::exists(file)) return py::none();
+  const py::module_ numpy = py::module_::import("numpy");
+  return numpy.attr("genfromtxt")(file.string(), py::arg("delimiter") = ",",
+                                  py::arg("names") = true, py::arg("dtype") = py::none(),
+                                  py::arg("encoding") = "utf-8", py::arg("ndmin") = 1);
+}
+
+std::uint64_t seedKeyword(KeywordOptions& o, const std::string& name, std::uint64_t fallback) {
+  if (!o.has(name)) return fallback;
+  const py::object v = o.raw(name);
+  if (py::isinstance<py::bool_>(v) || !py::hasattr(v, "__index__"))
+    throw KeywordError(name, "expected an integer in [0, 2^64), got " +
+                                 std::string(py::str(v.get_type().attr("__name__"))));
+  const py::int_ value = v.attr("__index__")();
+  if (value < py::int_(0) || value >= py::int_(1).attr("__lshift__")(64))
+    throw KeywordError(name, value.attr("__str__")().cast<std::string>() + " is not in [0, 2^64)");
+  return value.cast<std::uint64_t>();
+}
+
+py::object progressKeyword(KeywordOptions& o) {
+  py::object progress = o.raw("progress");
+  if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
+    throw KeywordError("progress", "expected a callable progress(done, total) or None");
+  return progress;
+}
+
+namespace {
 
 /// The lines of a JSON-lines file (trials.jsonl) as columns: {key: numpy array}, the lines
 /// sorted by `order_key` (a trial's index), one array per key of the first line (numbers ->
@@ -111,29 +124,6 @@ py::dict jsonLinesColumns(const fs::path& file, const std::string& order_key) {
     columns[py::str(it.key())] = values;
   }
   return columns;
-}
-
-/// A CSV file with a header (running.csv, ...) as a numpy structured array (numpy.genfromtxt:
-/// one named field per column); None when the file is absent.
-py::object csvArray(const fs::path& file) {
-  if (!fs::exists(file)) return py::none();
-  const py::module_ numpy = py::module_::import("numpy");
-  return numpy.attr("genfromtxt")(file.string(), py::arg("delimiter") = ",",
-                                  py::arg("names") = true, py::arg("dtype") = py::none(),
-                                  py::arg("encoding") = "utf-8", py::arg("ndmin") = 1);
-}
-
-/// A seed: a non-negative integer below 2^64 (the CLI's --seed).
-std::uint64_t seedKeyword(KeywordOptions& o, const std::string& name, std::uint64_t fallback) {
-  if (!o.has(name)) return fallback;
-  const py::object v = o.raw(name);
-  if (py::isinstance<py::bool_>(v) || !py::hasattr(v, "__index__"))
-    throw KeywordError(name, "expected an integer in [0, 2^64), got " +
-                                 std::string(py::str(v.get_type().attr("__name__"))));
-  const py::int_ value = v.attr("__index__")();
-  if (value < py::int_(0) || value >= py::int_(1).attr("__lshift__")(64))
-    throw KeywordError(name, value.attr("__str__")().cast<std::string>() + " is not in [0, 2^64)");
-  return value.cast<std::uint64_t>();
 }
 
 /// A list of strings (a repeatable CLI option); one string is a list of one.
@@ -214,7 +204,7 @@ py::object montecarlo(py::handle system_obj, const py::kwargs& kwargs) {
         },
         k.progress);
     py::object r = py::cast(StudyResult{});
-    r.attr("summary") = jsonToPython(readJson(dir.path() / "summary.json"));
+    r.attr("summary") = jsonToPython(readJsonFile(dir.path() / "summary.json"));
     r.attr("trials") = jsonLinesColumns(dir.path() / "trials.jsonl", "index");
     r.attr("trials_done") = outcome.trials_done;
     r.attr("trials_failed") = outcome.trials_failed;
@@ -252,9 +242,7 @@ PeriodicKeywords periodicKeywords(KeywordOptions& o) {
   k.out = o.text("out", "");
   if (o.has("out") && k.out.empty()) throw KeywordError("out", "empty path (None: no files)");
   k.figure = !o.flag("no_figure", false);
-  k.progress = o.raw("progress");
-  if (!k.progress.is_none() && !PyCallable_Check(k.progress.ptr()))
-    throw KeywordError("progress", "expected a callable progress(done, total) or None");
+  k.progress = progressKeyword(o);
   return k;
 }
 
@@ -384,7 +372,7 @@ py::object lyapunov(py::handle system_obj, const py::kwargs& kwargs) {
           "lyapunov: the study stopped before its end (checkpoint.json "
           "keeps the work; resume=True continues)");
     py::object r = py::cast(StudyResult{});
-    r.attr("summary") = jsonToPython(readJson(dir.path() / "summary.json"));
+    r.attr("summary") = jsonToPython(readJsonFile(dir.path() / "summary.json"));
     r.attr("exponents") = toArray(outcome.spectrum.exponents);
     r.attr("uncertainty") = toArray(outcome.spectrum.uncertainty);
     r.attr("observer_exponent") =
@@ -520,6 +508,7 @@ Unknown options raise impactkit.InputError naming them.)doc",
         d.capture_rank_tolerance, ob.interval, ob.size);
   }();
   m.def("lyapunov", &lyapunov, py::arg("system"), lyapunov_doc.c_str());
+  bindProofStudies(m);
 }
 
 }  // namespace impactkit::python

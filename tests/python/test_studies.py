@@ -295,3 +295,112 @@ def test_lyapunov_needs_a_master_state():
     with pytest.raises(impactkit.InputError) as e:
         impactkit.lyapunov(s, t_end=5.0)
     assert e.value.field == "master"
+
+
+CHECK_CASES = [
+    ("double-mass", ["--t-end", "20", "--samples", "200"]),
+    ("beam", ["--t-end", "5", "--samples", "100", "--seed", "4"]),
+]
+
+
+@pytest.mark.parametrize("example,args", CHECK_CASES)
+def test_check_same_report_as_the_cli(cli, tmp_path, example, args):
+    r = subprocess.run([cli, "check", "--example", example, *args, "--quiet", "--out",
+                        str(tmp_path / "cli")], capture_output=True, text=True)
+    assert r.returncode in (0, 1), r.stderr  # 1: a check failed (a verdict, not an error)
+    kwargs = dict(t_end=float(args[1]), samples=int(args[3]))
+    if "--seed" in args:
+        kwargs["seed"] = int(args[5])
+    py = impactkit.check(impactkit.System.example(example), **kwargs)
+    with open(tmp_path / "cli" / "report.json") as f:
+        cli_report = json.load(f)
+    assert_same_summary(cli_report, py.summary, "report")
+    # The status table the CLI prints on stdout, and its exit code.
+    printed = dict(line.split() for line in r.stdout.splitlines() if line.strip())
+    assert printed == py.checks
+    assert py.passed == (r.returncode == 0)
+
+
+@pytest.mark.parametrize("kwargs,field", [
+    (dict(bogus=1), "bogus"),
+    (dict(t_end=-1.0), "t_end"),
+    (dict(t_end=float("nan")), "t_end"),
+    (dict(samples=0), "samples"),
+    (dict(only="no_such_check"), "only"),
+    (dict(only=[3]), "only"),
+    (dict(t_end=1e9), "t_end"),
+])
+def test_check_bad_input_names_the_keyword(kwargs, field):
+    with pytest.raises(impactkit.InputError) as e:
+        impactkit.check(impactkit.System.example("double-mass"), **kwargs)
+    assert e.value.field == field, str(e.value)
+
+
+CERTIFY_CASES = [
+    ("double-mass", ["--samples", "2000"]),
+    ("double-mass", ["--samples", "500", "--law", "newton", "--restitution", "0.9,0.3",
+                     "--domain", "geometric", "--seed", "5"]),
+    ("double-mass", ["--samples", "500", "--sweep", "--sweep-resolution", "5"]),
+    ("beam", ["--samples", "500", "--closed", "0"]),
+]
+
+
+@pytest.mark.parametrize("example,args", CERTIFY_CASES)
+def test_certify_same_report_as_the_cli(cli, tmp_path, example, args):
+    r = run_cli(cli, "certify", "--example", example, *args, "--quiet", "--out",
+                str(tmp_path / "cli"))
+    kwargs = {}
+    it = iter(args)
+    for flag in it:
+        name = flag[2:].replace("-", "_")
+        if name == "sweep":
+            kwargs[name] = True
+            continue
+        value = next(it)
+        if name in ("restitution", "closed"):
+            kwargs[name] = [float(v) if name == "restitution" else int(v) for v in value.split(",")]
+        elif name in ("samples", "seed", "sweep_resolution"):
+            kwargs[name] = int(value)
+        else:
+            kwargs[name] = value
+    if "sweep" in kwargs:
+        kwargs["out"] = tmp_path / "py"  # the sweep's figure needs a directory to go to
+    py = impactkit.certify(impactkit.System.example(example), **kwargs)
+    with open(tmp_path / "cli" / "report.json") as f:
+        assert_same_summary(json.load(f), py.summary, "report")
+    assert py.verdict_line == r.stdout.strip()
+    assert py.monotone == (py.verdict == "monotone")
+    # The verdict is the exact certificate's: L_S <= 1 + tol (Proposition 1).
+    assert py.monotone == (py.L_S <= 1 + 1e-9)
+    if "sweep" in kwargs:
+        with open(tmp_path / "cli" / "sweep.csv") as f:
+            rows = [line.split(",") for line in f.read().split("\n")[1:] if line.strip()]
+        grid = {(float(a), float(b)): float(c) for a, b, c, _ in rows}
+        n = kwargs["sweep_resolution"]
+        assert py.sweep_L_S.shape == (n, n)
+        for (e1, e2), value in grid.items():
+            assert py.sweep_L_S[round(e2 * (n - 1)), round(e1 * (n - 1))] == value
+
+
+@pytest.mark.parametrize("example,kwargs,field", [
+    ("double-mass", dict(bogus=1), "bogus"),
+    ("double-mass", dict(law="elastic"), "law"),
+    ("double-mass", dict(restitution=[0.5]), "restitution"),
+    ("double-mass", dict(restitution=[1.5, 0.5]), "restitution"),
+    ("double-mass", dict(domain="everywhere"), "domain"),
+    ("double-mass", dict(closed=[5]), "closed"),
+    ("double-mass", dict(closed=[]), "closed"),
+    ("double-mass", dict(closed=[-1]), "closed"),
+    ("double-mass", dict(closed=[0], all_subsets=True), "closed, all_subsets"),
+    ("double-mass", dict(samples=0), "samples"),
+    ("double-mass", dict(margin_starts=0), "margin_starts"),
+    ("double-mass", dict(sweep=True, sweep_resolution=1000000), "sweep_resolution"),
+    ("double-mass", dict(monotonicity_tolerance=1e9), "monotonicity_tolerance"),
+    ("double-mass", dict(full_dimension_tolerance=0.5), "full_dimension_tolerance"),
+    ("beam", dict(sweep=True), "sweep"),
+])
+def test_certify_bad_input_names_the_keyword(example, kwargs, field):
+    with pytest.raises(impactkit.InputError) as e:
+        impactkit.certify(impactkit.System.example(example), samples=kwargs.pop("samples", 100),
+                          **kwargs)
+    assert e.value.field == field, str(e.value)

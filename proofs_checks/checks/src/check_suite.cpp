@@ -9,6 +9,7 @@
 
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/run_directory.hpp"
+#include "impactkit/analysis/run_estimate.hpp"
 #include "impactkit/core/engine/master_simulation.hpp"
 #include "impactkit/proofs_checks/certification.hpp"
 #include "impactkit/proofs_checks/corollary1_continuity.hpp"
@@ -293,6 +294,23 @@ void writeCheckReport(const core::LinearLagrangianSystem& s, const CheckSuiteOpt
   }
   analysis::writeFileAtomically(o.out / "report.json", j.dump(2) + "\n");
   analysis::writeFileAtomically(o.out / "report.md", md);
+}
+
+void checkCheckSuiteOptions(const core::LinearLagrangianSystem& system,
+                            const CheckSuiteOptions& options, bool force) {
+  if (!(options.t_end > 0) || !std::isfinite(options.t_end))
+    throw laws::InputError("check_suite.t_end", "must be a positive number");
+  if (options.samples < 1) throw laws::InputError("check_suite.samples", "must be >= 1");
+  if (force) return;
+  // The largest run of the suite is the observer (master and slave over t_end, trajectory.csv on
+  // the default grid): analysis::RunLimits as simulate and observe apply them.
+  try {
+    analysis::checkRunLimits(
+        analysis::estimateRun(system, options.t_end, core::SimulationOptions{}, true, true),
+        core::SimulationOptions{});
+  } catch (const analysis::RunTooLarge& e) {
+    throw analysis::RunTooLarge("t_end", e.message() + " (the observer run of the suite)");
+  }
 }
 
 std::vector<std::string> checkSuiteFiles() {

@@ -29,6 +29,14 @@ struct CheckSuiteOptions {
   std::function<void(std::size_t done, std::size_t total)> on_progress;
 };
 
+/// What a front end checks before running the suite (the CLI's `check` and Python's
+/// impactkit.check): t_end finite and > 0 (laws::InputError, field "check_suite.t_end"),
+/// samples >= 1 ("check_suite.samples") and, unless `force`, the run limits of the suite's
+/// largest run, the observer over t_end on the default output grid (analysis::RunTooLarge, field
+/// "t_end": the horizon is the one option that sets it).
+void checkCheckSuiteOptions(const core::LinearLagrangianSystem& system,
+                            const CheckSuiteOptions& options, bool force);
+
 /// Runs the checks; throws laws::InputError (field "check_suite.only") for an unknown name in
 /// `only`.
 [[nodiscard]] std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& system,

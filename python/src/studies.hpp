@@ -1,0 +1,53 @@
+#pragma once
+/// \file
+/// \brief What the studies' translation units share (python/src/studies*.cpp): the result type,
+/// a study's directory (the user's, or a temporary one), JSON files as Python objects.
+
+#include <pybind11/pybind11.h>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "arrays.hpp"
+
+namespace impactkit::python {
+
+/// What a study returns: a plain attribute holder (py::dynamic_attr), bound in studies.cpp.
+struct StudyResult {};
+
+/// A study's directory: the user's `out`, or a fresh temporary one removed when the object goes
+/// (whatever the call ends with).
+class StudyDirectory {
+ public:
+  explicit StudyDirectory(const std::string& out);
+  StudyDirectory(const StudyDirectory&) = delete;
+  StudyDirectory& operator=(const StudyDirectory&) = delete;
+  ~StudyDirectory();
+  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
+  [[nodiscard]] bool temporary() const { return temporary_; }
+
+ private:
+  std::filesystem::path path_;
+  bool temporary_ = false;
+};
+
+/// A JSON file (summary.json, report.json) as parsed JSON; core::IoError when unreadable.
+[[nodiscard]] nlohmann::json readJsonFile(const std::filesystem::path& file);
+
+/// A CSV file with a header (running.csv, sweep.csv, ...) as a numpy structured array
+/// (numpy.genfromtxt: one named field per column); None when the file is absent.
+[[nodiscard]] pybind11::object csvArray(const std::filesystem::path& file);
+
+/// A seed keyword: a non-negative integer below 2^64 (the CLI's --seed); `fallback` if absent.
+[[nodiscard]] std::uint64_t seedKeyword(KeywordOptions& o, const std::string& name,
+                                        std::uint64_t fallback);
+/// The progress keyword: None or a callable progress(done, total) (InputError otherwise).
+[[nodiscard]] pybind11::object progressKeyword(KeywordOptions& o);
+
+/// impactkit.certify and impactkit.check (studies_proofs.cpp: the checks library).
+void bindProofStudies(pybind11::module_& m);
+
+}  // namespace impactkit::python
