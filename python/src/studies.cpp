@@ -79,6 +79,12 @@ std::uint64_t seedKeyword(KeywordOptions& o, const std::string& name, std::uint6
   return value.cast<std::uint64_t>();
 }
 
+std::string outKeyword(KeywordOptions& o) {
+  const std::string out = o.text("out", "");
+  if (o.has("out") && out.empty()) throw KeywordError("out", "empty path (None: no files)");
+  return out;
+}
+
 py::object progressKeyword(KeywordOptions& o) {
   py::object progress = o.raw("progress");
   if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
@@ -239,8 +245,7 @@ PeriodicKeywords periodicKeywords(KeywordOptions& o) {
   orbit.grazing_velocity_tolerance =
       o.number("grazing_velocity_tol", orbit.grazing_velocity_tolerance);
   orbit.samples_per_period = o.integer("samples", orbit.samples_per_period);
-  k.out = o.text("out", "");
-  if (o.has("out") && k.out.empty()) throw KeywordError("out", "empty path (None: no files)");
+  k.out = outKeyword(o);
   k.figure = !o.flag("no_figure", false);
   k.progress = progressKeyword(o);
   return k;

@@ -44,6 +44,8 @@ class StudyDirectory {
 /// A seed keyword: a non-negative integer below 2^64 (the CLI's --seed); `fallback` if absent.
 [[nodiscard]] std::uint64_t seedKeyword(KeywordOptions& o, const std::string& name,
                                         std::uint64_t fallback);
+/// The out keyword: a directory path, or "" when absent or None (InputError for "").
+[[nodiscard]] std::string outKeyword(KeywordOptions& o);
 /// The progress keyword: None or a callable progress(done, total) (InputError otherwise).
 [[nodiscard]] pybind11::object progressKeyword(KeywordOptions& o);
 

@@ -80,8 +80,7 @@ py::object certify(py::handle system_obj, const py::kwargs& kwargs) {
     rq.sweep_resolution = o.integer("sweep_resolution", rq.sweep_resolution);
     rq.monotonicity_tolerance = o.number("monotonicity_tolerance", rq.monotonicity_tolerance);
     rq.full_dimension_tolerance = o.number("full_dimension_tolerance", rq.full_dimension_tolerance);
-    const std::string out = o.text("out", "");
-    if (o.has("out") && out.empty()) throw KeywordError("out", "empty path (None: no files)");
+    const std::string out = outKeyword(o);
     const py::object progress = progressKeyword(o);
     o.finish();
     const StudyDirectory dir(out);
@@ -126,8 +125,7 @@ py::object check(py::handle system_obj, const py::kwargs& kwargs) {
     suite.samples = o.integer("samples", suite.samples);
     suite.seed = seedKeyword(o, "seed", suite.seed);
     suite.only = nameList(o, "only");
-    const std::string out = o.text("out", "");
-    if (o.has("out") && out.empty()) throw KeywordError("out", "empty path (None: no files)");
+    const std::string out = outKeyword(o);
     const bool force = o.flag("force", false);
     const py::object progress = progressKeyword(o);
     o.finish();

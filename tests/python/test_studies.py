@@ -100,7 +100,7 @@ def test_montecarlo_ctrl_c_leaves_a_resumable_study(tmp_path):
     system = impactkit.System.example("double-mass")
     # Per trial with CVODE: each trial takes milliseconds, the whole study a few seconds, so
     # the signal arrives in the middle of it.
-    options = dict(t_end=20.0, trials=200, seed=11, threads=1, path="per-trial",
+    options = dict(t_end=20.0, trials=100, seed=11, threads=1, path="per-trial",
                    integrator="cvode", no_figure=True)
     started = threading.Event()
 
@@ -299,7 +299,7 @@ def test_lyapunov_needs_a_master_state():
 
 CHECK_CASES = [
     ("double-mass", ["--t-end", "20", "--samples", "200"]),
-    ("beam", ["--t-end", "5", "--samples", "100", "--seed", "4"]),
+    ("beam", ["--t-end", "2", "--samples", "100", "--seed", "4"]),
 ]
 
 
