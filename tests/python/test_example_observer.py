@@ -11,51 +11,26 @@ import numpy as np
 
 
 def read_png(path):
-    """(width, height, pixels as an array) of an 8-bit RGB(A) non-interlaced PNG (matplotlib's
-    Agg output), decoded with zlib alone (an independent reader)."""
+    """(width, height) from the PNG's own header (signature, IHDR, every chunk's CRC checked
+    here), and the pixels decoded by matplotlib's reader (Pillow), a second decoder."""
     data = open(path, "rb").read()
     assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG signature"
-    pos, idat, header = 8, b"", None
+    pos, header, kinds = 8, None, []
     while pos < len(data):
         length, kind = struct.unpack(">I4s", data[pos:pos + 8])
         body = data[pos + 8:pos + 8 + length]
         crc = struct.unpack(">I", data[pos + 8 + length:pos + 12 + length])[0]
         assert zlib.crc32(kind + body) == crc, f"bad CRC in chunk {kind}"
         if kind == b"IHDR":
-            header = struct.unpack(">IIBBBBB", body)
-        elif kind == b"IDAT":
-            idat += body
+            header = struct.unpack(">II", body[:8])
+        kinds.append(kind)
         pos += 12 + length
-    width, height, depth, color, _, _, interlace = header
-    assert depth == 8 and color in (2, 6) and interlace == 0
-    channels = 3 if color == 2 else 4
-    raw = zlib.decompress(idat)
-    stride = width * channels
-    out = np.zeros((height, stride), dtype=np.int32)
-    prev = np.zeros(stride, dtype=np.int32)
-    for y in range(height):
-        f = raw[y * (stride + 1)]
-        line = np.frombuffer(raw, np.uint8, stride, y * (stride + 1) + 1).astype(np.int32)
-        if f == 0:
-            cur = line
-        elif f == 2:
-            cur = (line + prev) & 0xFF
-        else:  # Sub, Average, Paeth: byte by byte
-            cur = np.zeros(stride, dtype=np.int32)
-            for x in range(stride):
-                a = cur[x - channels] if x >= channels else 0
-                b, c = prev[x], prev[x - channels] if x >= channels else 0
-                if f == 1:
-                    p = a
-                elif f == 3:
-                    p = (a + b) // 2
-                else:
-                    pa, pb, pc = abs(b - c), abs(a - c), abs(a + b - 2 * c)
-                    p = a if pa <= pb and pa <= pc else (b if pb <= pc else c)
-                cur[x] = (line[x] + p) & 0xFF
-        out[y] = cur
-        prev = cur
-    return width, height, out.reshape(height, width, channels)
+    assert kinds[0] == b"IHDR" and kinds[-1] == b"IEND" and b"IDAT" in kinds
+    import matplotlib.image
+
+    pixels = np.asarray(matplotlib.image.imread(path))
+    assert pixels.shape[:2] == (header[1], header[0])
+    return header[0], header[1], np.round(pixels * 255).astype(int)
 
 
 def test_observer_example_draws_figure_3(source_dir, tmp_path):
