@@ -146,7 +146,13 @@ SystemHandle makeHandle(core::SystemDescription d, int max_dofs, std::string lab
   return SystemHandle{std::move(system), std::move(label)};
 }
 
-SystemHandle fromFile(const std::string& path, double max_file_size, int max_dofs) {
+SystemHandle fromFile(const py::object& path_obj, double max_file_size, int max_dofs) {
+  std::string path;
+  try {
+    path = py::str(py::module_::import("os").attr("fspath")(path_obj));
+  } catch (py::error_already_set& e) {
+    throw KeywordError("path", std::string("expected a path (str or os.PathLike): ") + e.what());
+  }
   if (!(max_file_size > 0.0 && max_file_size <= 4096.0))
     throw KeywordError("max_file_size",
                        fmt::format("{:g} (must be in (0, 4096] MiB)", max_file_size));
