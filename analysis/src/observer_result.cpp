@@ -11,6 +11,7 @@
 #include <limits>
 #include <ostream>
 #include <stdexcept>
+#include <type_traits>
 
 namespace impactkit::analysis {
 
@@ -166,13 +167,9 @@ void ObserverRecorder::operator()(const core::Sample& s) {
       ++next_report_;
     }
   }
-  if (table_ != nullptr) {
-    auto& row = table_->values;
-    row.push_back(s.t);
-    row.push_back(static_cast<double>(static_cast<int>(s.kind)));
-    auto put = [&](const Eigen::VectorXd& x) {
-      row.insert(row.end(), x.data(), x.data() + x.size());
-    };
+  // The values after t and kind, in the columns' order: put(vector) and put(V), for the CSV
+  // line and the in-memory table alike.
+  auto visit = [&](auto&& put) {
     if (has_master_) {
       put(s.q_m);
       put(s.u_m);
@@ -184,9 +181,21 @@ void ObserverRecorder::operator()(const core::Sample& s) {
     if (has_master_) put(sys_.gap(s.q_m, s.t));
     if (has_slave_) put(sys_.gap(s.q_s, s.t));
     if (sum_.has_error) {
-      row.push_back(V);
+      put(V);
       put(Vi_);
     }
+  };
+  if (table_ != nullptr) {
+    auto& row = table_->values;
+    row.push_back(s.t);
+    row.push_back(static_cast<double>(static_cast<int>(s.kind)));
+    visit([&](const auto& x) {
+      if constexpr (std::is_same_v<std::decay_t<decltype(x)>, double>) {
+        row.push_back(x);
+      } else {
+        row.insert(row.end(), x.data(), x.data() + x.size());
+      }
+    });
   }
   if (csv_ == nullptr) return;
   std::string& line = buffer_;
@@ -196,23 +205,13 @@ void ObserverRecorder::operator()(const core::Sample& s) {
                  s.kind == core::SampleKind::Grid          ? "grid"
                  : s.kind == core::SampleKind::BeforeEvent ? "pre"
                                                            : "post");
-  auto put = [&](const Eigen::VectorXd& x) {
-    for (Eigen::Index i = 0; i < x.size(); ++i) fmt::format_to(out, ",{}", x(i));
-  };
-  if (has_master_) {
-    put(s.q_m);
-    put(s.u_m);
-  }
-  if (has_slave_) {
-    put(s.q_s);
-    put(s.u_s);
-  }
-  if (has_master_) put(sys_.gap(s.q_m, s.t));
-  if (has_slave_) put(sys_.gap(s.q_s, s.t));
-  if (sum_.has_error) {
-    fmt::format_to(out, ",{}", V);
-    put(Vi_);
-  }
+  visit([&](const auto& x) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(x)>, double>) {
+      fmt::format_to(out, ",{}", x);
+    } else {
+      for (Eigen::Index i = 0; i < x.size(); ++i) fmt::format_to(out, ",{}", x(i));
+    }
+  });
   line += '\n';
   if (buffer_.size() > (1u << 16)) flushBuffer();
 }

@@ -333,3 +333,33 @@ def test_sigint_during_observe_leaves_a_valid_partial_directory(tmp_path):
     width = len(lines[0].split(","))
     assert all(len(line.split(",")) == width for line in lines)  # whole lines only
     assert float(lines[-1].split(",")[0]) == summary["t_reached"]
+
+
+def test_the_gil_is_released_during_a_run():
+    # A Python thread counts while observe runs. Holding the GIL for the whole call would leave
+    # it (almost) no time; released, it runs for most of the call. Compared with its own rate
+    # over the same wall time before the call (the same machine load), with a wide margin: 0.25.
+    count = [0]
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            count[0] += 1
+
+    system = impactkit.System.example("beam")
+    thread = threading.Thread(target=spin)
+    thread.start()
+    try:
+        time.sleep(0.05)
+        start, c0 = time.monotonic(), count[0]
+        time.sleep(0.3)
+        alone_rate = (count[0] - c0) / (time.monotonic() - start)
+        start, c0 = time.monotonic(), count[0]
+        impactkit.observe(system, t_end=200.0)
+        wall = time.monotonic() - start
+        during = count[0] - c0
+    finally:
+        stop.set()
+        thread.join()
+    assert wall > 0.1, "the run was too short to tell"
+    assert during > 0.25 * alone_rate * wall, (during, alone_rate, wall)
