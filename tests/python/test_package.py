@@ -1,0 +1,43 @@
+"""The package's surface: the stubs (__init__.pyi) name what the module has, and the run
+functions accept every keyword the stubs list, with the stubs' defaults (which are the CLI's)."""
+
+import ast
+import pathlib
+import re
+
+import pytest
+
+import impactkit
+
+STUB = pathlib.Path(impactkit.__file__).with_name("__init__.pyi")
+
+
+def stub_tree():
+    return ast.parse(STUB.read_text())
+
+
+def test_stub_names_are_the_module_names():
+    top = {node.name for node in stub_tree().body if isinstance(node, (ast.FunctionDef, ast.ClassDef))}
+    public = {name for name in dir(impactkit) if not name.startswith("_")}
+    assert public == top
+
+
+@pytest.mark.parametrize("function", ["simulate", "observe"])
+def test_every_stub_keyword_is_accepted_with_its_default(function):
+    node = next(n for n in stub_tree().body if isinstance(n, ast.FunctionDef) and n.name == function)
+    keywords = {a.arg: ast.literal_eval(d) for a, d in zip(node.args.kwonlyargs, node.args.kw_defaults)
+                if d is not None}
+    assert "rtol" in keywords and "dt_output" in keywords
+    doc = getattr(impactkit, function).__doc__
+    for name, default in keywords.items():
+        # The docstring states the same default (printed from the C++ defaults).
+        if default is None or isinstance(default, bool):
+            continue
+        m = re.search(rf"\b{name}=([^:,\s]+)", doc)
+        assert m, f"{name} is not in help({function})"
+        stated = m.group(1).strip("'")
+        assert (stated == default if isinstance(default, str) else float(stated) == default), name
+    system = impactkit.System.example("double-mass")
+    given = {k: v for k, v in keywords.items() if v is not None}
+    r = getattr(impactkit, function)(system, t_end=0.5, **given)
+    assert r.t[-1] == 0.5
