@@ -410,6 +410,25 @@ only: node 1 | 2 (the node of mode 3 carrying the support, default 2), beam_stop
       "allow_undamped",
       [](const SystemHandle& h) { return h.system->description().allow_undamped; },
       "Whether a positive semi-definite C is permitted (Theorem 1 then does not apply).");
+  // f(t) and r(t) as the constructor takes them: a list of {'amplitude', 'omega', 'phase'}.
+  auto signalList = [](const core::HarmonicSignal& signal) {
+    py::list terms;
+    for (const auto& h : signal.terms()) {
+      py::dict term;
+      term["amplitude"] = toArray(h.amplitude);
+      term["omega"] = h.omega;
+      term["phase"] = h.phase;
+      terms.append(term);
+    }
+    return terms;
+  };
+  cls.def_property_readonly(
+      "forcing", [signalList](const SystemHandle& h) { return signalList(h.system->forcing()); },
+      "f(t) as a list of harmonics {'amplitude', 'omega', 'phase'} (copies; [] for zero).");
+  cls.def_property_readonly(
+      "gap_offset",
+      [signalList](const SystemHandle& h) { return signalList(h.system->gapOffset()); },
+      "r(t), the rheonomic gap offset, as a list of harmonics (copies; [] for zero).");
   auto stateDict = [](const std::optional<core::InitialState>& s) -> py::object {
     if (!s) return py::none();
     py::dict d;

@@ -49,6 +49,13 @@ def test_constructor_matches_the_file_reader(tmp_path):
     np.testing.assert_array_equal(back.W, [[1.0], [0.5]])
     np.testing.assert_array_equal(back.slave["q0"], [0.1, 0.0])
     np.testing.assert_array_equal(s.gap([0.2, 0.4]), [0.2 + 0.2 + 0.5 * 0.4])
+    (term,) = back.forcing
+    np.testing.assert_array_equal(term["amplitude"], [0.0, 1.0])
+    assert (term["omega"], term["phase"]) == (1.3, 0.25)
+    assert back.gap_offset == []
+    beam = impactkit.System.example("beam")  # the stop fixed in space: r(t) = -e0 cos(omega t)
+    (r,) = beam.gap_offset
+    assert r["omega"] == 9.5 and r["amplitude"][0] == pytest.approx(-0.03)
     assert s.Minv_W.shape == (2, 1)
     np.testing.assert_allclose(s.Minv_W, np.linalg.solve(s.M, s.W), rtol=1e-15)
 
