@@ -157,3 +157,39 @@ BOOST_AUTO_TEST_CASE(a_stopped_run_leaves_whole_lines_and_says_so) {
   BOOST_TEST(summary.at("t_reached").get<double>() == t_reached);
   fs::remove_all(dir);
 }
+
+// A run without a directory (the Python module's out=None) touches no file and returns the same
+// numbers: its table is trajectory.csv's rows as doubles, its summary.json text the file's but
+// for the wall clock, its log events.csv's.
+BOOST_AUTO_TEST_CASE(a_run_in_memory_returns_what_the_directory_holds) {
+  const core::LinearLagrangianSystem system(core::doubleMassExample());
+  const fs::path dir = test::scratchPath("analysis_run_directory", "in_memory");
+  const double t_end = 10.0;
+  const auto on_disk = analysis::runToDirectory(system, observeRequest(system, dir, t_end));
+  analysis::RunTable table;
+  auto rq = observeRequest(system, fs::path(), t_end);
+  rq.table = &table;
+  const auto in_memory = analysis::runToDirectory(system, rq);
+
+  const Table traj = readCsv(dir / "trajectory.csv");
+  BOOST_TEST(table.columns == traj.header);
+  BOOST_TEST_REQUIRE(table.rows() == traj.rows.size());
+  const std::size_t n = table.columns.size();
+  for (std::size_t k = 0; k < table.rows(); ++k) {
+    const std::string kind = traj.rows[k][1];
+    BOOST_TEST(table.values[k * n + 1] == (kind == "grid" ? 0.0 : kind == "pre" ? 1.0 : 2.0));
+    for (std::size_t j = 0; j < n; ++j) {
+      if (j == 1) continue;
+      BOOST_TEST(table.values[k * n + j] == std::stod(traj.rows[k][j]), k << ", " << j);
+    }
+  }
+  auto file = nlohmann::json::parse(test::readText(dir / "summary.json"));
+  auto memory = nlohmann::json::parse(in_memory.summary_json);
+  BOOST_TEST(nlohmann::json::parse(on_disk.summary_json) == file);
+  for (auto* j : {&file, &memory}) {
+    j->erase("wall_time_s");
+    j->erase("simulated_seconds_per_wall_second");
+  }
+  BOOST_TEST(memory == file);
+  BOOST_TEST(in_memory.result.log.toCsv() == test::readText(dir / "events.csv"));
+}
