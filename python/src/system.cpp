@@ -146,7 +146,13 @@ SystemHandle makeHandle(core::SystemDescription d, int max_dofs, std::string lab
   return SystemHandle{std::move(system), std::move(label)};
 }
 
-SystemHandle fromFile(const std::string& path, double max_file_size, int max_dofs) {
+SystemHandle fromFile(const py::object& path_obj, double max_file_size, int max_dofs) {
+  std::string path;
+  try {
+    path = py::str(py::module_::import("os").attr("fspath")(path_obj));
+  } catch (py::error_already_set& e) {
+    throw KeywordError("path", std::string("expected a path (str or os.PathLike): ") + e.what());
+  }
   if (!(max_file_size > 0.0 && max_file_size <= 4096.0))
     throw KeywordError("max_file_size",
                        fmt::format("{:g} (must be in (0, 4096] MiB)", max_file_size));
@@ -404,6 +410,25 @@ only: node 1 | 2 (the node of mode 3 carrying the support, default 2), beam_stop
       "allow_undamped",
       [](const SystemHandle& h) { return h.system->description().allow_undamped; },
       "Whether a positive semi-definite C is permitted (Theorem 1 then does not apply).");
+  // f(t) and r(t) as the constructor takes them: a list of {'amplitude', 'omega', 'phase'}.
+  auto signalList = [](const core::HarmonicSignal& signal) {
+    py::list terms;
+    for (const auto& h : signal.terms()) {
+      py::dict term;
+      term["amplitude"] = toArray(h.amplitude);
+      term["omega"] = h.omega;
+      term["phase"] = h.phase;
+      terms.append(term);
+    }
+    return terms;
+  };
+  cls.def_property_readonly(
+      "forcing", [signalList](const SystemHandle& h) { return signalList(h.system->forcing()); },
+      "f(t) as a list of harmonics {'amplitude', 'omega', 'phase'} (copies; [] for zero).");
+  cls.def_property_readonly(
+      "gap_offset",
+      [signalList](const SystemHandle& h) { return signalList(h.system->gapOffset()); },
+      "r(t), the rheonomic gap offset, as a list of harmonics (copies; [] for zero).");
   auto stateDict = [](const std::optional<core::InitialState>& s) -> py::object {
     if (!s) return py::none();
     py::dict d;
