@@ -505,8 +505,8 @@ observer=False: also the observer's error exponent; observer_interval={:g} [s] i
   observer_size={:g}: the error's size after renormalisation (relative), in (0, 1e-2].
 montecarlo=None: a finished montecarlo study's directory (with observer).
 out=None: the run directory (None: a temporary one, removed); resume=False: continue it.
-integrator='exact' (the exact tangent; 'cvode': its cross-check) and the other options of
-  simulate() (rtol, atol, max_step, dt_output, force, no_figure, ...).
+integrator='exact' (the exact tangent; 'cvode': its cross-check); rtol, atol, method, max_step,
+  dt_output, zeno_tolerance, max_events_per_second, force, no_figure: as for simulate().
 progress=None: a callable progress(done, total) in intervals (then the observer's segments).
 Unknown options raise impactkit.InputError naming them.)doc",
         d.exponents, d.renormalise, d.windows, d.finite_time_intervals, d.histogram_bins,

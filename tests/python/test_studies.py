@@ -404,3 +404,41 @@ def test_certify_bad_input_names_the_keyword(example, kwargs, field):
         impactkit.certify(impactkit.System.example(example), samples=kwargs.pop("samples", 100),
                           **kwargs)
     assert e.value.field == field, str(e.value)
+
+
+STUDY_CALLS = {
+    # The study, its example and the sizes that keep the call short (the stub's other defaults
+    # are passed as they are).
+    "montecarlo": ("double-mass", dict(t_end=1.0, trials=2, threads=1)),
+    "periodic": ("impact-oscillator", dict(samples=50)),
+    "lyapunov": ("double-mass", dict(t_end=8.0)),
+    "certify": ("double-mass", dict(samples=100)),
+    "check": ("double-mass", dict(t_end=2.0, samples=50, only="energy_identity")),
+}
+
+
+@pytest.mark.parametrize("function", sorted(STUDY_CALLS))
+def test_every_stub_keyword_is_accepted_with_its_default(function):
+    import ast
+    import pathlib
+    import re
+
+    stub = pathlib.Path(impactkit.__file__).with_name("__init__.pyi").read_text()
+    node = next(n for n in ast.parse(stub).body
+                if isinstance(n, ast.FunctionDef) and n.name == function)
+    keywords = {a.arg: ast.literal_eval(d) for a, d in zip(node.args.kwonlyargs,
+                                                           node.args.kw_defaults) if d is not None}
+    doc = getattr(impactkit, function).__doc__
+    for name, default in keywords.items():
+        assert re.search(rf"\b{name}\b", doc), f"{name} is not in help({function})"
+        m = re.search(rf"\b{name}=([^:,\s)]+)", doc)
+        if m is None or default is None or isinstance(default, bool):
+            continue
+        stated = m.group(1).strip("'")
+        # The docstring states the stub's default (printed from the C++ defaults).
+        assert (stated == default if isinstance(default, str) else float(stated) == default), name
+    example, sizes = STUDY_CALLS[function]
+    given = {k: v for k, v in keywords.items() if v is not None and k != "progress"}
+    given.update(sizes)
+    r = getattr(impactkit, function)(impactkit.System.example(example), **given)
+    assert isinstance(r.summary, dict) and r.out is None
