@@ -17,7 +17,7 @@ target_link_libraries(impactkit_cli PUBLIC impactkit::analysis impactkit::core
 target_include_directories(impactkit_cli PUBLIC
   $<TARGET_PROPERTY:impactkit_checks,INTERFACE_INCLUDE_DIRECTORIES>
   $<TARGET_PROPERTY:impactkit_certification,INTERFACE_INCLUDE_DIRECTORIES>)
-if(IMPACTKIT_WITH_MPI)  # montecarlo_mpi.cpp opens impactkit-mpi.so under mpirun (below)
+if(IMPACTKIT_WITH_MPI)  # study_mpi.cpp opens impactkit-mpi.so under mpirun (below)
   target_compile_definitions(impactkit_cli PRIVATE IMPACTKIT_WITH_MPI=1)
 endif()
 add_executable(impactkit ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
@@ -43,7 +43,7 @@ add_dependencies(impactkit impactkit_certify_plugin)
 install(TARGETS impactkit_certify_plugin LIBRARY DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The MPI plugin (IMPACTKIT_WITH_MPI): the only target that links OpenMPI. Opened by
-# montecarlo_mpi.cpp from the executable's directory only in a process an MPI launcher started.
+# study_mpi.cpp from the executable's directory only in a process an MPI launcher started.
 if(IMPACTKIT_WITH_MPI)
   file(GLOB mpi_plugin_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi_plugin/*.cpp)
   add_library(impactkit_mpi_plugin MODULE ${mpi_plugin_sources})

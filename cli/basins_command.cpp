@@ -12,6 +12,7 @@
 #include "impactkit/analysis/system_parameter.hpp"
 #include "interrupt.hpp"
 #include "progress.hpp"
+#include "study_mpi.hpp"
 
 namespace impactkit::cli {
 namespace {
@@ -34,6 +35,8 @@ std::pair<double, double> range(const std::string& text, const std::string& flag
 }
 
 int runBasinsCommand(BasinsCliOptions& o) {
+  // First: under mpirun, MPI_Init before anything else (and before the signal handlers below).
+  const MpiSession mpi;
   checkOutOption(o.out);
   std::tie(o.b.x_lo, o.b.x_hi) = range(o.x_range, "--x-range");
   std::tie(o.b.y_lo, o.b.y_hi) = range(o.y_range, "--y-range");
@@ -50,18 +53,21 @@ int runBasinsCommand(BasinsCliOptions& o) {
     system = analysis::withSystemParameter(p, system, o.value);
   }
   (void)o.source.build(system);
-  for (const auto& f : o.orbits) o.b.orbits.push_back(analysis::readKnownOrbit(f));
+  // A periodic's summary.json: its orbit; a continue's: its stable orbits at this system's value.
+  for (const auto& f : o.orbits)
+    for (auto& orbit : analysis::readKnownOrbits(f, system)) o.b.orbits.push_back(std::move(orbit));
   o.b.out = o.out;
   o.b.figure = !o.no_figure;
+  o.b.distributor = mpi.distributor();
   o.b.stop = &installInterruptHandlers();
   setPhase("running the grid");
   analysis::BasinOutcome outcome;
   {
-    Progress progress("basins", "cells", o.quiet);
+    Progress progress("basins", "cells", o.quiet || mpi.rank() != 0);
     o.b.on_progress = progress.sink();
     outcome = analysis::runBasins(system, o.b);
   }
-  if (!o.quiet) {
+  if (mpi.rank() == 0 && !o.quiet) {  // the other ranks' outcome is rank 0's
     std::string counts;
     for (int a = 0; a < outcome.attractors; ++a)
       counts += fmt::format("{}attractor {}: {}", counts.empty() ? "" : ", ", a,
@@ -104,7 +110,9 @@ Runner addBasinsCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option(
       "--orbits", o->orbits,
-      "summary.json files of impactkit periodic: classify by these orbits (repeatable)");
+      "summary.json files of impactkit periodic (its orbit) or impactkit continue (its stable "
+      "orbits at this system's value of the continued parameter, --value with --parameter): "
+      "classify by these orbits (repeatable)");
   cmd->add_option("--parameter", o->parameter,
                   "Set this system parameter (omega, amplitude, restitution[i], gap[i], damping) "
                   "to --value first");

@@ -11,6 +11,7 @@
 #include "impactkit/analysis/bifurcation_diagram.hpp"
 #include "interrupt.hpp"
 #include "progress.hpp"
+#include "study_mpi.hpp"
 
 namespace impactkit::cli {
 namespace {
@@ -28,6 +29,8 @@ struct BifurcationCliOptions {
 };
 
 int runBifurcation(BifurcationCliOptions& o) {
+  // First: under mpirun, MPI_Init before anything else (and before the signal handlers below).
+  const MpiSession mpi;
   checkOutOption(o.out);
   o.b.section = analysis::parseSection(o.section);
   if (o.direction == "up") {
@@ -49,6 +52,7 @@ int runBifurcation(BifurcationCliOptions& o) {
   o.b.overlay = o.overlay;
   o.b.out = o.out;
   o.b.figure = !o.no_figure;
+  o.b.distributor = mpi.distributor();
   setPhase("loading the system");
   const auto system = o.source.loadDescription();
   (void)o.source.build(system);
@@ -56,11 +60,11 @@ int runBifurcation(BifurcationCliOptions& o) {
   setPhase("sweeping");
   analysis::BifurcationOutcome outcome;
   {
-    Progress progress("bifurcation", "values", o.quiet);
+    Progress progress("bifurcation", "values", o.quiet || mpi.rank() != 0);
     o.b.on_progress = progress.sink();
     outcome = analysis::runBifurcationDiagram(system, o.b);
   }
-  if (!o.quiet)
+  if (mpi.rank() == 0 && !o.quiet)  // the other ranks' outcome is rank 0's
     std::cerr << fmt::format("bifurcation: {} of {} values{}{}; {}/samples.csv{}\n",
                              outcome.values_done, outcome.values_total,
                              outcome.values_failed

@@ -14,9 +14,9 @@
 #include "impactkit/analysis/run_estimate.hpp"
 #include "impactkit/core/model/validation.hpp"
 #include "interrupt.hpp"
-#include "montecarlo_mpi.hpp"
 #include "progress.hpp"
 #include "run_options.hpp"
+#include "study_mpi.hpp"
 
 namespace impactkit::cli {
 namespace {

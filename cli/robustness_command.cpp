@@ -13,6 +13,7 @@
 #include "interrupt.hpp"
 #include "progress.hpp"
 #include "run_options.hpp"
+#include "study_mpi.hpp"
 
 namespace impactkit::cli {
 namespace {
@@ -45,6 +46,8 @@ std::vector<std::string> splitList(const std::string& text) {
 }
 
 int runRobustnessCommand(RobustnessCliOptions& o) {
+  // First: under mpirun, MPI_Init before anything else (and before the signal handlers below).
+  const MpiSession mpi;
   o.run.check();
   const auto system = o.run.source.loadDescription();
   analysis::RobustnessOptions ro;
@@ -91,17 +94,18 @@ int runRobustnessCommand(RobustnessCliOptions& o) {
   ro.resume = o.resume;
   ro.out = o.run.out_dir;
   ro.command_line = o.command_line;
+  ro.distributor = mpi.distributor();
   // One master and (sub-studies x trials) slave runs over t_end.
   checkRunLimits(o.run.source.build(system), o.run.t_end, ro.simulation, true, true, o.run.force);
   ro.stop = &installInterruptHandlers();
   analysis::RobustnessOutcome outcome;
   setPhase("running the study");
   {
-    Progress progress("robustness", "trials", o.run.quiet);
+    Progress progress("robustness", "trials", o.run.quiet || mpi.rank() != 0);
     ro.on_progress = progress.sink();
     outcome = analysis::runRobustnessStudy(system, ro);
   }
-  if (!o.run.quiet) {
+  if (mpi.rank() == 0 && !o.run.quiet) {  // the other ranks' outcome is rank 0's
     std::cerr << fmt::format(
         "robustness: {} trials{}{}\n", outcome.trials_done,
         outcome.trials_failed ? fmt::format(", {} failed", outcome.trials_failed) : "",

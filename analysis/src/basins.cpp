@@ -6,16 +6,19 @@
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
 #include <sstream>
-#include <thread>
 
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/bifurcation_diagram.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
+#include "impactkit/analysis/periodic_orbit.hpp"
 #include "impactkit/analysis/poincare_map.hpp"
+#include "impactkit/analysis/study_runner.hpp"
+#include "impactkit/analysis/system_parameter.hpp"
 #include "impactkit/core/io/io_error.hpp"
 #include "impactkit/core/io/system_file.hpp"
 #include "impactkit/core/model/linear_lagrangian_system.hpp"
@@ -89,113 +92,117 @@ std::vector<Eigen::VectorXd> dedupe(const std::vector<Eigen::VectorXd>& points, 
   return out;
 }
 
-class Grid {
+class Grid final : public StudyUnits {
  public:
   Grid(const core::SystemDescription& d, const BasinOptions& o) : desc_(d), o_(o), sys_(d) {}
 
   BasinOutcome run() {
     validate();
-    const fs::path cells_path = o_.out / "cells.csv", study_path = o_.out / "study.json";
-    if (!o_.resume && fs::exists(cells_path))
-      throw laws::InputError("basins.out", cells_path.string() +
-                                               " exists (use --resume to continue, or another "
-                                               "directory)");
-    const json fingerprint = fingerprintJson();
-    if (o_.resume && (fs::exists(cells_path) || fs::exists(study_path)))
-      checkFingerprint(fingerprint, o_.out, study_path, cells_path);
-    std::vector<std::string> files = basinFiles();
-    if (o_.resume)
-      std::erase_if(files,
-                    [](const std::string& f) { return f == "cells.csv" || f == "study.json"; });
-    prepareOutputDirectory(o_.out, files);
-    if (!fs::exists(study_path)) writeFileAtomically(study_path, fingerprint.dump(2) + "\n");
-    if (o_.resume) readCells(cells_path);
-    if (!fs::exists(cells_path)) writeFileAtomically(cells_path, header());
-    std::vector<int> todo;
-    for (int c = 0; c < o_.nx * o_.ny; ++c)
-      if (!done_.contains(c)) todo.push_back(c);
-    std::ofstream out(cells_path, std::ios::app);
-    if (!out) throw core::IoError(cells_path.string() + ": cannot open for appending");
-    std::mutex mutex;
-    std::size_t next = 0, written = 0;
-    std::exception_ptr failure;
-    bool interrupted = false;
-    if (o_.on_progress && !todo.empty()) o_.on_progress(0, todo.size());
-    auto worker = [&] {
-      for (;;) {
-        int c;
-        {
-          const std::lock_guard<std::mutex> lock(mutex);
-          if (next >= todo.size() || failure || interrupted) return;
-          if (o_.stop && o_.stop->load()) {
-            interrupted = true;
-            return;
-          }
-          c = todo[next++];
-        }
-        BasinCell cell;
-        try {
-          cell = runCell(c);
-        } catch (const SweepInterrupted&) {
-          const std::lock_guard<std::mutex> lock(mutex);
-          interrupted = true;
-          return;
-        } catch (...) {
-          const std::lock_guard<std::mutex> lock(mutex);
-          failure = std::current_exception();
-          return;
-        }
-        const std::string line = lineOf(cell);
-        const std::lock_guard<std::mutex> lock(mutex);
-        out << line << std::flush;
-        if (!out) {
-          failure = std::make_exception_ptr(core::IoError(cells_path.string() + ": cannot append"));
-          return;
-        }
-        done_[c] = std::move(cell);
-        ++written;
-        if (o_.on_progress) o_.on_progress(written, todo.size());
-      }
-    };
-    const int hw = o_.threads > 0 ? o_.threads : std::max(1, maxMonteCarloThreads() / 4);
-    const int threads = std::min<int>(hw, std::max<int>(1, static_cast<int>(todo.size())));
-    if (!todo.empty()) {
-      if (threads <= 1) {
-        worker();
-      } else {
-        std::vector<std::thread> pool;
-        for (int k = 0; k < threads; ++k) pool.emplace_back(worker);
-        for (auto& t : pool) t.join();
-      }
-    }
-    out.close();
-    if (failure) std::rethrow_exception(failure);
-    BasinOutcome result;
-    result.cells_total = o_.nx * o_.ny;
-    result.cells_done = static_cast<int>(done_.size());
-    result.complete = result.cells_done == result.cells_total;
-    result.interrupted = interrupted;
-    for (const auto& [c, cell] : done_)
-      if (!cell.ok && !cell.infeasible)
-        ++result.cells_failed;
-      else if (cell.infeasible)
-        ++result.cells_infeasible;
-    if (result.complete) {
-      classify();
-      std::string text = header();
-      for (const auto& [c, cell] : done_) text += lineOf(cell);
-      writeFileAtomically(cells_path, text);
-      result.attractors = static_cast<int>(attractors_.size());
-      result.cells_per_attractor.assign(attractors_.size() + 1, 0);
-      for (const auto& [c, cell] : done_) {
-        ++result.cells_per_attractor[cell.attractor >= 0 ? static_cast<std::size_t>(cell.attractor)
+    StudyRunnerOptions r = studyRunnerOptions(o_);
+    r.results = "cells.csv";
+    r.header = header();
+    r.fingerprint = fingerprintJson();
+    r.files = basinFiles();
+    r.out_field = "basins.out";
+    r.exists_hint = " exists (use --resume to continue, or another directory)";
+    StudyRunner runner(std::move(r));
+    const StudyRunStats stats = runner.run(*this);
+    const json end = runner.finish([&] {
+      BasinOutcome result;
+      result.cells_total = o_.nx * o_.ny;
+      result.cells_done = static_cast<int>(done_.size());
+      result.complete = result.cells_done == result.cells_total;
+      result.interrupted = stats.interrupted;
+      for (const auto& [c, cell] : done_)
+        if (!cell.ok && !cell.infeasible)
+          ++result.cells_failed;
+        else if (cell.infeasible)
+          ++result.cells_infeasible;
+      if (result.complete) {
+        classify();
+        std::vector<std::string> lines;
+        for (const auto& [c, cell] : done_) lines.push_back(lineOf(cell));
+        runner.rewriteResults(lines);
+        result.attractors = static_cast<int>(attractors_.size());
+        result.cells_per_attractor.assign(attractors_.size() + 1, 0);
+        for (const auto& [c, cell] : done_) {
+          ++result
+                .cells_per_attractor[cell.attractor >= 0 ? static_cast<std::size_t>(cell.attractor)
                                                          : attractors_.size()];
-        result.cells.push_back(cell);
+          result.cells.push_back(cell);
+        }
       }
-    }
-    writeSummary(result);
-    if (result.complete && o_.figure) render(result);
+      writeSummary(result);
+      if (result.complete && o_.figure) render(result);
+      outcome_ = result;
+      return json{{"cells_done", result.cells_done},
+                  {"cells_total", result.cells_total},
+                  {"cells_failed", result.cells_failed},
+                  {"cells_infeasible", result.cells_infeasible},
+                  {"complete", result.complete},
+                  {"interrupted", result.interrupted},
+                  {"attractors", result.attractors},
+                  {"cells_per_attractor", result.cells_per_attractor}};
+    });
+    if (stats.root) return outcome_;
+    // Another rank: the root's counts (the cells themselves stay with the root).
+    BasinOutcome result;
+    result.cells_done = end["cells_done"];
+    result.cells_total = end["cells_total"];
+    result.cells_failed = end["cells_failed"];
+    result.cells_infeasible = end["cells_infeasible"];
+    result.complete = end["complete"];
+    result.interrupted = end["interrupted"];
+    result.attractors = end["attractors"];
+    result.cells_per_attractor = end["cells_per_attractor"].get<std::vector<int>>();
     return result;
+  }
+
+  // StudyUnits: a unit is one cell of the cells still to do; its record one line of cells.csv.
+  bool resumeLine(const std::string& line, const std::string& /*where*/) override {
+    auto cell = parseLine(line);
+    if (!cell) return false;  // not a whole line of this grid: the cell reruns
+    cell->message = cell->ok ? "" : "failed (earlier run)";
+    const int c = cell->iy * o_.nx + cell->ix;
+    finished_.insert(c);
+    done_[c] = std::move(*cell);
+    return true;
+  }
+  [[nodiscard]] std::string resumeState() const override {
+    return json(std::vector<int>(finished_.begin(), finished_.end())).dump();
+  }
+  void adoptResumeState(const std::string& state) override {
+    for (int c : json::parse(state)) finished_.insert(c);
+  }
+  std::size_t plan(int /*workers*/) override {
+    for (int c = 0; c < o_.nx * o_.ny; ++c)
+      if (!finished_.contains(c)) todo_.push_back(c);
+    return todo_.size();
+  }
+  [[nodiscard]] std::size_t pendingRecords() const override { return todo_.size(); }
+  bool run(std::size_t unit, const std::function<bool(StudyRecord)>& emit) override {
+    BasinCell cell;
+    try {
+      cell = runCell(todo_[unit]);
+    } catch (const SweepInterrupted&) {
+      return false;
+    }
+    std::string line = lineOf(cell);
+    (void)emit({std::move(line), "", std::move(cell)});
+    return true;
+  }
+  bool accept(const StudyRecord& record) override {
+    std::optional<BasinCell> cell;
+    if (const auto* p = std::any_cast<BasinCell>(&record.payload)) {
+      cell = *p;
+    } else {
+      cell = parseLine(record.line);
+      if (!cell) throw laws::NumericalError("basins: a malformed cell from another rank");
+    }
+    const int c = cell->iy * o_.nx + cell->ix;
+    if (done_.contains(c)) return false;
+    done_[c] = std::move(*cell);
+    return true;
   }
 
  private:
@@ -347,57 +354,41 @@ class Grid {
                                 c.period, c.attractor >= 0 ? std::to_string(c.attractor) : "other");
     for (Eigen::Index i = 0; i < c.representative.size(); ++i)
       s += fmt::format(",{}", exact(c.representative(i)));
-    return s + "\n";
+    return s;
   }
 
-  void readCells(const fs::path& path) {
-    std::ifstream in(path);
-    if (!in) return;
-    std::string line;
-    std::getline(in, line);
-    std::string kept = header();
+  /// One line of cells.csv back as a cell; nullopt when it is not a whole line of this grid.
+  [[nodiscard]] std::optional<BasinCell> parseLine(const std::string& line) const {
     const int f = desc_.dofs();
-    while (std::getline(in, line)) {
-      std::vector<std::string> c;
-      std::stringstream ss(line);
-      for (std::string cell; std::getline(ss, cell, ',');) c.push_back(cell);
-      if (static_cast<int>(c.size()) != 7 + 2 * f) continue;  // a torn line: the cell reruns
-      try {
-        BasinCell b;
-        b.ix = std::stoi(c[0]);
-        b.iy = std::stoi(c[1]);
-        b.x = gridValue(b.ix, o_.nx, o_.x_lo, o_.x_hi);
-        b.y = gridValue(b.iy, o_.ny, o_.y_lo, o_.y_hi);
-        b.ok = c[4] == "ok";
-        b.infeasible = c[4] == "infeasible";
-        b.period = std::stoi(c[5]);
-        b.attractor = c[6] == "other" ? -1 : std::stoi(c[6]);
-        b.representative.resize(2 * f);
-        for (int i = 0; i < 2 * f; ++i)
-          b.representative(i) = std::stod(c[7 + static_cast<std::size_t>(i)]);
-        if (b.ix < 0 || b.ix >= o_.nx || b.iy < 0 || b.iy >= o_.ny) continue;
-        if (lineOf(b) != line + "\n") continue;  // not a whole line of this grid
-        if (!b.ok) b.message = "failed (earlier run)";
-        done_[b.iy * o_.nx + b.ix] = b;
-        kept += line + "\n";
-      } catch (const std::exception&) {
-        continue;
-      }
+    std::vector<std::string> c;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) c.push_back(cell);
+    if (static_cast<int>(c.size()) != 7 + 2 * f) return std::nullopt;  // a torn line
+    try {
+      BasinCell b;
+      b.ix = std::stoi(c[0]);
+      b.iy = std::stoi(c[1]);
+      b.x = gridValue(b.ix, o_.nx, o_.x_lo, o_.x_hi);
+      b.y = gridValue(b.iy, o_.ny, o_.y_lo, o_.y_hi);
+      b.ok = c[4] == "ok";
+      b.infeasible = c[4] == "infeasible";
+      b.period = std::stoi(c[5]);
+      b.attractor = c[6] == "other" ? -1 : std::stoi(c[6]);
+      b.representative.resize(2 * f);
+      for (int i = 0; i < 2 * f; ++i)
+        b.representative(i) = std::stod(c[7 + static_cast<std::size_t>(i)]);
+      if (b.ix < 0 || b.ix >= o_.nx || b.iy < 0 || b.iy >= o_.ny) return std::nullopt;
+      if (lineOf(b) != line) return std::nullopt;  // not a whole line of this grid
+      return b;
+    } catch (const std::exception&) {
+      return std::nullopt;
     }
-    in.close();
-    writeFileAtomically(path, kept);
   }
 
   json fingerprintJson() const {
     json f;
-    const std::string text = core::formatSystemFile(desc_);
-    std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a 64, as montecarlo's study.json
-    for (unsigned char c : text) {
-      h ^= c;
-      h *= 0x100000001b3ULL;
-    }
     f["system"] = desc_.name;
-    f["system-content-hash"] = fmt::format("fnv1a64:{:016x}", h);
+    f["system-content-hash"] = systemContentHash(desc_);
     f["x-coordinate"] = o_.x_coordinate;
     f["y-coordinate"] = o_.y_coordinate;
     f["x-range"] = {o_.x_lo, o_.x_hi};
@@ -498,7 +489,10 @@ class Grid {
   int xi_ = 0, yi_ = 1;
   double period_ = 0.0;
   std::vector<Attractor> attractors_;
-  std::map<int, BasinCell> done_;
+  std::map<int, BasinCell> done_;  // the root's finished cells
+  std::set<int> finished_;         // the cells done before this run (every rank)
+  std::vector<int> todo_;          // the cells still to do, in row-major order
+  BasinOutcome outcome_;           // the root's
 };
 
 }  // namespace
@@ -507,6 +501,112 @@ std::vector<std::string> basinFiles() {
   std::vector<std::string> files{"study.json", "cells.csv", "summary.json", "basins.dat"};
   for (auto& f : figureFiles("basins")) files.push_back(f);
   return files;
+}
+
+std::vector<KnownOrbit> readKnownOrbits(const fs::path& path,
+                                        const core::SystemDescription& system) {
+  nlohmann::json j;
+  {
+    std::ifstream in(path);
+    if (!in) throw laws::InputError("basins.orbits", path.string() + ": cannot be read");
+    try {
+      j = nlohmann::json::parse(in);
+    } catch (const std::exception&) {
+      throw laws::InputError("basins.orbits", path.string() + ": not a JSON file");
+    }
+  }
+  if (j.is_object() && j.contains("orbit")) return {readKnownOrbit(path)};
+  if (!j.is_object() || !j.contains("branches") || !j.contains("parameter") ||
+      !j["parameter"].is_object() || !j["parameter"].contains("name") ||
+      !j["parameter"]["name"].is_string())
+    throw laws::InputError("basins.orbits",
+                           path.string() +
+                               ": not a summary.json of impactkit periodic (orbit) or of impactkit "
+                               "continue (parameter, branches)");
+  SystemParameter parameter;
+  double value = 0.0;
+  std::vector<OverlayPoint> points;
+  const fs::path csv = path.parent_path() / "branches.csv";
+  PeriodicOrbitOptions shooting;
+  try {
+    parameter = parseSystemParameter(j["parameter"]["name"].get<std::string>());
+    checkSystemParameter(parameter, system);
+    value = systemParameterValue(parameter, system);
+    points = overlayBranches(csv, system, parameter, {}, shooting.map.tangent.simulation,
+                             shooting.map.frequency_tolerance);
+  } catch (const laws::InputError& e) {
+    throw laws::InputError("basins.orbits", fmt::format("{}: {}", path.string(), e.message()));
+  }
+  const auto sys = systemAtParameter(parameter, system, value, true);
+  std::map<int, std::vector<const OverlayPoint*>> branches;
+  for (const auto& p : points) branches[p.branch].push_back(&p);
+  std::vector<KnownOrbit> found;
+  std::vector<std::vector<Eigen::VectorXd>> cycles;
+  std::vector<std::string> notes;  // what each branch has at the value, for the refusal
+  for (const auto& [b, pts] : branches) {
+    const int k = pts.front()->period_multiple;
+    double lo = pts.front()->parameter, hi = lo;
+    std::vector<Eigen::VectorXd> guesses;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const OverlayPoint& a = *pts[i];
+      lo = std::min(lo, a.parameter);
+      hi = std::max(hi, a.parameter);
+      if (a.parameter == value) guesses.push_back(a.section.front().x);
+      if (i + 1 == pts.size()) continue;
+      const OverlayPoint& c = *pts[i + 1];
+      // A segment that crosses the value (its ends strictly on either side): the linear
+      // interpolation between its ends is the guess.
+      if ((a.parameter - value) * (c.parameter - value) < 0.0) {
+        const double s = (value - a.parameter) / (c.parameter - a.parameter);
+        guesses.push_back(a.section.front().x + s * (c.section.front().x - a.section.front().x));
+      }
+    }
+    const std::string label = fmt::format("branch {} (period {})", b, k);
+    if (guesses.empty()) {
+      notes.push_back(fmt::format("{} covers [{}, {}]", label, lo, hi));
+      continue;
+    }
+    for (const auto& guess : guesses) {
+      PeriodicOrbitOptions po = shooting;
+      po.map.period_multiple = k;
+      PeriodicOrbit orbit;
+      try {
+        const StroboscopicMap map(sys, po.map);
+        orbit = findPeriodicOrbit(map, guess, po);
+      } catch (const laws::NumericalError& e) {
+        notes.push_back(fmt::format("{}: shooting failed ({})", label, e.what()));
+        continue;
+      }
+      if (!orbit.stable) {
+        notes.push_back(
+            fmt::format("{} is unstable there (|mu|max = {:.4g})", label,
+                        orbit.multipliers.empty() ? 0.0 : orbit.multipliers[0].modulus));
+        continue;
+      }
+      std::vector<Eigen::VectorXd> cycle{orbit.x0};
+      if (k > 1)
+        for (const auto& smp : runSection(sys, orbit.x0, 0, k - 1, {}, po.map.tangent.simulation,
+                                          po.map.frequency_tolerance)
+                                   .samples)
+          cycle.push_back(smp.x);
+      cycle = dedupe(cycle, kBasinTolerance);
+      // The same cycle from another branch or segment (a period-doubled branch at its own
+      // period-doubling point, a fold's two sides meeting) is kept once.
+      if (std::any_of(cycles.begin(), cycles.end(),
+                      [&](const auto& c) { return sameCycle(c, cycle, kBasinTolerance); }))
+        continue;
+      cycles.push_back(cycle);
+      found.push_back({label, orbit.x0, k});
+    }
+  }
+  if (found.empty()) {
+    std::string why;
+    for (const auto& n : notes) why += (why.empty() ? "" : "; ") + n;
+    throw laws::InputError("basins.orbits",
+                           fmt::format("{}: no stable orbit at {} = {} ({})", path.string(),
+                                       parameter.name(), value, why.empty() ? "no branch" : why));
+  }
+  return found;
 }
 
 BasinOutcome runBasins(const core::SystemDescription& system, const BasinOptions& options) {

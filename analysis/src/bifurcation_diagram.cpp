@@ -6,17 +6,16 @@
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
-#include <thread>
 
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
 #include "impactkit/analysis/impact_map.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
 #include "impactkit/analysis/poincare_map.hpp"
+#include "impactkit/analysis/study_runner.hpp"
 #include "impactkit/core/engine/master_simulation.hpp"
 #include "impactkit/core/io/io_error.hpp"
 #include "impactkit/core/io/system_file.hpp"
@@ -196,132 +195,137 @@ int distinctPoints(const std::vector<SectionSample>& s, double tol, double T, bo
   return static_cast<int>(reps.size());
 }
 
-class Sweep {
+class Sweep final : public StudyUnits {
  public:
   Sweep(const core::SystemDescription& d, const BifurcationOptions& o) : desc_(d), o_(o) {}
 
   BifurcationOutcome run() {
     validate();
-    const fs::path samples_path = o_.out / "samples.csv", values_path = o_.out / "values.jsonl",
-                   study_path = o_.out / "study.json";
-    if (!o_.resume && fs::exists(values_path))
-      throw laws::InputError("bifurcation.out", values_path.string() +
-                                                    " exists (use --resume to continue the sweep, "
-                                                    "or another directory)");
-    const json fingerprint = fingerprintJson();
-    if (o_.resume && (fs::exists(values_path) || fs::exists(study_path))) {
-      try {
-        checkFingerprint(fingerprint, o_.out, study_path, values_path);
-      } catch (const laws::InputError&) {
-        throw;
-      } catch (const std::invalid_argument& e) {
-        throw laws::InputError("monte_carlo.resume", e.what());
-      }
-    }
-    std::vector<std::string> files = bifurcationFiles();
-    if (o_.resume)
-      std::erase_if(files, [](const std::string& f) {
-        return f == "samples.csv" || f == "values.jsonl" || f == "study.json";
-      });
-    prepareOutputDirectory(o_.out, files);
-    if (!fs::exists(study_path)) writeFileAtomically(study_path, fingerprint.dump(2) + "\n");
-    if (o_.resume) readDone(values_path, samples_path);
-    if (!fs::exists(samples_path)) writeFileAtomically(samples_path, header());
-
-    // The chains and what is left of them.
-    std::vector<Chain> chains = makeChains();
-    std::size_t total = 0, todo = 0;
-    for (const auto& c : chains) {
-      total += c.order.size();
-      for (int i : c.order)
-        if (!done_.contains({c.direction, i})) ++todo;
-    }
-    std::ofstream samples_out(samples_path, std::ios::app), values_out(values_path, std::ios::app);
-    if (!samples_out || !values_out) throw core::IoError(o_.out.string() + ": cannot append");
-    std::mutex mutex;
-    std::size_t written = 0, next_chain = 0;
-    std::exception_ptr failure;
-    bool interrupted = false;
-    if (o_.on_progress && todo > 0) o_.on_progress(0, todo);
-    auto worker = [&] {
-      for (;;) {
-        std::size_t c;
-        {
-          const std::lock_guard<std::mutex> lock(mutex);
-          if (next_chain >= chains.size() || failure || interrupted) return;
-          c = next_chain++;
-        }
-        const Chain& chain = chains[c];
-        Eigen::VectorXd x = start_;
-        for (int index : chain.order) {
-          {
-            const std::lock_guard<std::mutex> lock(mutex);
-            if (failure || interrupted) return;
-            const auto it = done_.find({chain.direction, index});
-            if (it != done_.end()) {
-              x = it->second.x_end;
-              continue;
-            }
-          }
-          if (o_.stop && o_.stop->load()) {
-            const std::lock_guard<std::mutex> lock(mutex);
-            interrupted = true;
-            return;
-          }
-          ValueRecord rec;
-          std::string rows;
-          try {
-            rec = runValue(chain.direction, index, x, rows);
-          } catch (const SweepInterrupted&) {
-            const std::lock_guard<std::mutex> lock(mutex);
-            interrupted = true;
-            return;
-          } catch (...) {
-            const std::lock_guard<std::mutex> lock(mutex);
-            failure = std::current_exception();
-            return;
-          }
-          x = rec.x_end;
-          const std::lock_guard<std::mutex> lock(mutex);
-          samples_out << rows << std::flush;
-          values_out << rec.line.dump() << "\n" << std::flush;
-          if (!samples_out || !values_out) {
-            failure = std::make_exception_ptr(core::IoError(o_.out.string() +
-                                                            ": cannot append to samples.csv / "
-                                                            "values.jsonl"));
-            return;
-          }
-          done_[{chain.direction, index}] = std::move(rec);
-          ++written;
-          if (o_.on_progress) o_.on_progress(written, todo);
-        }
-      }
-    };
-    const int hw = o_.threads > 0 ? o_.threads : std::max(1, maxMonteCarloThreads() / 4);
-    const int threads = std::min<int>(hw, static_cast<int>(chains.size()));
-    if (todo > 0) {
-      if (threads <= 1) {
-        worker();
-      } else {
-        std::vector<std::thread> pool;
-        for (int k = 0; k < threads; ++k) pool.emplace_back(worker);
-        for (auto& t : pool) t.join();
-      }
-    }
-    samples_out.close();
-    values_out.close();
-    if (failure) std::rethrow_exception(failure);
+    StudyRunnerOptions r = studyRunnerOptions(o_);
+    r.results = "values.jsonl";
+    r.side = "samples.csv";
+    r.side_header = header();
+    r.fingerprint = fingerprintJson();
+    r.files = bifurcationFiles();
+    r.out_field = "bifurcation.out";
+    r.exists_hint = " exists (use --resume to continue the sweep, or another directory)";
+    StudyRunner runner(std::move(r));
+    const StudyRunStats stats = runner.run(*this);
+    const nlohmann::json end = runner.finish([&] {
+      BifurcationOutcome out;
+      out.values_total = static_cast<int>(total_);
+      out.values_done = static_cast<int>(done_.size());
+      for (const auto& [key, rec] : done_)
+        if (!rec.ok) ++out.values_failed;
+      out.complete = done_.size() == total_;
+      out.interrupted = stats.interrupted;
+      if (out.complete) canonicalRewrite(runner);
+      writeSummary(out);
+      if (o_.figure && out.complete) renderDiagram();
+      return nlohmann::json{{"values_done", out.values_done},
+                            {"values_failed", out.values_failed},
+                            {"values_total", out.values_total},
+                            {"complete", out.complete},
+                            {"interrupted", out.interrupted}};
+    });
     BifurcationOutcome out;
-    out.values_total = static_cast<int>(total);
-    out.values_done = static_cast<int>(done_.size());
-    for (const auto& [key, r] : done_)
-      if (!r.ok) ++out.values_failed;
-    out.complete = done_.size() == total;
-    out.interrupted = interrupted;
-    if (out.complete) canonicalRewrite(samples_path, values_path);
-    writeSummary(out);
-    if (o_.figure && out.complete) renderDiagram();
+    out.values_done = end["values_done"];
+    out.values_failed = end["values_failed"];
+    out.values_total = end["values_total"];
+    out.complete = end["complete"];
+    out.interrupted = end["interrupted"];
     return out;
+  }
+
+  // StudyUnits: a unit is one chain (a block of values in one direction, each value started
+  // from the state the previous one ended in); its records are the values, one line of
+  // values.jsonl each with its rows of samples.csv.
+  bool resumeLine(const std::string& line, const std::string& where) override {
+    try {
+      auto [key, rec] = parseValueLine(json::parse(line));
+      resumed_[key] = rec;
+      done_[key] = std::move(rec);
+      return true;
+    } catch (const std::exception&) {
+      throw laws::InputError("monte_carlo.resume", where + ": not a value line of this sweep");
+    }
+  }
+  // samples.csv: keep the rows of finished values only (a value's rows precede its line in
+  // values.jsonl: a kill between the two leaves rows that its rerun writes again).
+  bool keepSideRow(const std::string& row) override {
+    const auto c1 = row.find(','), c2 = row.find(',', c1 + 1);
+    if (c1 == std::string::npos || c2 == std::string::npos) return false;
+    const std::string d = row.substr(0, c1);
+    int index = -1;
+    try {
+      index = std::stoi(row.substr(c1 + 1, c2 - c1 - 1));
+    } catch (const std::exception&) {
+      return false;
+    }
+    const int dir = d == "up" ? 0 : d == "down" ? 1 : -1;
+    const auto it = done_.find({dir, index});
+    return it != done_.end() && it->second.ok;
+  }
+  [[nodiscard]] std::string resumeState() const override {
+    std::string lines;
+    for (const auto& [key, rec] : resumed_) lines += rec.line.dump() + "\n";
+    return lines;
+  }
+  void adoptResumeState(const std::string& state) override {
+    std::istringstream in(state);
+    for (std::string line; std::getline(in, line);) {
+      auto [key, rec] = parseValueLine(json::parse(line));
+      resumed_[key] = std::move(rec);
+    }
+  }
+  std::size_t plan(int /*workers*/) override {
+    for (auto& c : makeChains()) {
+      total_ += c.order.size();
+      const auto left =
+          static_cast<std::size_t>(std::count_if(c.order.begin(), c.order.end(), [&](int i) {
+            return !resumed_.contains({c.direction, i});
+          }));
+      pending_ += left;
+      if (left > 0) chains_.push_back(std::move(c));
+    }
+    return chains_.size();
+  }
+  [[nodiscard]] std::size_t pendingRecords() const override { return pending_; }
+  bool run(std::size_t unit, const std::function<bool(StudyRecord)>& emit) override {
+    const Chain& chain = chains_[unit];
+    Eigen::VectorXd x = start_;
+    for (int index : chain.order) {
+      const auto it = resumed_.find({chain.direction, index});
+      if (it != resumed_.end()) {
+        x = it->second.x_end;
+        continue;
+      }
+      if (o_.stop && o_.stop->load()) return false;
+      ValueRecord rec;
+      std::string rows;
+      try {
+        rec = runValue(chain.direction, index, x, rows);
+      } catch (const SweepInterrupted&) {
+        return false;
+      }
+      x = rec.x_end;
+      std::string line = rec.line.dump();
+      if (!emit({std::move(line), std::move(rows), std::move(rec)})) return true;  // a failure
+    }
+    return true;
+  }
+  bool accept(const StudyRecord& record) override {
+    std::pair<std::pair<int, int>, ValueRecord> value;
+    if (const auto* p = std::any_cast<ValueRecord>(&record.payload)) {
+      value.second = *p;
+      const std::string d = p->line.at("direction");
+      value.first = {d == "up" ? 0 : 1, p->line.at("index").get<int>()};
+    } else {
+      value = parseValueLine(json::parse(record.line));
+    }
+    if (done_.contains(value.first)) return false;
+    done_[value.first] = std::move(value.second);
+    return true;
   }
 
  private:
@@ -453,69 +457,30 @@ class Sweep {
     return rec;
   }
 
-  void readDone(const fs::path& values_path, const fs::path& samples_path) {
-    std::ifstream in(values_path);
-    if (!in) return;
-    std::vector<std::string> lines;
-    std::string l;
-    while (std::getline(in, l)) lines.push_back(l);
-    in.close();
-    std::size_t good = 0;
+  /// A line of values.jsonl as ((direction, index), record); throws if it is not one.
+  [[nodiscard]] std::pair<std::pair<int, int>, ValueRecord> parseValueLine(const json& j) const {
     const int f = desc_.dofs();
-    for (std::size_t k = 0; k < lines.size(); ++k) {
-      try {
-        const json j = json::parse(lines[k]);
-        const std::string d = j.at("direction");
-        const int dir = d == "up" ? 0 : d == "down" ? 1 : -1;
-        const int index = j.at("index");
-        if (dir < 0 || index < 0 || index >= o_.values) throw std::invalid_argument("range");
-        ValueRecord r;
-        r.ok = j.at("status") == "ok";
-        if (!r.ok) r.message = j.value("message", "");
-        const std::vector<double> xe = j.at("x_end");
-        if (static_cast<int>(xe.size()) != 2 * f) throw std::invalid_argument("x_end");
-        r.x_end = Eigen::Map<const Eigen::VectorXd>(xe.data(), 2 * f);
-        r.samples = j.value("samples", 0);
-        r.distinct = j.value("distinct", 0);
-        r.events = j.value("events", 0L);
-        r.line = j;
-        done_[{dir, index}] = std::move(r);
-      } catch (const std::exception&) {
-        if (k + 1 == lines.size()) break;  // a torn last line: cut below
-        throw laws::InputError(
-            "monte_carlo.resume",
-            fmt::format("{}:{}: not a value line of this sweep", values_path.string(), k + 1));
-      }
-      good += lines[k].size() + 1;
-    }
-    if (good != fs::file_size(values_path)) fs::resize_file(values_path, good);
-    // samples.csv: keep the rows of finished values only (a value's rows precede its line in
-    // values.jsonl: a kill between the two leaves rows that its rerun writes again).
-    std::ifstream sin(samples_path);
-    std::string kept = header(), row;
-    if (sin && std::getline(sin, row)) {
-      while (std::getline(sin, row)) {
-        const auto c1 = row.find(','), c2 = row.find(',', c1 + 1);
-        if (c1 == std::string::npos || c2 == std::string::npos) continue;
-        const std::string d = row.substr(0, c1);
-        int index = -1;
-        try {
-          index = std::stoi(row.substr(c1 + 1, c2 - c1 - 1));
-        } catch (const std::exception&) {
-          continue;
-        }
-        const int dir = d == "up" ? 0 : d == "down" ? 1 : -1;
-        const auto it = done_.find({dir, index});
-        if (it == done_.end() || !it->second.ok) continue;
-        kept += row + "\n";
-      }
-    }
-    sin.close();
-    writeFileAtomically(samples_path, kept);
+    const std::string d = j.at("direction");
+    const int dir = d == "up" ? 0 : d == "down" ? 1 : -1;
+    const int index = j.at("index");
+    if (dir < 0 || index < 0 || index >= o_.values) throw std::invalid_argument("range");
+    ValueRecord r;
+    r.ok = j.at("status") == "ok";
+    if (!r.ok) r.message = j.value("message", "");
+    const std::vector<double> xe = j.at("x_end");
+    if (static_cast<int>(xe.size()) != 2 * f) throw std::invalid_argument("x_end");
+    r.x_end = Eigen::Map<const Eigen::VectorXd>(xe.data(), 2 * f);
+    r.samples = j.value("samples", 0);
+    r.distinct = j.value("distinct", 0);
+    r.events = j.value("events", 0L);
+    r.line = j;
+    return {{dir, index}, std::move(r)};
   }
 
-  void canonicalRewrite(const fs::path& samples_path, const fs::path& values_path) const {
-    std::ifstream in(samples_path);
+  /// The ordered rewrite of a complete sweep: samples.csv by (direction, index, sample),
+  /// values.jsonl by (direction, index).
+  void canonicalRewrite(const StudyRunner& runner) const {
+    std::ifstream in(runner.sidePath());
     std::string row;
     std::getline(in, row);
     struct Row {
@@ -536,24 +501,18 @@ class Sweep {
     std::stable_sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
       return std::tie(a.dir, a.index, a.sample) < std::tie(b.dir, b.index, b.sample);
     });
-    std::string text = header();
+    std::string text;
     for (const auto& r : rows) text += r.text + "\n";
-    writeFileAtomically(samples_path, text);
-    std::string values;
-    for (const auto& [key, r] : done_) values += r.line.dump() + "\n";
-    writeFileAtomically(values_path, values);
+    runner.rewriteSide(text);
+    std::vector<std::string> values;
+    for (const auto& [key, r] : done_) values.push_back(r.line.dump());
+    runner.rewriteResults(values);
   }
 
   json fingerprintJson() const {
     json f;
-    const std::string text = core::formatSystemFile(desc_);
-    std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a 64, as montecarlo's study.json
-    for (unsigned char c : text) {
-      h ^= c;
-      h *= 0x100000001b3ULL;
-    }
     f["system"] = desc_.name;
-    f["system-content-hash"] = fmt::format("fnv1a64:{:016x}", h);
+    f["system-content-hash"] = systemContentHash(desc_);
     f["parameter"] = parameter_.name();
     f["from"] = o_.from;
     f["to"] = o_.to;
@@ -732,7 +691,10 @@ class Sweep {
   SystemParameter parameter_;
   SectionCoordinate coordinate_;
   Eigen::VectorXd start_;
-  std::map<std::pair<int, int>, ValueRecord> done_;
+  std::map<std::pair<int, int>, ValueRecord> done_;     // the root's finished values
+  std::map<std::pair<int, int>, ValueRecord> resumed_;  // those done before this run (every rank)
+  std::vector<Chain> chains_;                           // the chains with values left to do
+  std::size_t total_ = 0, pending_ = 0;                 // values in the sweep, left to do
 };
 
 std::vector<std::string> splitCsv(const std::string& line) {

@@ -5,9 +5,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
-#include <deque>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -15,11 +12,10 @@
 #include <optional>
 #include <random>
 #include <set>
-#include <sstream>
-#include <thread>
 
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
+#include "impactkit/analysis/study_runner.hpp"
 #include "impactkit/core/engine/ensemble_slaves.hpp"
 #include "impactkit/core/engine/master_simulation.hpp"
 #include "impactkit/core/io/system_file.hpp"
@@ -31,7 +27,7 @@
 namespace impactkit::analysis {
 
 int maxMonteCarloThreads() {
-  return 4 * std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  return maxStudyThreads();
 }
 
 namespace {
@@ -43,9 +39,6 @@ constexpr std::uint64_t kMasterStream = 1, kTrialStream = 2, kPairStream = 3;
 // Below this fraction of V0 a V formed as a difference of two integrated states is dominated by
 // their integration error, so the decay-rate fit ignores it.
 constexpr double kRateFloor = 1e-14;
-// How long the thread that talks to the other ranks sleeps between polls when nothing happens:
-// short against a trial (~ms), long enough that polling takes no measurable CPU from the workers.
-constexpr std::chrono::milliseconds kPollInterval{2};
 const std::vector<double> kCheckpoints = {1, 2, 5, 10, 20, 50, 100, 200, 500, 1000};
 
 std::string timeKey(double t) {
@@ -165,7 +158,7 @@ class EnergyTrack {
   std::vector<double> envelope_;
   Fit late_, all_;
 };
-class Study {
+class Study final : public StudyUnits {
  public:
   Study(const core::SystemDescription& base, const MonteCarloOptions& o) : base_(base), o_(o) {
     validate();
@@ -220,233 +213,123 @@ class Study {
   }
 
   MonteCarloOutcome run() {
-    namespace fs = std::filesystem;
-    TrialDistributor* const dist = o_.distributor;
-    const int rank = dist ? dist->rank() : 0, ranks = dist ? dist->ranks() : 1;
-    const bool root = rank == 0;
-    const fs::path trials_path = o_.out / "trials.jsonl";
-    // What is finished, (kind, index) -> digest; kind 0 trial, 1 pair. Only the root keeps it.
-    FinishedTrials done;
-    // The root reads what is done; a failure there must reach every rank (the others would wait
-    // in the broadcast forever otherwise), so it travels as a message and is thrown everywhere.
-    json start_message = json::object();
-    std::ofstream out;
-    if (root) {
-      try {
-        if (!o_.resume && fs::exists(trials_path)) {
-          throw laws::InputError(
-              "monte_carlo.out",
-              trials_path.string() + " exists (use --resume to continue it, or another directory)");
-        }
-        const fs::path study_path = o_.out / "study.json";
-        if (o_.resume && (fs::exists(trials_path) || fs::exists(study_path)))
-          checkFingerprint(studyFingerprint(base_, o_, tpm_), o_.out, study_path, trials_path);
-        // The study owns its directory: every file it writes goes (trials.jsonl and study.json
-        // stay on --resume: they are the study being continued).
-        std::vector<std::string> files = monteCarloFiles();
-        if (o_.resume)
-          std::erase_if(
-              files, [](const std::string& f) { return f == "trials.jsonl" || f == "study.json"; });
-        prepareOutputDirectory(o_.out, files);
-        if (!fs::exists(study_path))
-          writeFileAtomically(study_path, studyFingerprint(base_, o_, tpm_).dump(2) + "\n");
-        if (o_.resume) readTrials(trials_path, o_, done);
-        out.open(trials_path, std::ios::app);
-        if (!out) throw core::IoError(trials_path.string() + ": cannot open for appending");
-        json keys = json::array();
-        for (const auto& entry : done.digests())
-          keys.push_back({entry.first.first, entry.first.second});
-        start_message["done"] = std::move(keys);
-      } catch (const laws::InputError& e) {
-        start_message = {{"invalid", e.message()}, {"field", e.field()}};
-      } catch (const std::invalid_argument& e) {
-        start_message = {{"invalid", e.what()}, {"field", ""}};
-      } catch (const core::IoError& e) {
-        start_message = {{"io_error", e.what()}};
-      } catch (const std::exception& e) {
-        start_message = {{"error", e.what()}};
-      }
-    }
-    if (dist) start_message = json::parse(dist->broadcast(root ? start_message.dump() : ""));
-    if (start_message.contains("invalid"))
-      throw laws::InputError(start_message["field"].get<std::string>(),
-                             start_message["invalid"].get<std::string>());
-    if (start_message.contains("io_error"))
-      throw core::IoError(start_message["io_error"].get<std::string>());
-    if (start_message.contains("error"))
-      throw std::runtime_error(start_message["error"].get<std::string>());
-    std::set<std::pair<int, int>> done_keys;
-    for (const auto& k : start_message["done"]) done_keys.emplace(k[0].get<int>(), k[1].get<int>());
-
-    // Every rank lists the same trials to do; rank r takes positions r, r + R, ...
-    std::vector<std::pair<int, int>> all_todo, todo;
-    for (int i = 0; i < o_.trials; ++i) {
-      if (!done_keys.contains({0, i})) all_todo.emplace_back(0, i);
-    }
-    for (int p = 0; p < o_.pairs; ++p) {
-      if (!done_keys.contains({1, p})) all_todo.emplace_back(1, p);
-    }
-    for (std::size_t k = static_cast<std::size_t>(rank); k < all_todo.size();
-         k += static_cast<std::size_t>(ranks))
-      todo.push_back(all_todo[k]);
-    for (const auto& [kind, index] : todo)
-      ++remaining_[static_cast<std::size_t>(groupOf(kind, index))];
-
-    std::mutex write_mutex;
-    std::size_t written = 0;  // lines appended in this run (under write_mutex)
-    if (root && o_.on_progress && !all_todo.empty()) o_.on_progress(0, all_todo.size());
-    // Appends one finished line to trials.jsonl (the root) and keeps it for the aggregate.
-    auto write = [&](std::string text, json line) {
-      text += "\n";
-      const int kind = line["kind"] == "pair" ? 1 : 0;
-      const int index = line["index"];
-      const std::lock_guard<std::mutex> lock(write_mutex);
-      // Every (kind, index) is in trials.jsonl once: a record that is already there (read by
-      // --resume, or written earlier in this run) is not appended again.
-      if (done.contains({kind, index})) return;
-      out << text;
-      out.flush();  // a whole line, or nothing
-      done.add({kind, index}, line);
-      ++written;
-      if (o_.on_progress) o_.on_progress(written, all_todo.size());
-    };
-    // Not the root: finished lines wait here until the calling thread sends them.
-    std::deque<std::string> outbox;
-    std::condition_variable outbox_cv;
-    std::atomic<std::size_t> cursor{0};
-    std::atomic<int> active{0};
-    const auto start = std::chrono::steady_clock::now();
-    const int threads = o_.threads > 0 ? o_.threads : maxMonteCarloThreads() / 4;
-    // What a worker takes at once: [begin, end) of todo. Per trial: one entry. Ensemble: up to
-    // kMaxEnsembleBlock consecutive trials of one master (small enough that every thread gets
-    // several blocks); pairs always alone.
-    std::vector<std::pair<std::size_t, std::size_t>> chunks;
-    {
-      const std::size_t block =
-          o_.path == MonteCarloPath::Ensemble
-              ? std::clamp<std::size_t>(todo.size() / (4 * static_cast<std::size_t>(threads)), 1,
-                                        kMaxEnsembleBlock)
-              : 1;
-      for (std::size_t b = 0; b < todo.size();) {
-        std::size_t e = b + 1;
-        if (todo[b].first == 0) {
-          while (e < todo.size() && e - b < block && todo[e].first == 0 &&
-                 groupOf(0, todo[e].second) == groupOf(0, todo[b].second))
-            ++e;
-        }
-        chunks.emplace_back(b, e);
-        b = e;
-      }
-    }
-    auto worker = [&] {
-      for (;;) {
-        if (o_.stop && o_.stop->load()) break;
-        const std::size_t c = cursor.fetch_add(1);
-        if (c >= chunks.size()) break;
-        const auto [b, e] = chunks[c];
-        std::vector<json> lines;
-        if (todo[b].first == 1) {
-          lines.push_back(runPair(todo[b].second));
-        } else if (o_.path == MonteCarloPath::Ensemble) {
-          std::vector<int> indices;
-          for (std::size_t k = b; k < e; ++k) indices.push_back(todo[k].second);
-          lines = runTrialBlock(indices);
-        } else {
-          lines.push_back(runTrial(todo[b].second));
-        }
-        for (std::size_t k = b; k < e; ++k) {
-          json& line = lines[k - b];
-          if (root) {
-            std::string text = line.dump();  // before `line` is moved from
-            write(std::move(text), std::move(line));
-          } else {
-            const std::lock_guard<std::mutex> lock(write_mutex);
-            outbox.push_back(line.dump());
-          }
-          outbox_cv.notify_one();
-          release(groupOf(todo[k].first, todo[k].second));
-        }
-      }
-      const std::lock_guard<std::mutex> lock(write_mutex);
-      --active;
-      outbox_cv.notify_one();
-    };
-    active = threads;
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-    if (dist) {
-      // This thread talks to the other ranks while the workers compute. It waits on the outbox
-      // with a short timeout instead of spinning, so that it takes no core from the workers.
-      // Once this rank's workers are done (the root may still wait for others), the wait is
-      // a plain 2 ms sleep: nothing wakes it any more.
-      bool workers_done = false;
-      for (;;) {
-        std::vector<std::string> to_send;
-        {
-          std::unique_lock<std::mutex> lock(write_mutex);
-          outbox_cv.wait_for(lock, kPollInterval, [&] {
-            return !outbox.empty() || (!workers_done && active.load() == 0);
-          });
-          workers_done = active.load() == 0;
-          to_send.assign(std::make_move_iterator(outbox.begin()),
-                         std::make_move_iterator(outbox.end()));
-          outbox.clear();
-        }
-        for (const auto& line : to_send) dist->send(line);
-        if (root) {
-          while (auto line = dist->receive()) {
-            json j = json::parse(*line);
-            write(std::move(*line), std::move(j));
-          }
-        }
-        if (workers_done) {
-          if (!root) {
-            dist->finish();
-            break;
-          }
-          if (dist->othersFinished()) break;
-        }
-      }
-    }
-    for (auto& t : pool) t.join();
-    wall_time_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    threads_ = threads;
-    ranks_ = ranks;
+    StudyRunnerOptions r = studyRunnerOptions(o_);
+    r.results = "trials.jsonl";
+    r.fingerprint = studyFingerprint(base_, o_, tpm_);
+    r.files = monteCarloFiles();
+    r.out_field = "monte_carlo.out";
+    StudyRunner runner(std::move(r));
+    const StudyRunStats stats = runner.run(*this);
     // The root aggregates; its outcome (or its failure) reaches every rank.
-    json end_message;
     MonteCarloOutcome outcome;
-    if (root) {
-      try {
-        if (!out) throw core::IoError(trials_path.string() + ": write failed");
-        out.close();
-        outcome =
-            writeStudyReport(base_, o_, done,
-                             {wall_time_, threads_, ranks_,
-                              o_.path == MonteCarloPath::Ensemble ? "ensemble" : "per_trial"});
-        end_message = {{"trials_done", outcome.trials_done},
-                       {"trials_failed", outcome.trials_failed},
-                       {"complete", outcome.complete},
-                       {"fraction_synchronized", outcome.fraction_synchronized}};
-      } catch (const core::IoError& e) {
-        if (!dist) throw;
-        end_message = {{"io_error", e.what()}};
-      } catch (const std::exception& e) {
-        if (!dist) throw;
-        end_message = {{"error", e.what()}};
-      }
-    }
-    if (!dist) return outcome;
-    end_message = json::parse(dist->broadcast(root ? end_message.dump() : ""));
-    if (end_message.contains("io_error"))
-      throw core::IoError(end_message["io_error"].get<std::string>());
-    if (end_message.contains("error"))
-      throw std::runtime_error(end_message["error"].get<std::string>());
-    outcome.trials_done = end_message["trials_done"];
-    outcome.trials_failed = end_message["trials_failed"];
-    outcome.complete = end_message["complete"];
-    outcome.fraction_synchronized = end_message["fraction_synchronized"];
-    outcome.ranks = ranks;
+    const json end = runner.finish([&] {
+      outcome = writeStudyReport(base_, o_, done_,
+                                 {stats.wall_time_s, stats.threads, stats.ranks,
+                                  o_.path == MonteCarloPath::Ensemble ? "ensemble" : "per_trial"});
+      return json{{"trials_done", outcome.trials_done},
+                  {"trials_failed", outcome.trials_failed},
+                  {"complete", outcome.complete},
+                  {"fraction_synchronized", outcome.fraction_synchronized}};
+    });
+    if (o_.distributor == nullptr) return outcome;
+    outcome.trials_done = end["trials_done"];
+    outcome.trials_failed = end["trials_failed"];
+    outcome.complete = end["complete"];
+    outcome.fraction_synchronized = end["fraction_synchronized"];
+    outcome.ranks = stats.ranks;
     return outcome;
+  }
+
+  // StudyUnits: a unit is a chunk of the trials still to do (one trial or pair per trial; on the
+  // ensemble path up to kMaxEnsembleBlock consecutive trials of one master); its records are the
+  // lines of trials.jsonl, one per trial or pair.
+  bool resumeLine(const std::string& text, const std::string& where) override {
+    json j;
+    try {
+      j = json::parse(text);
+    } catch (const json::exception&) {
+      throw laws::InputError("monte_carlo.resume", where + ": not a JSON line");
+    }
+    if (!j.contains("kind") || !j.contains("index"))
+      throw laws::InputError("monte_carlo.resume", where + ": missing kind/index");
+    const int kind = j["kind"] == "pair" ? 1 : 0;
+    const int index = j["index"];
+    if (index < 0 || (kind == 0 && index >= o_.trials) || (kind == 1 && index >= o_.pairs)) {
+      throw laws::InputError("monte_carlo.resume",
+                             fmt::format("{}: {} {} is outside this study (trials/pairs differ?)",
+                                         where, kind ? "pair" : "trial", index));
+    }
+    done_keys_.emplace(kind, index);
+    done_.add({kind, index}, j);
+    return true;
+  }
+  [[nodiscard]] std::string resumeState() const override {
+    json keys = json::array();
+    for (const auto& [kind, index] : done_keys_) keys.push_back({kind, index});
+    return keys.dump();
+  }
+  void adoptResumeState(const std::string& state) override {
+    for (const auto& k : json::parse(state)) done_keys_.emplace(k[0].get<int>(), k[1].get<int>());
+  }
+  std::size_t plan(int workers) override {
+    for (int i = 0; i < o_.trials; ++i)
+      if (!done_keys_.contains({0, i})) todo_.emplace_back(0, i);
+    for (int p = 0; p < o_.pairs; ++p)
+      if (!done_keys_.contains({1, p})) todo_.emplace_back(1, p);
+    // What a worker takes at once: [begin, end) of todo_. Per trial: one entry. Ensemble: up to
+    // kMaxEnsembleBlock consecutive trials of one master (small enough that every worker gets
+    // several blocks); pairs always alone.
+    const std::size_t block =
+        o_.path == MonteCarloPath::Ensemble
+            ? std::clamp<std::size_t>(todo_.size() / (4 * static_cast<std::size_t>(workers)), 1,
+                                      kMaxEnsembleBlock)
+            : 1;
+    for (std::size_t b = 0; b < todo_.size();) {
+      std::size_t e = b + 1;
+      if (todo_[b].first == 0) {
+        while (e < todo_.size() && e - b < block && todo_[e].first == 0 &&
+               groupOf(0, todo_[e].second) == groupOf(0, todo_[b].second))
+          ++e;
+      }
+      chunks_.emplace_back(b, e);
+      b = e;
+    }
+    return chunks_.size();
+  }
+  [[nodiscard]] std::size_t pendingRecords() const override { return todo_.size(); }
+  void assign(const std::vector<std::size_t>& mine) override {
+    for (std::size_t c : mine)
+      for (std::size_t k = chunks_[c].first; k < chunks_[c].second; ++k)
+        ++remaining_[static_cast<std::size_t>(groupOf(todo_[k].first, todo_[k].second))];
+  }
+  bool run(std::size_t unit, const std::function<bool(StudyRecord)>& emit) override {
+    const auto [b, e] = chunks_[unit];
+    std::vector<json> lines;
+    if (todo_[b].first == 1) {
+      lines.push_back(runPair(todo_[b].second));
+    } else if (o_.path == MonteCarloPath::Ensemble) {
+      std::vector<int> indices;
+      for (std::size_t k = b; k < e; ++k) indices.push_back(todo_[k].second);
+      lines = runTrialBlock(indices);
+    } else {
+      lines.push_back(runTrial(todo_[b].second));
+    }
+    for (std::size_t k = b; k < e; ++k) {
+      json& line = lines[k - b];
+      std::string text = line.dump();  // before `line` is moved from
+      (void)emit({std::move(text), "", std::move(line)});
+      release(groupOf(todo_[k].first, todo_[k].second));
+    }
+    return true;
+  }
+  // Every (kind, index) is in trials.jsonl once: a record that is already there (read by
+  // --resume, or written earlier in this run) is not appended again.
+  bool accept(const StudyRecord& record) override {
+    const auto* p = std::any_cast<json>(&record.payload);
+    const json j = p ? *p : json::parse(record.line);
+    const int kind = j["kind"] == "pair" ? 1 : 0;
+    const int index = j["index"];
+    return done_.add({kind, index}, j);
   }
 
  private:
@@ -791,9 +674,12 @@ class Study {
   std::vector<std::once_flag> flags_;
   std::vector<int> remaining_;
   std::mutex master_mutex_;
-  double wall_time_ = 0;
-  int threads_ = 1;  // per rank
-  int ranks_ = 1;
+  // The runner's side: what is finished ((kind, index) -> digest, the root's), the keys done
+  // before this run (every rank), the trials and pairs still to do and their chunks.
+  FinishedTrials done_;
+  std::set<std::pair<int, int>> done_keys_;
+  std::vector<std::pair<int, int>> todo_;
+  std::vector<std::pair<std::size_t, std::size_t>> chunks_;
 };
 
 }  // namespace

@@ -5,17 +5,15 @@
 #include <algorithm>
 #include <boost/math/distributions/students_t.hpp>
 #include <cmath>
-#include <fstream>
 #include <map>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <set>
-#include <thread>
 
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
+#include "impactkit/analysis/study_runner.hpp"
 #include "impactkit/core/engine/master_simulation.hpp"
 #include "impactkit/core/io/io_error.hpp"
 #include "impactkit/core/io/system_file.hpp"
@@ -81,7 +79,7 @@ struct TrialResult {
   std::vector<double> envelope;
 };
 
-class Study {
+class Study final : public StudyUnits {
  public:
   Study(const core::SystemDescription& d, const RobustnessOptions& o) : desc_(d), o_(o), sys_(d) {}
 
@@ -90,73 +88,75 @@ class Study {
     for (const auto& n : o_.noise)
       for (double level : n.levels)
         for (auto g : o_.gating) subs_.push_back({n.kind, level, g});
-    const fs::path trials_path = o_.out / "trials.jsonl", study_path = o_.out / "study.json";
-    if (!o_.resume && fs::exists(trials_path)) {
-      throw laws::InputError("robustness.out", trials_path.string() +
-                                                   " exists (use --resume to continue it, or "
-                                                   "another directory)");
-    }
-    const json fingerprint = fingerprintJson();
-    if (o_.resume && (fs::exists(trials_path) || fs::exists(study_path))) {
-      try {
-        checkFingerprint(fingerprint, o_.out, study_path, trials_path);
-      } catch (const std::invalid_argument& e) {
-        throw laws::InputError("monte_carlo.resume", e.what());
-      }
-    }
-    std::vector<std::string> files = robustnessFiles();
-    if (o_.resume)
-      std::erase_if(files,
-                    [](const std::string& f) { return f == "trials.jsonl" || f == "study.json"; });
-    prepareOutputDirectory(o_.out, files);
-    if (!fs::exists(study_path)) writeFileAtomically(study_path, fingerprint.dump(2) + "\n");
-    if (o_.resume) readTrials(trials_path);
-    std::ofstream out(trials_path, std::ios::app);
-    if (!out) throw core::IoError(trials_path.string() + ": cannot open for appending");
+    StudyRunnerOptions r = studyRunnerOptions(o_);
+    r.results = "trials.jsonl";
+    r.fingerprint = fingerprintJson();
+    r.files = robustnessFiles();
+    r.out_field = "robustness.out";
+    StudyRunner runner(std::move(r));
+    (void)runner.run(*this);
+    const nlohmann::json end = runner.finish([&] {
+      const RobustnessOutcome outcome = writeResults();
+      return nlohmann::json{{"trials_done", outcome.trials_done},
+                            {"trials_failed", outcome.trials_failed},
+                            {"complete", outcome.complete}};
+    });
+    RobustnessOutcome outcome;
+    outcome.trials_done = end["trials_done"];
+    outcome.trials_failed = end["trials_failed"];
+    outcome.complete = end["complete"];
+    return outcome;
+  }
 
-    std::vector<std::pair<int, int>> todo;
+  // StudyUnits: a unit is one (sub-study, trial) still to do; its record one line of
+  // trials.jsonl.
+  bool resumeLine(const std::string& text, const std::string& where) override {
+    try {
+      json j = json::parse(text);
+      const int s = j.at("study").get<int>(), i = j.at("trial").get<int>();
+      if (s < 0 || s >= static_cast<int>(subs_.size()) || i < 0 || i >= o_.trials)
+        throw std::invalid_argument("out of range");
+      finished_.insert({s, i});
+      done_[{s, i}] = std::move(j);
+      return true;
+    } catch (const std::exception&) {
+      throw laws::InputError("monte_carlo.resume", where + ": not a trial line of this study");
+    }
+  }
+  [[nodiscard]] std::string resumeState() const override {
+    nlohmann::json keys = nlohmann::json::array();
+    for (const auto& [s, i] : finished_) keys.push_back({s, i});
+    return keys.dump();
+  }
+  void adoptResumeState(const std::string& state) override {
+    for (const auto& k : nlohmann::json::parse(state))
+      finished_.emplace(k[0].get<int>(), k[1].get<int>());
+  }
+  std::size_t plan(int /*workers*/) override {
     for (int s = 0; s < static_cast<int>(subs_.size()); ++s)
       for (int i = 0; i < o_.trials; ++i)
-        if (!done_.contains({s, i})) todo.emplace_back(s, i);
-    if (!todo.empty()) runMaster();
-    if (o_.on_progress && !todo.empty()) o_.on_progress(0, todo.size());
-    std::mutex mutex;
-    std::size_t next = 0, written = 0;
-    std::exception_ptr io_failure;
-    auto worker = [&] {
-      for (;;) {
-        std::pair<int, int> task;
-        {
-          const std::lock_guard<std::mutex> lock(mutex);
-          if (next >= todo.size() || io_failure || (o_.stop && o_.stop->load())) return;
-          task = todo[next++];
-        }
-        const TrialResult r = runTrial(subs_[static_cast<std::size_t>(task.first)], task.second);
-        const json line = lineOf(task.first, task.second, r);
-        const std::lock_guard<std::mutex> lock(mutex);
-        out << line.dump() << "\n" << std::flush;
-        if (!out) {
-          io_failure = std::make_exception_ptr(
-              core::IoError(trials_path.string() + ": cannot append a trial"));
-          return;
-        }
-        done_[{task.first, task.second}] = line;
-        ++written;
-        if (o_.on_progress) o_.on_progress(written, todo.size());
-      }
-    };
-    const int threads = std::min<int>(o_.threads > 0 ? o_.threads : maxMonteCarloThreads() / 4,
-                                      std::max<int>(1, static_cast<int>(todo.size())));
-    if (threads <= 1) {
-      worker();
-    } else {
-      std::vector<std::thread> pool;
-      for (int k = 0; k < threads; ++k) pool.emplace_back(worker);
-      for (auto& t : pool) t.join();
-    }
-    out.close();
-    if (io_failure) std::rethrow_exception(io_failure);
-    return writeResults();
+        if (!finished_.contains({s, i})) todo_.emplace_back(s, i);
+    return todo_.size();
+  }
+  [[nodiscard]] std::size_t pendingRecords() const override { return todo_.size(); }
+  void assign(const std::vector<std::size_t>& mine) override {
+    if (!mine.empty()) runMaster();
+  }
+  bool run(std::size_t unit, const std::function<bool(StudyRecord)>& emit) override {
+    const auto [s, i] = todo_[unit];
+    const TrialResult r = runTrial(subs_[static_cast<std::size_t>(s)], i);
+    json line = lineOf(s, i, r);
+    std::string text = line.dump();
+    (void)emit({std::move(text), "", std::move(line)});
+    return true;
+  }
+  bool accept(const StudyRecord& record) override {
+    const auto* p = std::any_cast<json>(&record.payload);
+    json j = p ? *p : json::parse(record.line);
+    const std::pair<int, int> key{j.at("study").get<int>(), j.at("trial").get<int>()};
+    if (done_.contains(key)) return false;
+    done_[key] = std::move(j);
+    return true;
   }
 
  private:
@@ -208,14 +208,8 @@ class Study {
 
   json fingerprintJson() const {
     json f;
-    const std::string text = core::formatSystemFile(desc_);
-    std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a 64, as montecarlo's study.json
-    for (unsigned char c : text) {
-      h ^= c;
-      h *= 0x100000001b3ULL;
-    }
     f["system"] = desc_.name;
-    f["system-content-hash"] = fmt::format("fnv1a64:{:016x}", h);
+    f["system-content-hash"] = systemContentHash(desc_);
     json noise = json::object();
     for (const auto& n : o_.noise) noise[n.kind] = n.levels;
     f["noise"] = noise;
@@ -246,33 +240,6 @@ class Study {
     f["atol"] = s.integrator.atol;
     f["dt-output"] = s.dt_output;
     return f;
-  }
-
-  void readTrials(const fs::path& path) {
-    std::ifstream in(path);
-    if (!in) return;
-    std::string line;
-    std::vector<std::string> lines;
-    while (std::getline(in, line)) lines.push_back(line);
-    in.close();
-    std::size_t good = 0;  // bytes of whole, parsed lines
-    for (std::size_t k = 0; k < lines.size(); ++k) {
-      json j;
-      try {
-        j = json::parse(lines[k]);
-        const int s = j.at("study").get<int>(), i = j.at("trial").get<int>();
-        if (s < 0 || s >= static_cast<int>(subs_.size()) || i < 0 || i >= o_.trials)
-          throw std::invalid_argument("out of range");
-        done_[{s, i}] = j;
-      } catch (const std::exception&) {
-        if (k + 1 == lines.size()) break;  // a torn last line (interrupted write): cut below
-        throw laws::InputError(
-            "monte_carlo.resume",
-            fmt::format("{}:{}: not a trial line of this study", path.string(), k + 1));
-      }
-      good += lines[k].size() + 1;
-    }
-    if (good != fs::file_size(path)) fs::resize_file(path, good);
   }
 
   void runMaster() {
@@ -413,7 +380,9 @@ class Study {
   const RobustnessOptions& o_;
   core::LinearLagrangianSystem sys_;
   std::vector<SubStudy> subs_;
-  std::map<std::pair<int, int>, json> done_;
+  std::map<std::pair<int, int>, json> done_;  // the root's finished trials
+  std::set<std::pair<int, int>> finished_;    // the trials done before this run (every rank)
+  std::vector<std::pair<int, int>> todo_;     // the trials still to do
   Master master_;
 };
 

@@ -42,17 +42,21 @@ bool FinishedTrials::add(const std::pair<int, int>& key, const json& j) {
   return true;
 }
 
-nlohmann::ordered_json studyFingerprint(const core::SystemDescription& base,
-                                        const MonteCarloOptions& o, int tpm) {
-  nlohmann::ordered_json f;
-  const std::string text = core::formatSystemFile(base);
+std::string systemContentHash(const core::SystemDescription& system) {
+  const std::string text = core::formatSystemFile(system);
   std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a 64
   for (unsigned char c : text) {
     h ^= c;
     h *= 0x100000001b3ULL;
   }
+  return fmt::format("fnv1a64:{:016x}", h);
+}
+
+nlohmann::ordered_json studyFingerprint(const core::SystemDescription& base,
+                                        const MonteCarloOptions& o, int tpm) {
+  nlohmann::ordered_json f;
   f["system"] = base.name;
-  f["system-content-hash"] = fmt::format("fnv1a64:{:016x}", h);
+  f["system-content-hash"] = systemContentHash(base);
   f["trials"] = o.trials;
   f["pairs"] = o.pairs;
   f["t-end"] = o.t_end;
@@ -129,55 +133,6 @@ void checkFingerprint(const nlohmann::ordered_json& current, const std::filesyst
   }
   for (const auto& [key, value] : stored.items()) {
     if (!current.contains(key)) throw differs(key, &value, nullptr);
-  }
-}
-
-void readTrials(const std::filesystem::path& path, const MonteCarloOptions& o,
-                FinishedTrials& done) {
-  std::ifstream in(path);
-  if (!in) return;  // nothing yet
-  std::string line;
-  int number = 0;
-  std::uintmax_t line_start = 0;  // byte offset of the current line
-  bool unterminated = false;      // the last line has no newline (cut just before it)
-  while (std::getline(in, line)) {
-    ++number;
-    const std::uintmax_t start = line_start;
-    unterminated = in.eof();
-    line_start += line.size() + 1;
-    if (line.empty()) continue;
-    json j;
-    try {
-      j = json::parse(line);
-    } catch (const json::exception&) {
-      // Lines are written whole and flushed, so only a kill during the write itself can leave
-      // a torn last line: drop it (its trial is simply run again), and cut it from the file,
-      // or the next line appended would continue it.
-      if (in.peek() == std::char_traits<char>::eof()) {
-        in.close();
-        std::filesystem::resize_file(path, start);
-        return;
-      }
-      throw laws::InputError("monte_carlo.resume",
-                             fmt::format("{}:{}: not a JSON line", path.string(), number));
-    }
-    if (!j.contains("kind") || !j.contains("index")) {
-      throw laws::InputError("monte_carlo.resume",
-                             fmt::format("{}:{}: missing kind/index", path.string(), number));
-    }
-    const int kind = j["kind"] == "pair" ? 1 : 0;
-    const int index = j["index"];
-    if (index < 0 || (kind == 0 && index >= o.trials) || (kind == 1 && index >= o.pairs)) {
-      throw laws::InputError(
-          "monte_carlo.resume",
-          fmt::format("{}:{}: {} {} is outside this study (trials/pairs differ?)", path.string(),
-                      number, kind ? "pair" : "trial", index));
-    }
-    done.add({kind, index}, j);
-  }
-  if (unterminated) {  // a whole last line without its newline: complete it before appending
-    in.close();
-    std::ofstream(path, std::ios::app) << "\n";
   }
 }
 

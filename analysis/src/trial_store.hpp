@@ -1,8 +1,8 @@
 #pragma once
 /// \file
-/// \brief The trial store of a Monte-Carlo study (private to analysis): trials.jsonl (one
-/// whole, flushed JSON line per finished trial or pair), FinishedTrials (what the aggregate keeps
-/// of those lines), reading them for --resume, and the study's fingerprint study.json.
+/// \brief The trial store of a Monte-Carlo study (private to analysis): FinishedTrials (what the
+/// aggregate keeps of the lines of trials.jsonl), the study's fingerprint study.json and its
+/// check on --resume (checkFingerprint, used by every study through study_runner.cpp).
 
 #include <cmath>
 #include <filesystem>
@@ -55,6 +55,10 @@ class FinishedTrials {
   std::vector<int> hist_count_;
 };
 
+/// "fnv1a64:<16 hex digits>": the FNV-1a 64 hash of the system's canonical text, the
+/// "system-content-hash" of every study's fingerprint.
+[[nodiscard]] std::string systemContentHash(const core::SystemDescription& system);
+
 /// Everything that changes the study's results: the system (its canonical text, hashed) and
 /// every option, under the names of the CLI flags (tpm: the effective trials per master). Stored
 /// as study.json; --resume refuses a directory whose study.json differs.
@@ -66,10 +70,5 @@ class FinishedTrials {
 void checkFingerprint(const nlohmann::ordered_json& current, const std::filesystem::path& out,
                       const std::filesystem::path& study_path,
                       const std::filesystem::path& trials_path);
-
-/// --resume: the finished lines of trials.jsonl into `done` (a torn last line is cut from the
-/// file, a last line without newline completed); throws std::invalid_argument naming the line.
-void readTrials(const std::filesystem::path& path, const MonteCarloOptions& o,
-                FinishedTrials& done);
 
 }  // namespace impactkit::analysis

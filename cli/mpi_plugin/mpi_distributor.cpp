@@ -1,7 +1,8 @@
-// impactkit-mpi.so (cli/mpi_plugin.hpp): the MPI side of `mpirun -n R impactkit montecarlo ...`.
-// MPI point-to-point messages carry each finished trials.jsonl line to rank 0 as it finishes, so
-// an interrupted distributed run loses only the trials still running (or in flight), never a
-// written one. The only translation unit of the toolkit that includes <mpi.h>.
+// impactkit-mpi.so (cli/mpi_plugin.hpp): the MPI side of `mpirun -n R impactkit <study> ...`
+// (montecarlo, robustness, bifurcation, basins: analysis/study_runner.hpp). MPI point-to-point
+// messages carry each finished record to rank 0 as it finishes, so an interrupted distributed
+// run loses only the units still running (or in flight), never a written one. The only translation
+// unit of the toolkit that includes <mpi.h>.
 
 #include <mpi.h>
 
@@ -15,13 +16,13 @@
 namespace impactkit::cli {
 namespace {
 
-// Message tags on MPI_COMM_WORLD: a trials.jsonl line, and "this rank has sent its last line".
+// Message tags on MPI_COMM_WORLD: a record, and "this rank has sent its last record".
 // MPI keeps messages from one sender in order, so a rank's lines all arrive before its kDone.
 constexpr int kLineTag = 1, kDoneTag = 2;
 
 // MPI calls are not checked one by one: MPI_COMM_WORLD keeps its default error handler,
 // MPI_ERRORS_ARE_FATAL, which aborts the whole job (and mpirun reports it) on any MPI error.
-class MpiDistributor final : public analysis::TrialDistributor {
+class MpiDistributor final : public analysis::StudyDistributor {
  public:
   MpiDistributor() {
     MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
@@ -42,7 +43,7 @@ class MpiDistributor final : public analysis::TrialDistributor {
 
   void send(const std::string& line) override {
     if (line.size() > static_cast<std::size_t>(INT_MAX))
-      throw std::runtime_error("MPI: a trials.jsonl line of more than INT_MAX bytes");
+      throw std::runtime_error("MPI: a record of more than INT_MAX bytes");
     MPI_Send(line.data(), static_cast<int>(line.size()), MPI_CHAR, 0, kLineTag, MPI_COMM_WORLD);
   }
 
@@ -80,7 +81,7 @@ class MpiDistributor final : public analysis::TrialDistributor {
 
 // The entry points (cli/mpi_plugin.hpp), resolved by name with dlsym: the types are checked by
 // the static_asserts against the header's pointer types.
-extern "C" impactkit::analysis::TrialDistributor* impactkit_mpi_open_v1() {
+extern "C" impactkit::analysis::StudyDistributor* impactkit_mpi_open_v1() {
   int provided = 0;
   MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
   if (provided < MPI_THREAD_FUNNELED) {
@@ -90,7 +91,7 @@ extern "C" impactkit::analysis::TrialDistributor* impactkit_mpi_open_v1() {
   return new impactkit::cli::MpiDistributor();
 }
 
-extern "C" void impactkit_mpi_close_v1(impactkit::analysis::TrialDistributor* distributor) {
+extern "C" void impactkit_mpi_close_v1(impactkit::analysis::StudyDistributor* distributor) {
   delete distributor;
   MPI_Finalize();
 }

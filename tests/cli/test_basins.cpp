@@ -60,3 +60,35 @@ BOOST_AUTO_TEST_CASE(basins_end_to_end_with_an_orbit_file) {
   BOOST_TEST(refused.exit_code == 2);
   BOOST_TEST(refused.err.find("--resume") != std::string::npos, refused.err);
 }
+
+BOOST_AUTO_TEST_CASE(basins_classify_by_the_stable_orbits_of_a_continuation) {
+  // `continue` over omega 2.5..2.62 with branch switching follows the period-1 orbit through its
+  // period doubling at 2.5558 and the period-2 branch born there; at omega = 2.58 basins reads
+  // that summary.json and keeps only the stable orbit there, the period-2 one (the period-1
+  // orbit is unstable past the doubling), and classifies the grid by it. At omega = 2.3, below
+  // the continued range, it says that no stable orbit is there.
+  const auto cont = scratch("cont"), dir = scratch("from_cont");
+  const auto c = runCli(
+      "continue --example impact-oscillator --parameter omega --from 2.5 --to 2.62 "
+      "--switch-branches --quiet --no-figure --out " +
+      q(cont));
+  BOOST_TEST_REQUIRE(c.exit_code == 0, c.err);
+  const std::string grid =
+      "basins --example impact-oscillator --x-range -1.2,0 --y-range -1.2,1.2 --resolution 3,3 "
+      "--transient-periods 150 --quiet --no-figure --orbits " +
+      q(cont / "summary.json") + " --out " + q(dir) + " --parameter omega --value ";
+  const auto r = runCli(grid + "2.58");
+  BOOST_TEST_REQUIRE(r.exit_code == 0, r.err);
+  const auto s = nlohmann::json::parse(readText(dir / "summary.json"));
+  BOOST_TEST_REQUIRE(s["attractors"].size() == 1u);
+  BOOST_TEST(s["attractors"][0]["period"] == 2);
+  BOOST_TEST(s["attractors"][0]["name"].get<std::string>().find("(period 2)") !=
+             std::string::npos);
+  BOOST_TEST(s["attractors"][0]["cells"].get<int>() > 0);
+  const auto none = runCli(grid + "2.3");
+  BOOST_TEST(none.exit_code == 2);
+  BOOST_TEST(none.err.find("--orbits: ") == 0u, none.err);
+  BOOST_TEST(none.err.find("no stable orbit at omega = 2.3") != std::string::npos, none.err);
+  fs::remove_all(cont);
+  fs::remove_all(dir);
+}

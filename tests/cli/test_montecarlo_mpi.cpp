@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 
@@ -18,6 +19,7 @@
 #include <string>
 #include <vector>
 #include "scratch_path.hpp"
+#include "text_file.hpp"
 
 // `mpirun -n R impactkit montecarlo` (registered only with IMPACTKIT_WITH_MPI): the reference is
 // the same study run by one process without mpirun. A trial depends only on (seed, index), so the
@@ -211,6 +213,110 @@ BOOST_AUTO_TEST_CASE(an_interrupted_two_rank_run_keeps_whole_lines_and_resumes) 
     seen.insert(json::parse(line)["index"].get<int>());
   BOOST_TEST(seen.size() == 120u);
   BOOST_TEST(lines(dir / "trials.jsonl").size() == 120u);
+  fs::remove_all(dir);
+  fs::remove_all(reference);
+}
+
+// The other studies over the same plugin (analysis/study_runner.hpp): for each, the reference is
+// one process without mpirun, and 1 rank, 2 ranks x 1 thread and 2 ranks x 2 threads must give
+// the same results: robustness's summary `results` and its trials.jsonl lines (sorted: they
+// arrive in any order, and carry no time), and the ordered rewrite of a complete bifurcation
+// diagram (samples.csv, values.jsonl) and basin grid (cells.csv), byte for byte.
+namespace {
+
+using impactkit::test::readText;
+
+std::vector<std::string> sortedLines(const fs::path& file) {
+  auto l = lines(file);
+  std::sort(l.begin(), l.end());
+  return l;
+}
+
+// Runs `study` without mpirun and with each rank x thread count, and hands each directory to
+// `same(reference, dir)`.
+template <class Same>
+void compareOverRanks(const std::string& name, const std::string& study, Same same) {
+  const fs::path reference = scratch(name + "_reference");
+  const auto ref = run("", study + " --threads 1 --out '" + reference.string() + "'");
+  BOOST_TEST_REQUIRE(ref.exit_code == 0, ref.err);
+  for (const auto& [ranks, threads] : {std::pair{1, 1}, {2, 1}, {2, 2}}) {
+    const fs::path dir =
+        scratch(name + "_ranks" + std::to_string(ranks) + "_" + std::to_string(threads));
+    const auto r = run(mpirun(ranks), study + " --threads " + std::to_string(threads) + " --out '" +
+                                          dir.string() + "'");
+    BOOST_TEST_REQUIRE(r.exit_code == 0, r.err);
+    BOOST_TEST_INFO(name << ": " << ranks << " ranks x " << threads << " threads");
+    same(reference, dir);
+    fs::remove_all(dir);
+  }
+  fs::remove_all(reference);
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(robustness_results_do_not_depend_on_the_rank_count) {
+  compareOverRanks(
+      "robustness",
+      "robustness --example double-mass --t-end 20 --trials 3 --jitter 0,1e-4 --miss 0.2 "
+      "--integrator exact --quiet --no-figure",
+      [](const fs::path& reference, const fs::path& dir) {
+        BOOST_TEST(summary(dir)["results"].dump() == summary(reference)["results"].dump());
+        const auto a = sortedLines(reference / "trials.jsonl"),
+                   b = sortedLines(dir / "trials.jsonl");
+        BOOST_TEST(a.size() == 18u);  // (2 jitter levels + 1 miss level) x 2 gates x 3 trials
+        BOOST_TEST((a == b));
+      });
+}
+
+BOOST_AUTO_TEST_CASE(bifurcation_diagrams_do_not_depend_on_the_rank_count) {
+  compareOverRanks(
+      "bifurcation",
+      "bifurcation --example impact-oscillator --parameter omega --from 2.4 --to 2.7 --values 12 "
+      "--direction both --blocks 3 --transient-periods 40 --sample-periods 8 --quiet "
+      "--no-figure",
+      [](const fs::path& reference, const fs::path& dir) {
+        BOOST_TEST(summary(dir)["status"] == "complete");
+        BOOST_TEST(summary(dir)["values_done"] == 24);
+        BOOST_TEST(readText(dir / "values.jsonl") == readText(reference / "values.jsonl"));
+        BOOST_TEST(readText(dir / "samples.csv") == readText(reference / "samples.csv"));
+        BOOST_TEST(summary(dir)["distinct_points"].dump() ==
+                   summary(reference)["distinct_points"].dump());
+      });
+}
+
+BOOST_AUTO_TEST_CASE(basin_grids_do_not_depend_on_the_rank_count) {
+  compareOverRanks(
+      "basins",
+      "basins --example impact-oscillator --resolution 5,4 --transient-periods 40 "
+      "--quiet --no-figure",
+      [](const fs::path& reference, const fs::path& dir) {
+        BOOST_TEST(summary(dir)["status"] == "complete");
+        BOOST_TEST(readText(dir / "cells.csv") == readText(reference / "cells.csv"));
+        BOOST_TEST(summary(dir)["attractors"].dump() == summary(reference)["attractors"].dump());
+      });
+}
+
+BOOST_AUTO_TEST_CASE(a_bifurcation_resumed_with_two_ranks_equals_the_uninterrupted_one) {
+  // values.jsonl cut inside a line after a third of it, samples.csv after half: the chains go
+  // on from the states of their finished values on every rank (the root broadcasts them).
+  const std::string study =
+      "bifurcation --example impact-oscillator --parameter omega --from 2.4 --to 2.7 --values 12 "
+      "--direction both --blocks 3 --transient-periods 40 --sample-periods 8 --quiet "
+      "--no-figure --threads 1";
+  const fs::path reference = scratch("bif_resume_reference"), dir = scratch("bif_resume");
+  const auto ref = run("", study + " --out '" + reference.string() + "'");
+  BOOST_TEST_REQUIRE(ref.exit_code == 0, ref.err);
+  fs::create_directories(dir);
+  const std::string values = readText(reference / "values.jsonl"),
+                    samples = readText(reference / "samples.csv");
+  std::ofstream(dir / "values.jsonl")
+      << values.substr(0, values.find('\n', values.size() / 3) + 25);
+  std::ofstream(dir / "samples.csv") << samples.substr(0, samples.size() / 2 + 7);
+  fs::copy_file(reference / "study.json", dir / "study.json");
+  const auto r = run(mpirun(2), study + " --resume --out '" + dir.string() + "'");
+  BOOST_TEST_REQUIRE(r.exit_code == 0, r.err);
+  BOOST_TEST(readText(dir / "values.jsonl") == values);
+  BOOST_TEST(readText(dir / "samples.csv") == samples);
   fs::remove_all(dir);
   fs::remove_all(reference);
 }

@@ -34,6 +34,8 @@
 
 namespace impactkit::analysis {
 
+class StudyDistributor;  // study_runner.hpp
+
 /// A periodic orbit to classify by: its state at t = 0 mod T and its period multiple k.
 struct KnownOrbit {
   std::string name;  ///< a label (the file it came from)
@@ -44,6 +46,17 @@ struct KnownOrbit {
 /// Reads a summary.json of `impactkit periodic` (orbit.x0, orbit.period_multiple). Throws
 /// laws::InputError at "basins.orbits" for a file that is not one.
 [[nodiscard]] KnownOrbit readKnownOrbit(const std::filesystem::path& summary_json);
+
+/// The orbits to classify by from a summary.json: of `impactkit periodic`, its orbit
+/// (readKnownOrbit); of `impactkit continue` (with its branches.csv beside it), the stable
+/// periodic orbits at the system's value of the continued parameter: each segment of a branch
+/// that crosses the value (or a point at it) gives a guess, the linear interpolation of its
+/// ends, refined by Newton shooting on `system` (findPeriodicOrbit, default options); the stable
+/// ones are kept, each cycle once, named "branch B (period k)". Throws laws::InputError at
+/// "basins.orbits" for another file, or when no stable orbit is there (the message says what
+/// each branch has at the value: its range, unstable, or a failed shooting).
+[[nodiscard]] std::vector<KnownOrbit> readKnownOrbits(const std::filesystem::path& summary_json,
+                                                      const core::SystemDescription& system);
 
 /// The default classification tolerance (relative, in the state).
 inline constexpr double kBasinTolerance = 1e-5;
@@ -69,6 +82,9 @@ struct BasinOptions {
   std::string command_line;
   std::function<void(std::size_t done, std::size_t total)> on_progress;
   const std::atomic<bool>* stop = nullptr;
+  /// Several processes share the study (study_runner.hpp; the CLI's MPI ranks), each calling
+  /// with the same arguments; the root alone writes. nullptr: this process alone.
+  StudyDistributor* distributor = nullptr;
 };
 
 /// One classified cell.

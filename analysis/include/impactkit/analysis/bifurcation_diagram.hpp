@@ -32,6 +32,8 @@
 
 namespace impactkit::analysis {
 
+class StudyDistributor;  // study_runner.hpp
+
 enum class SectionKind { Stroboscopic, Impact };
 
 /// The section the diagram samples: "strobe" (t = 0 mod T) or "impact[i]" (the impacts of
@@ -124,6 +126,9 @@ struct BifurcationOptions {
   std::string command_line;
   std::function<void(std::size_t done, std::size_t total)> on_progress;
   const std::atomic<bool>* stop = nullptr;
+  /// Several processes share the study (study_runner.hpp; the CLI's MPI ranks), each calling
+  /// with the same arguments; the root alone writes. nullptr: this process alone.
+  StudyDistributor* distributor = nullptr;
 };
 
 struct BifurcationOutcome {

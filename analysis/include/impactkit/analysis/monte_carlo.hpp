@@ -14,10 +14,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
-#include <optional>
 #include <string>
 #include <vector>
 
+#include "impactkit/analysis/study_runner.hpp"
 #include "impactkit/core/engine/simulation_result.hpp"
 #include "impactkit/core/engine/slave_simulation.hpp"
 #include "impactkit/core/integrators/integrator_options.hpp"
@@ -55,30 +55,10 @@ enum class MonteCarloPath {
   PerTrial
 };
 
-/// Spreads one study over several processes (ranks), e.g. MPI ranks: the CLI implements it with
-/// MPI (cli/montecarlo_mpi.cpp), so the library itself knows nothing of MPI. Rank r runs the
-/// trials at positions r, r + R, r + 2R, ... of the list of trials still to do, each with its own
-/// worker threads; the root (rank 0) alone reads trials.jsonl (for --resume: it broadcasts the
-/// done set), appends every finished line as it arrives, and writes summary.json, report.md and
-/// the figures. Since a trial depends only on (seed, index), `results` does not depend on R.
-/// Every method is called from the thread that called runMonteCarlo, never from a worker thread
-/// (so an MPI library initialised with MPI_THREAD_FUNNELED suffices).
-class TrialDistributor {
- public:
-  virtual ~TrialDistributor() = default;
-  [[nodiscard]] virtual int rank() const = 0;
-  [[nodiscard]] virtual int ranks() const = 0;
-  /// Collective (every rank calls it): returns the root's `text` on every rank.
-  [[nodiscard]] virtual std::string broadcast(const std::string& text) = 0;
-  /// Not the root: hands one finished trials.jsonl line (without newline) to the root.
-  virtual void send(const std::string& line) = 0;
-  /// Not the root: this rank has sent its last line.
-  virtual void finish() = 0;
-  /// The root: a line another rank has sent, if one has arrived; never blocks.
-  [[nodiscard]] virtual std::optional<std::string> receive() = 0;
-  /// The root: every other rank has called finish() and each of their lines was received.
-  [[nodiscard]] virtual bool othersFinished() const = 0;
-};
+/// The montecarlo name of the studies' distributor (study_runner.hpp): rank r runs the chunks
+/// of trials at positions r, r + R, ... of the list still to do; since a trial depends only on
+/// (seed, index), `results` does not depend on R.
+using TrialDistributor = StudyDistributor;
 
 /// The largest MonteCarloOptions::threads: 4 x the hardware threads (at least 4).
 [[nodiscard]] int maxMonteCarloThreads();

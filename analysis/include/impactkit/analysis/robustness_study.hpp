@@ -34,6 +34,8 @@
 
 namespace impactkit::analysis {
 
+class StudyDistributor;  // study_runner.hpp
+
 /// The noise kinds of the study, each one MeasurementModel parameter:
 /// jitter (Gaussian sigma), miss (p_miss), false-rate (lambda_false), latency (d),
 /// dead-time (T_d), swap (p_swap).
@@ -69,6 +71,9 @@ struct RobustnessOptions {
   std::filesystem::path out;
   std::string command_line;
   const std::atomic<bool>* stop = nullptr;
+  /// Several processes share the study (study_runner.hpp; the CLI's MPI ranks), each calling
+  /// with the same arguments; the root alone writes. nullptr: this process alone.
+  StudyDistributor* distributor = nullptr;
 };
 
 struct RobustnessOutcome {

@@ -1,17 +1,19 @@
 #pragma once
 /// \file
-/// \brief MPI for `mpirun -n R impactkit montecarlo ...`: an MPI session and the
-/// analysis::TrialDistributor over its ranks, from the plugin impactkit-mpi.so (mpi_plugin.hpp).
+/// \brief MPI for `mpirun -n R impactkit montecarlo|robustness|bifurcation|basins ...`: an MPI
+/// session and the analysis::StudyDistributor over its ranks (the one distributor of every
+/// study, analysis/study_runner.hpp), from the plugin impactkit-mpi.so (mpi_plugin.hpp).
 ///
 /// MPI is initialised only when this process was started by an MPI launcher (launchedByMpi: the
 /// environment variables that OpenMPI's mpirun, PMIx and PMI launchers set): a plain
-/// `impactkit montecarlo` runs exactly as without MPI, without the ~1 s of an MPI singleton
-/// start-up, and without loading the plugin or any MPI library. Without IMPACTKIT_WITH_MPI at
+/// study command runs exactly as without MPI, without the ~1 s of an MPI singleton
+/// start-up, and without loading the plugin or any MPI library. Every study command opens one
+/// session first (montecarlo, robustness, bifurcation, basins). Without IMPACTKIT_WITH_MPI at
 /// build time the session is always empty (and several ranks are refused).
 
 #include <memory>
 
-#include "impactkit/analysis/monte_carlo.hpp"
+#include "impactkit/analysis/study_runner.hpp"
 
 namespace impactkit::cli {
 
@@ -33,13 +35,13 @@ class MpiSession {
   MpiSession& operator=(const MpiSession&) = delete;
 
   /// The ranks of MPI_COMM_WORLD, or nullptr without MPI (this process alone).
-  [[nodiscard]] analysis::TrialDistributor* distributor() const { return distributor_; }
+  [[nodiscard]] analysis::StudyDistributor* distributor() const { return distributor_; }
   /// This process's rank (0 without MPI): only rank 0 prints the summary line.
   [[nodiscard]] int rank() const { return distributor_ != nullptr ? distributor_->rank() : 0; }
 
  private:
-  analysis::TrialDistributor* distributor_ = nullptr;  // owned by the plugin's close entry
-  void (*close_)(analysis::TrialDistributor*) = nullptr;
+  analysis::StudyDistributor* distributor_ = nullptr;  // owned by the plugin's close entry
+  void (*close_)(analysis::StudyDistributor*) = nullptr;
 };
 
 }  // namespace impactkit::cli

@@ -1,7 +1,7 @@
-// MpiSession (montecarlo_mpi.hpp): decides whether this process is an MPI rank and, if so, opens
+// MpiSession (study_mpi.hpp): decides whether this process is an MPI rank and, if so, opens
 // the MPI plugin (mpi_plugin.hpp). No MPI header or library here: the executable links none.
 
-#include "montecarlo_mpi.hpp"
+#include "study_mpi.hpp"
 
 #include <dlfcn.h>
 
