@@ -191,10 +191,10 @@ class Grid final : public StudyUnits {
     (void)emit({std::move(line), "", std::move(cell)});
     return true;
   }
-  bool accept(const StudyRecord& record) override {
+  bool accept(StudyRecord& record) override {
     std::optional<BasinCell> cell;
-    if (const auto* p = std::any_cast<BasinCell>(&record.payload)) {
-      cell = *p;
+    if (auto* p = std::any_cast<BasinCell>(&record.payload)) {
+      cell = std::move(*p);
     } else {
       cell = parseLine(record.line);
       if (!cell) throw laws::NumericalError("basins: a malformed cell from another rank");

@@ -314,12 +314,12 @@ class Sweep final : public StudyUnits {
     }
     return true;
   }
-  bool accept(const StudyRecord& record) override {
+  bool accept(StudyRecord& record) override {
     std::pair<std::pair<int, int>, ValueRecord> value;
-    if (const auto* p = std::any_cast<ValueRecord>(&record.payload)) {
-      value.second = *p;
+    if (auto* p = std::any_cast<ValueRecord>(&record.payload)) {
       const std::string d = p->line.at("direction");
       value.first = {d == "up" ? 0 : 1, p->line.at("index").get<int>()};
+      value.second = std::move(*p);
     } else {
       value = parseValueLine(json::parse(record.line));
     }

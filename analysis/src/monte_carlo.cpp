@@ -324,12 +324,16 @@ class Study final : public StudyUnits {
   }
   // Every (kind, index) is in trials.jsonl once: a record that is already there (read by
   // --resume, or written earlier in this run) is not appended again.
-  bool accept(const StudyRecord& record) override {
-    const auto* p = std::any_cast<json>(&record.payload);
-    const json j = p ? *p : json::parse(record.line);
-    const int kind = j["kind"] == "pair" ? 1 : 0;
-    const int index = j["index"];
-    return done_.add({kind, index}, j);
+  bool accept(StudyRecord& record) override {
+    const json* j = std::any_cast<json>(&record.payload);
+    json parsed;
+    if (j == nullptr) {  // from another rank
+      parsed = json::parse(record.line);
+      j = &parsed;
+    }
+    const int kind = (*j)["kind"] == "pair" ? 1 : 0;
+    const int index = (*j)["index"];
+    return done_.add({kind, index}, *j);
   }
 
  private:

@@ -150,9 +150,9 @@ class Study final : public StudyUnits {
     (void)emit({std::move(text), "", std::move(line)});
     return true;
   }
-  bool accept(const StudyRecord& record) override {
-    const auto* p = std::any_cast<json>(&record.payload);
-    json j = p ? *p : json::parse(record.line);
+  bool accept(StudyRecord& record) override {
+    auto* p = std::any_cast<json>(&record.payload);
+    json j = p ? std::move(*p) : json::parse(record.line);
     const std::pair<int, int> key{j.at("study").get<int>(), j.at("trial").get<int>()};
     if (done_.contains(key)) return false;
     done_[key] = std::move(j);

@@ -257,7 +257,7 @@ StudyRunStats StudyRunner::run(StudyUnits& units) {
     failed = true;
   };
   // Appends one finished record (the root) after the study has kept it.
-  auto write = [&](const StudyRecord& r) {  // under `mutex`
+  auto write = [&](StudyRecord& r) {  // under `mutex`
     if (st.failure) return;
     try {
       if (!units.accept(r)) return;
@@ -346,7 +346,8 @@ StudyRunStats StudyRunner::run(StudyUnits& units) {
         while (auto m = dist->receive()) {
           const std::lock_guard<std::mutex> lock(mutex);
           if (!m->empty() && m->front() == 'R') {
-            write(decodeRecord(*m));
+            StudyRecord r = decodeRecord(*m);
+            write(r);
           } else if (!m->empty() && m->front() == 'I') {
             fail(std::make_exception_ptr(core::IoError(m->substr(1))));
           } else {

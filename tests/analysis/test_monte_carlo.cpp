@@ -103,6 +103,58 @@ BOOST_AUTO_TEST_CASE(resume_after_a_torn_file_equals_an_uninterrupted_run) {
   fs::remove_all(part);
 }
 
+BOOST_AUTO_TEST_CASE(resume_completes_a_whole_last_line_and_refuses_a_bad_middle_one) {
+  // The study runner's resume (analysis/study_runner.hpp): a whole last line without its
+  // newline (a kill just before the newline) is kept and completed, so the next line appended
+  // starts a line of its own; a line that is not JSON before the last one is an error naming the
+  // file and the line, and the file is left as it was.
+  const auto full = scratch("whole_full"), part = scratch("whole_part");
+  auto o = baseOptions(full);
+  (void)analysis::runMonteCarlo(wellDamped(), o);
+  std::vector<std::string> all;
+  {
+    std::ifstream in(full / "trials.jsonl");
+    for (std::string line; std::getline(in, line);) all.push_back(line);
+  }
+  BOOST_REQUIRE(all.size() >= 3u);
+  fs::create_directories(part);
+  fs::copy_file(full / "study.json", part / "study.json");
+  {
+    std::ofstream out(part / "trials.jsonl");
+    out << all[0] << "\n" << all[1];  // no newline after the second line
+  }
+  o.out = part;
+  o.resume = true;
+  BOOST_TEST(analysis::runMonteCarlo(wellDamped(), o).complete);
+  BOOST_TEST(readResults(part).dump() == readResults(full).dump());
+  std::size_t lines = 0;
+  {
+    std::ifstream in(part / "trials.jsonl");
+    for (std::string line; std::getline(in, line); ++lines)
+      BOOST_TEST(nlohmann::json::accept(line), line);
+  }
+  BOOST_TEST(lines == all.size());
+  const std::string bad = all[0] + "\nnot json\n" + all[2] + "\n";
+  {
+    std::ofstream out(part / "trials.jsonl", std::ios::trunc);
+    out << bad;
+  }
+  try {
+    (void)analysis::runMonteCarlo(wellDamped(), o);
+    BOOST_FAIL("no throw");
+  } catch (const laws::InputError& e) {
+    BOOST_TEST(e.field() == "monte_carlo.resume");
+    BOOST_TEST(e.message().find("trials.jsonl:2: not a JSON line") != std::string::npos,
+               e.message());
+  }
+  std::ifstream in(part / "trials.jsonl");
+  std::stringstream now;
+  now << in.rdbuf();
+  BOOST_TEST(now.str() == bad);
+  fs::remove_all(full);
+  fs::remove_all(part);
+}
+
 BOOST_AUTO_TEST_CASE(well_damped_slaves_synchronise_and_v_never_increases) {
   const auto dir = scratch("sync");
   auto o = baseOptions(dir);

@@ -87,7 +87,7 @@ BOOST_AUTO_TEST_CASE(basins_classify_by_the_stable_orbits_of_a_continuation) {
   BOOST_TEST(s["attractors"][0]["cells"].get<int>() > 0);
   const auto none = runCli(grid + "2.3");
   BOOST_TEST(none.exit_code == 2);
-  BOOST_TEST(none.err.find("--orbits: ") == 0u, none.err);
+  BOOST_TEST(none.err.find("error: --orbits: ") != std::string::npos, none.err);
   BOOST_TEST(none.err.find("no stable orbit at omega = 2.3") != std::string::npos, none.err);
   fs::remove_all(cont);
   fs::remove_all(dir);

@@ -87,8 +87,9 @@ class StudyUnits {
   /// at once). false: it stopped (the stop flag) before its end.
   virtual bool run(std::size_t unit, const std::function<bool(StudyRecord)>& emit) = 0;
   /// Root, serialised with every other call of it: one finished record, from this rank (with its
-  /// payload) or another. false: already there (not written again).
-  virtual bool accept(const StudyRecord& record) = 0;
+  /// payload, which the study may move from) or another. false: already there (not written
+  /// again).
+  virtual bool accept(StudyRecord& record) = 0;
 };
 
 /// The largest worker thread count of a study: 4 x the hardware threads (at least 4).
