@@ -262,7 +262,8 @@ StudyRunStats StudyRunner::run(StudyUnits& units) {
     try {
       if (!units.accept(r)) return;
       if (!r.side.empty()) st.side << r.side << std::flush;
-      st.results << r.line << "\n" << std::flush;  // a whole line, or nothing
+      r.line += '\n';  // one write of the whole line with its newline: a whole line, or nothing
+      st.results << r.line << std::flush;
       if (!st.results || (!r.side.empty() && !st.side))
         throw core::IoError(results_path.string() + ": cannot append");
       ++written;
