@@ -21,6 +21,17 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // has |mu| within this of 1 (located to |ds| <= 1e-10, |mu| is within ~1e-9 of 1 there; a real
 // pair with mu_i mu_j = 1, a neutral saddle, has no such complex pair).
 constexpr double kNeimarkSackerModulusTolerance = 1e-6;
+// Impact grazing from the impacting side (locateImpactGrazing): the valid-side orbits are shot
+// at the measures kGrazingStartFactor m, then each kGrazingApproachFactor times the last, down
+// to kGrazingFloorFactor times the shooting's own grazing refusal (grazing_velocity_tolerance;
+// below it the orbit is refused as grazing); a shot that fails or reduces the measure by less
+// than the factor kGrazingMinReduction (nodes too close make the extrapolation ill-conditioned)
+// aims halfway back, at most kGrazingMaxFailures times.
+constexpr double kGrazingStartFactor = 16.0;
+constexpr double kGrazingApproachFactor = 0.25;
+constexpr double kGrazingFloorFactor = 2.0;
+constexpr double kGrazingMinReduction = 0.8;
+constexpr int kGrazingMaxFailures = 8;
 
 void positive(double v, const char* field) {
   if (!std::isfinite(v) || !(v > 0.0))
@@ -36,6 +47,33 @@ struct MapAt {
 
 using Signature = std::vector<std::pair<int, int>>;  // (contact, kind) of each event
 
+// A valid-side orbit near an impact grazing: its grazing measure m (an impact's |gamma-| /
+// velocity scale), y = (x, p) and norm. Along the branch these are smooth functions of m through
+// m = 0 (the orbit as a boundary-value problem in its impact times and states is smooth at
+// grazing; only the map's derivatives blow up, like 1 / m), which is what the extrapolation uses.
+struct GrazeSample {
+  double m = 0.0;
+  Eigen::VectorXd y;
+  double norm = 0.0;
+};
+
+// The Lagrange polynomial through the last `count` samples' (y, norm) as functions of m,
+// evaluated at m.
+std::pair<Eigen::VectorXd, double> extrapolateInMeasure(const std::vector<GrazeSample>& s,
+                                                        std::size_t count, double m) {
+  const std::size_t first = s.size() - count;
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(s.back().y.size());
+  double norm = 0.0;
+  for (std::size_t i = first; i < s.size(); ++i) {
+    double w = 1.0;
+    for (std::size_t j = first; j < s.size(); ++j)
+      if (j != i) w *= (m - s[j].m) / (s[i].m - s[j].m);
+    y += w * s[i].y;
+    norm += w * s[i].norm;
+  }
+  return {y, norm};
+}
+
 // A converged point of the branch with everything the test functions need.
 struct Solved {
   Eigen::VectorXd y;        // (x, p)
@@ -47,6 +85,7 @@ struct Solved {
   PeriodicOrbit orbit;  // described (events, gaps, samples)
   Signature signature;
   double grazing = kInf;
+  bool grazing_is_impact = false;  // the grazing measure is an impact's |gamma-| / scale
   double norm = 0.0;
   double psi_pd = 0.0, psi_lp = 0.0, psi_ns = 0.0, det_minus = 0.0;
   [[nodiscard]] bool differentiable() const { return flags == core::kTangentDifferentiable; }
@@ -104,6 +143,11 @@ class Continuer {
   bool emit(ContinuationBranch& b, ContinuationPoint p, ContinuationResult& r) const;
   void continueBranch(ContinuationBranch& branch, Solved start, ContinuationResult& result,
                       std::deque<std::pair<int, int>>& switches);
+  struct ImpactGrazing;
+  std::optional<ImpactGrazing> locateImpactGrazing(const std::vector<GrazeSample>& recent,
+                                                   const Solved& last, int k) const;
+  std::optional<Solved> shootAt(double p, const Eigen::VectorXd& x, int k,
+                                const Eigen::VectorXd& t_ref) const;
 
   const core::SystemDescription& base_;
   const ContinuationOptions& o_;
@@ -205,12 +249,18 @@ void Continuer::finish(Solved& s, const Eigen::VectorXd& t_ref, int k) const {
   s.grazing = kInf;
   for (const auto& ev : s.orbit.events) {
     s.signature.emplace_back(ev.contact, static_cast<int>(ev.kind));
-    if (ev.kind == core::EventKind::Impact && s.orbit.velocity_scale > 0.0)
-      s.grazing = std::min(s.grazing, std::abs(ev.gamma_minus) / s.orbit.velocity_scale);
+    if (ev.kind == core::EventKind::Impact && s.orbit.velocity_scale > 0.0 &&
+        std::abs(ev.gamma_minus) / s.orbit.velocity_scale < s.grazing) {
+      s.grazing = std::abs(ev.gamma_minus) / s.orbit.velocity_scale;
+      s.grazing_is_impact = true;
+    }
   }
   for (Eigen::Index i = 0; i < s.orbit.min_flight_gap.size(); ++i)
-    if (std::isfinite(s.orbit.min_flight_gap(i)) && s.orbit.gap_scale > 0.0)
-      s.grazing = std::min(s.grazing, s.orbit.min_flight_gap(i) / s.orbit.gap_scale);
+    if (std::isfinite(s.orbit.min_flight_gap(i)) && s.orbit.gap_scale > 0.0 &&
+        s.orbit.min_flight_gap(i) / s.orbit.gap_scale < s.grazing) {
+      s.grazing = s.orbit.min_flight_gap(i) / s.orbit.gap_scale;
+      s.grazing_is_impact = false;
+    }
   // Neimark-Sacker: prod_{i<j} (mu_i mu_j - 1) (real: the factors come in conjugate pairs).
   std::complex<double> ns = 1.0;
   const auto& mu = s.orbit.multipliers;
@@ -260,6 +310,107 @@ bool Continuer::emit(ContinuationBranch& b, ContinuationPoint p, ContinuationRes
   return true;
 }
 
+// The grazing point of an impacting branch located from its valid side: the orbits shot on the
+// way (regular points of the branch) and the grazing orbit, extrapolated to measure 0.
+struct Continuer::ImpactGrazing {
+  std::vector<Solved> approach;
+  Solved point;  // y and norm extrapolated; multipliers, events: the last orbit shot
+  std::string detail;
+};
+
+// Newton shooting at fixed p (findPeriodicOrbit: the exact monodromy, so quadratic
+// convergence to 1e-12 in the state) described as a branch point. Near an impact grazing the
+// impact velocity is ill-conditioned in the state (an error eps of x moves it by ~eps / v), so
+// the grazing is located from orbits converged this tightly, not from the corrector's points
+// (|dy| <= corrector_tolerance with the central-difference column: their measures are seen
+// scattered by ~1e-6 at m ~ 1e-5).
+std::optional<Solved> Continuer::shootAt(double p, const Eigen::VectorXd& x, int k,
+                                         const Eigen::VectorXd& t_ref) const {
+  const Eigen::Index n = x.size();
+  try {
+    const MapAt m = mapAt(p, k);
+    const PeriodicOrbit orbit = findPeriodicOrbit(*m.map, x, o_.orbit);
+    Solved s;
+    s.y.resize(n + 1);
+    s.y << orbit.x0, p;
+    s.iterations = static_cast<int>(orbit.history.size());
+    fd_measure_ = 1.0;
+    finish(s, t_ref, k);
+    return s;
+  } catch (const laws::NumericalError&) {
+    return std::nullopt;
+  } catch (const laws::InputError&) {
+    return std::nullopt;
+  }
+}
+
+// The grazing of an impacting branch from its valid side. The orbits are shot (shootAt) at the
+// parameters predicted for the measures 16 m, 4 m, m, m / 4, m / 16, ... down to
+// kGrazingFloorFactor times grazing_velocity_tolerance (m the measure of the branch's last
+// point `last`; the predictions interpolate (x, p) in m, from the branch's last points `recent`
+// until two orbits are shot, then from the shot ones: Newton's basin shrinks like m, the
+// prediction error like m^3). Then (x, p) are extrapolated to m = 0 by the quadratic through
+// the last three shot orbits: nodes in the ratio 1 : 4 : 16 keep its weights at 1.42, -0.44,
+// 0.02 (no amplification of the shots' errors), and its truncation error is ~|p'''| m_1 m_2
+// m_3 / 6. The linear extrapolation through the last two differs from it by ~|p''| m_2 m_3 / 2,
+// far more than the quadratic's own error: that difference is the stated error estimate.
+// nullopt if fewer than three orbits were shot or the grazing parameter lies outside the range.
+std::optional<Continuer::ImpactGrazing> Continuer::locateImpactGrazing(
+    const std::vector<GrazeSample>& recent, const Solved& last, int k) const {
+  const Eigen::Index n = last.y.size() - 1;
+  if (recent.size() < 2) return std::nullopt;
+  ImpactGrazing g;
+  std::vector<GrazeSample> s;
+  Eigen::VectorXd t_prev = last.tangent;
+  const double floor = kGrazingFloorFactor * o_.orbit.grazing_velocity_tolerance;
+  // The prediction for measure m from the three points of `from` nearest in m.
+  auto predict = [](std::vector<GrazeSample> from, double m) {
+    std::sort(from.begin(), from.end(), [m](const GrazeSample& a, const GrazeSample& b) {
+      return std::abs(a.m - m) > std::abs(b.m - m);
+    });
+    return extrapolateInMeasure(from, std::min<std::size_t>(3, from.size()), m).first;
+  };
+  double target = kGrazingStartFactor * last.grazing;
+  int failures = 0;
+  while (failures < kGrazingMaxFailures && (s.empty() || s.back().m > floor)) {
+    const bool at_floor = target <= floor;
+    target = std::max(target, floor);
+    const Eigen::VectorXd y = predict(s.size() >= 2 ? s : recent, target);
+    auto r = inRange(y(n)) ? shootAt(y(n), y.head(n), k, t_prev) : std::nullopt;
+    if (!r || r->signature != last.signature || !r->grazing_is_impact || !r->differentiable() ||
+        (!s.empty() && !(r->grazing <= kGrazingMinReduction * s.back().m))) {
+      // Aim closer to the last orbit shot (or to the branch's last point).
+      const double ref = s.empty() ? last.grazing : s.back().m;
+      target = 0.5 * (target + ref);
+      ++failures;
+      continue;
+    }
+    s.push_back({r->grazing, r->y, r->norm});
+    t_prev = r->tangent;
+    g.approach.push_back(std::move(*r));
+    target = s.back().m * kGrazingApproachFactor;
+    if (at_floor) break;
+  }
+  if (s.size() < 3) return std::nullopt;
+  const auto quad = extrapolateInMeasure(s, 3, 0.0);
+  const auto lin = extrapolateInMeasure(s, 2, 0.0);
+  const Eigen::VectorXd& y0 = quad.first;
+  if (!inRange(y0(n)) || y0(n) > hi_ || y0(n) < lo_) return std::nullopt;
+  g.point = g.approach.back();
+  const double m_last = g.point.grazing;
+  g.point.y = y0;
+  g.point.norm = quad.second;
+  g.point.grazing = 0.0;
+  g.detail = fmt::format(
+      "grazing: an impact velocity reaches 0; (x, p) extrapolated to grazing measure 0 by the "
+      "quadratic in the measure through the last three orbits shot on the impacting side "
+      "(measures {:.3g}, {:.3g}, {:.3g}; the corrector cannot converge at the grazing orbit "
+      "itself), estimated error |p_quadratic - p_linear| = {:.2g}; multipliers and events are "
+      "those of the last orbit (measure {:.3g})",
+      s[s.size() - 3].m, s[s.size() - 2].m, s.back().m, std::abs(y0(n) - lin.first(n)), m_last);
+  return g;
+}
+
 // A located special point inside one step.
 struct Located {
   double s = 0.0;
@@ -278,6 +429,38 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
     branch.stop_reason = std::move(reason);
     (void)emit(branch, makePoint(s, branch.id, 0, k, arclength, e, std::move(detail)), result);
   };
+  // The last eight orbits of the branch with cur's event sequence and an impact's grazing
+  // measure (for locateImpactGrazing).
+  std::vector<GrazeSample> recent;
+  Signature recent_signature;
+  auto remember = [&](const Solved& s) {
+    const bool usable = s.grazing_is_impact && std::isfinite(s.grazing) && s.grazing > 0.0;
+    if (!usable || recent.empty() || s.signature != recent_signature) recent.clear();
+    if (usable) {
+      recent.push_back({s.grazing, s.y, s.norm});
+      recent_signature = s.signature;
+    }
+    if (recent.size() > 8) recent.erase(recent.begin());
+  };
+  // Ends the branch at an impact grazing located from the valid side (the approach orbits are
+  // regular points); false if it could not be located (the caller falls back).
+  auto stopAtImpactGrazing = [&](const Solved& last) {
+    auto g = locateImpactGrazing(recent, last, k);
+    if (!g) return false;
+    Eigen::VectorXd y_prev = last.y;
+    for (auto& a : g->approach) {
+      arclength += (a.y - y_prev).norm();
+      y_prev = a.y;
+      if (!emit(branch, makePoint(a, branch.id, 0, k, arclength, ContinuationEvent::None, ""),
+                result))
+        return true;
+    }
+    arclength += (g->point.y - y_prev).norm();
+    stop(g->point, ContinuationEvent::Grazing, g->detail,
+         fmt::format("grazing at p = {:.12g} (an impact velocity reaches 0)", g->point.y(n)));
+    return true;
+  };
+  remember(cur);
   if (!emit(branch, makePoint(cur, branch.id, 0, k, 0.0, ContinuationEvent::Start, "start"),
             result))
     return;
@@ -306,6 +489,7 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
       h *= o_.shrink;
       if (h < o_.min_step) {
         if (cur.grazing <= o_.grazing_measure_stop) {
+          if (cur.grazing_is_impact && stopAtImpactGrazing(cur)) return;
           // Near grazing the map's derivatives grow like 1 / (impact velocity): the corrector
           // cannot reach the grazing orbit itself. The branch ends here as a grazing point; the
           // grazing parameter is estimated by the linear extrapolation of the measure.
@@ -469,6 +653,15 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
     // Emit the special points inside the step (before the bound), then the step's end.
     for (auto& l : found) {
       if (at_bound && l.s > at_bound->s) continue;
+      if (l.event == ContinuationEvent::Grazing && l.point.grazing_is_impact &&
+          l.point.signature == cur.signature) {
+        // An impact vanishes within the step: the last orbit of the old sequence is still
+        // O(grazing_velocity_tolerance) from grazing; locate the grazing itself from it.
+        remember(l.point);
+        arclength += l.s;
+        if (stopAtImpactGrazing(l.point)) return;
+        arclength -= l.s;
+      }
       const double al = arclength + l.s;
       ContinuationPoint pt = makePoint(l.point, branch.id, 0, k, al, l.event, l.detail);
       if (!emit(branch, pt, result)) return;
@@ -487,6 +680,7 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
     }
     arclength += step_s;
     cur = std::move(*next);
+    remember(cur);
     ++regular;
     if (!emit(branch, makePoint(cur, branch.id, 0, k, arclength, ContinuationEvent::None, ""),
               result))

@@ -1,7 +1,9 @@
 #include "impactkit/analysis/continuation_report.hpp"
 
 #include <fmt/format.h>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -12,6 +14,8 @@
 namespace impactkit::analysis {
 
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 nlohmann::json vec(const Eigen::VectorXd& v) {
   nlohmann::json a = nlohmann::json::array();
@@ -42,6 +46,39 @@ nlohmann::json pointJson(const ContinuationPoint& p) {
           {"grazing_measure", finite(p.grazing_measure)},
           {"arclength", p.arclength},
           {"detail", p.detail}};
+}
+
+// A label (about 2 characters at font 10, above its point) takes about this fraction of the
+// 1100 x 700 figure's plot area in x and in y; two labels closer than that in both overlap.
+constexpr double kLabelWidth = 0.035, kLabelHeight = 0.045;
+
+// Which special points get a label: greedily, in the order found, each one whose position (in
+// fractions of the data's range, which is gnuplot's autoscaled plot area up to its rounding)
+// is at least a label's size from every label placed before it.
+std::vector<bool> separatedLabels(const ContinuationResult& r,
+                                  const std::vector<ContinuationPoint>& specials) {
+  double x0 = kInf, x1 = -kInf, y0 = kInf, y1 = -kInf;
+  for (const auto& b : r.branches)
+    for (const auto& p : b.points) {
+      x0 = std::min(x0, p.parameter);
+      x1 = std::max(x1, p.parameter);
+      y0 = std::min(y0, p.norm);
+      y1 = std::max(y1, p.norm);
+    }
+  const double sx = x1 > x0 ? x1 - x0 : 1.0, sy = y1 > y0 ? y1 - y0 : 1.0;
+  std::vector<bool> out(specials.size(), false);
+  std::vector<std::pair<double, double>> placed;
+  for (std::size_t i = 0; i < specials.size(); ++i) {
+    const double x = (specials[i].parameter - x0) / sx, y = (specials[i].norm - y0) / sy;
+    const bool clear = std::none_of(placed.begin(), placed.end(), [&](const auto& q) {
+      return std::abs(q.first - x) < kLabelWidth && std::abs(q.second - y) < kLabelHeight;
+    });
+    if (clear) {
+      placed.emplace_back(x, y);
+      out[i] = true;
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -161,17 +198,33 @@ std::string continuationFigureScript(const ContinuationResult& r,
       i = j;
     }
   }
+  // Every special point is drawn; only those far enough from every label already placed are
+  // labelled (in the order found, so the first doublings of a cascade keep theirs), the rest are
+  // counted in the key: where a cascade accumulates the labels would overlap.
+  const auto specials = r.specialPoints();
+  const auto labelled = separatedLabels(r, specials);
+  std::size_t unlabelled = 0;
   data += "$special << EOD\n";
-  int specials = 0;
-  for (const auto& p : r.specialPoints()) {
-    data += fmt::format("{:.12g} {:.12g} {}\n", p.parameter, p.norm, eventLabel(p.event));
-    ++specials;
+  for (const auto& p : specials) data += fmt::format("{:.12g} {:.12g}\n", p.parameter, p.norm);
+  data += "EOD\n$labels << EOD\n";
+  for (std::size_t i = 0; i < specials.size(); ++i) {
+    if (labelled[i])
+      data += fmt::format("{:.12g} {:.12g} {}\n", specials[i].parameter, specials[i].norm,
+                          eventLabel(specials[i].event));
+    else
+      ++unlabelled;
   }
   data += "EOD\n";
-  if (specials > 0)
+  if (!specials.empty()) {
+    const std::string key =
+        unlabelled == 0
+            ? std::string("special points")
+            : fmt::format("special points ({} too close to label: summary.json)", unlabelled);
     plot += (plot.empty() ? "plot " : std::string(", \\\n     ")) +
-            "$special using 1:2 with points pt 7 ps 1.3 lc rgb 'black' title 'special points', "
-            "\\\n     $special using 1:2:3 with labels offset 0,1.1 font ',10' notitle";
+            "$special using 1:2 with points pt 7 ps 1.3 lc rgb 'black' title " +
+            gnuplotString(key) +
+            ", \\\n     $labels using 1:2:3 with labels offset 0,1.1 font ',10' notitle";
+  }
   if (plot.empty()) plot = "plot NaN notitle";
   plot += "\n";
   std::string s = data;

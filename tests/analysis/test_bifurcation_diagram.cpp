@@ -1,17 +1,22 @@
 #define BOOST_TEST_MODULE analysis.bifurcation_diagram
 #include <boost/test/unit_test.hpp>
 
+#include <Eigen/Dense>
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "impact_oscillator_closed_form.hpp"
 #include "impactkit/analysis/bifurcation_diagram.hpp"
+#include "impactkit/analysis/continuation.hpp"
 #include "impactkit/analysis/impact_map.hpp"
 #include "impactkit/analysis/poincare_map.hpp"
 #include "impactkit/core/examples/examples.hpp"
@@ -269,4 +274,146 @@ BOOST_AUTO_TEST_CASE(overlay_points_are_the_orbits_section_points) {
   BOOST_TEST(pts[0].stable);
   BOOST_TEST(!pts[1].stable);
   BOOST_TEST(pts[0].section[0].x(0) == -0.52);
+}
+
+namespace {
+
+// The section points x, P(x), ..., P^{k-1}(x) of the period-k orbit shot at p from the
+// continued point nearest in p, with the spectral radius rho of its monodromy DP_k and the
+// condition number kappa of its eigenvector matrix: near the orbit |P_k^m(x) - x*| <= kappa
+// rho^m |x - x*| to first order.
+struct BranchOrbit {
+  std::vector<Eigen::VectorXd> points;
+  double rho = 0.0, kappa = 1.0;
+  bool stable = false;
+};
+
+BranchOrbit branchOrbitAt(const analysis::ContinuationBranch& b, double p) {
+  const auto param = analysis::parseSystemParameter("omega");
+  const auto* near = &b.points.front();
+  for (const auto& q : b.points)
+    if (std::abs(q.parameter - p) < std::abs(near->parameter - p)) near = &q;
+  const core::LinearLagrangianSystem sys =
+      analysis::systemAtParameter(param, core::impactOscillatorExample(), p);
+  analysis::PoincareMapOptions mo;
+  mo.period_multiple = b.period_multiple;
+  const analysis::StroboscopicMap Pk(sys, mo), P1(sys, {});
+  const auto orbit = analysis::findPeriodicOrbit(Pk, near->x);
+  // The same branch: within twice the branch's slope |dx/dp| (its tangent) times |p - p_near|.
+  const Eigen::Index n = near->x.size();
+  const double slope = near->tangent.head(n).lpNorm<Eigen::Infinity>() / std::abs(near->tangent(n));
+  BOOST_TEST_INFO("omega " << p << " from the continued point at " << near->parameter);
+  BOOST_TEST((orbit.x0 - near->x).lpNorm<Eigen::Infinity>() <=
+             2.0 * slope * std::abs(p - near->parameter) + 1e-9);
+  BranchOrbit out;
+  out.points.push_back(orbit.x0);
+  for (int i = 1; i < b.period_multiple; ++i) out.points.push_back(P1(out.points.back()));
+  const Eigen::EigenSolver<Eigen::MatrixXd> es(orbit.monodromy);
+  out.rho = es.eigenvalues().cwiseAbs().maxCoeff();
+  const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(es.eigenvectors());
+  out.kappa = svd.singularValues()(0) / svd.singularValues().tail(1)(0);
+  out.stable = orbit.stable;
+  return out;
+}
+
+double distanceTo(const BranchOrbit& o, const Eigen::VectorXd& x) {
+  double d = std::numeric_limits<double>::infinity();
+  for (const auto& p : o.points) d = std::min(d, (x - p).lpNorm<Eigen::Infinity>());
+  return d;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(brute_force_samples_lie_on_the_stable_continued_branches) {
+  // The period-1 branch of the impact oscillator continued over omega in [2.40, 2.60] with the
+  // period-2 branch switched at its period doubling (2.5558; that branch is stable up to its
+  // own doubling at 2.6047), and an up sweep of the brute-force diagram over the same range
+  // (41 values, 200 transient periods, 4 samples each).
+  //
+  // Stable stretches: each sample of a value must lie on one of the k section points of the
+  // stable branch there (the orbit at that value shot from the nearest continued point, so its
+  // accuracy is the shooting's 1e-12), within what both computations allow:
+  //   tol = kFloor + kappa rho^(n / k) D,
+  // the first-order distance left after n periods of the chain's run from its start state at
+  // distance D (the previous value's last state; the master's initial state for the first), rho
+  // and kappa the spectral radius and eigenvector conditioning of DP_k (a non-normal monodromy
+  // can grow a distance by kappa before it decays). kFloor = 1e-9 covers the two computations'
+  // round-off (shooting to 1e-12, event location of the exact integrator ~1e-13 per impact,
+  // seen 5e-12 in the closed-form test above). Near the period doubling rho -> 1 and the bound
+  // grows accordingly (slow convergence there is real, not a tolerance widened to pass).
+  //
+  // Unstable stretch (the period-1 branch past 2.5558): no sample lies on it, i.e. each sample
+  // is farther from it than tol. Given the stable check this follows wherever the two orbits are
+  // more than 2 tol apart, so it is checked only there (near the doubling they are closer than
+  // the samples' own accuracy and the question cannot be decided from the samples).
+  auto o = analysis::ContinuationOptions{};
+  o.parameter = analysis::parseSystemParameter("omega");
+  o.from = 2.40;
+  o.to = 2.60;
+  o.switch_branches = true;
+  o.max_period_multiple = 2;
+  o.max_step = 0.02;
+  const auto d = core::impactOscillatorExample();
+  const core::LinearLagrangianSystem sys0 = analysis::systemAtParameter(o.parameter, d, o.from);
+  const Eigen::VectorXd guess = analysis::stroboscopicTransient(analysis::StroboscopicMap(sys0, {}),
+                                                                Eigen::Vector2d(0, 0), 100);
+  const auto cont = analysis::continuePeriodicOrbit(d, guess, o);
+  BOOST_REQUIRE(cont.branches.size() == 2u);
+  const auto& b1 = cont.branches[0];
+  const auto& b2 = cont.branches[1];
+  const auto& pd = b1.points[static_cast<std::size_t>(b2.parent_point)];
+  BOOST_REQUIRE((pd.event == analysis::ContinuationEvent::PeriodDoubling));
+  const double omega_pd = pd.parameter;
+
+  const auto dir = scratch("agree");
+  auto bo = sweep(2.40, 2.60, 41, dir);
+  bo.transient_periods = 200;
+  bo.sample_periods = 4;
+  BOOST_REQUIRE(analysis::runBifurcationDiagram(d, bo).complete);
+  const auto rows = readSamples(dir / "samples.csv");
+  BOOST_REQUIRE(rows.size() == 41u * 4u);
+  constexpr double kFloor = 1e-9;
+  Eigen::VectorXd start(2);
+  start << d.master->q0, d.master->u0;
+  int tight = 0, checked_unstable = 0, values = 0;
+  double worst_ratio = 0.0;
+  for (std::size_t r0 = 0; r0 < rows.size(); r0 += 4) {
+    const double p = rows[r0].parameter;
+    const bool doubled = p > omega_pd;
+    const BranchOrbit stable = branchOrbitAt(doubled ? b2 : b1, p);
+    BOOST_TEST_INFO("omega " << p);
+    BOOST_TEST(stable.stable);
+    const double D = distanceTo(stable, start);
+    const double T = 2.0 * std::numbers::pi / p;
+    for (std::size_t r = r0; r < r0 + 4; ++r) {
+      const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(rows[r].x.data(), 2);
+      const int periods = static_cast<int>(std::lround(rows[r].t / T));
+      const int k = doubled ? 2 : 1;
+      const double tol = kFloor + stable.kappa * std::pow(stable.rho, periods / k) * D;
+      const double dist = distanceTo(stable, x);
+      BOOST_TEST_INFO("omega " << p << " sample " << rows[r].sample << ": rho " << stable.rho
+                               << ", kappa " << stable.kappa << ", D " << D);
+      BOOST_TEST(dist <= tol);
+      worst_ratio = std::max(worst_ratio, dist / tol);
+      if (tol <= 1e-8) ++tight;
+      if (doubled) {
+        const BranchOrbit unstable = branchOrbitAt(b1, p);
+        BOOST_TEST(!unstable.stable);
+        const double separation = distanceTo(unstable, stable.points[0]);
+        if (separation > 2.0 * tol) {
+          BOOST_TEST(distanceTo(unstable, x) > tol);
+          ++checked_unstable;
+        }
+      }
+      start = x;  // the last sample is the state the next value starts from
+    }
+    ++values;
+  }
+  BOOST_TEST_MESSAGE(values << " values; " << tight << " of " << rows.size()
+                            << " samples checked to <= 1e-8; largest distance / tolerance "
+                            << worst_ratio << "; " << checked_unstable
+                            << " samples checked off the unstable period-1 orbit");
+  // Most samples are far from the doubling, where the bound is the floor.
+  BOOST_TEST(tight >= 120);
+  BOOST_TEST(checked_unstable >= 24);
 }

@@ -254,9 +254,14 @@ BOOST_AUTO_TEST_CASE(grazing_from_the_free_side_stops_at_the_grazing_point) {
   }
 }
 
-BOOST_AUTO_TEST_CASE(grazing_from_the_impacting_side_stops_and_is_reported) {
-  // Moving the stop out from 0.05 the impact velocity of the period-1 orbit falls to 0 as g_r
-  // approaches R: the branch ends there with a grazing event and never passes R.
+BOOST_AUTO_TEST_CASE(grazing_from_the_impacting_side_is_located_to_1e_8) {
+  // Moving the stop out from 0.05 the impact velocity v of the period-1 orbit falls to 0 as g_r
+  // approaches R. Closed form: at v = 0 the periodicity conditions of the closed form,
+  // H(T) [(g_r, 0) - x_p(tau)] = (g_r, 0) - x_p(tau) with H(T) - I regular, give
+  // x_p(tau) = (g_r, 0): the grazing orbit is the free particular solution touching the stop, at
+  // g_r = R = |(A, B)|. The branch ends there with a grazing event located from the impacting
+  // side (orbits of measure > 0 only) to 1e-8 in g_r, its state the free orbit's at t = 0, and
+  // no point of it on the free side.
   core::ImpactOscillatorParameters par;
   const Oscillator free_o(par);
   const double R = std::hypot(free_o.A, free_o.B);
@@ -267,13 +272,18 @@ BOOST_AUTO_TEST_CASE(grazing_from_the_impacting_side_stops_and_is_reported) {
   BOOST_TEST_MESSAGE(b.stop_reason << "; " << b.points.back().detail);
   const auto& g = b.points.back();
   BOOST_TEST((g.event == analysis::ContinuationEvent::Grazing));
-  BOOST_TEST(g.grazing_measure <= o.grazing_measure_stop);  // |gamma-| / velocity scale ~ 0
+  BOOST_TEST(g.grazing_measure == 0.0);  // extrapolated to the grazing orbit
   BOOST_TEST(g.impacts == 1);
-  BOOST_TEST_MESSAGE("ends at g_r = " << std::setprecision(15) << g.parameter << ", R = " << R
-                                      << ", measure " << g.grazing_measure);
-  BOOST_TEST(g.parameter <= R);
-  BOOST_TEST(R - g.parameter <= 1e-5);
-  for (const auto& p : b.points) BOOST_TEST(p.parameter <= R);
+  BOOST_TEST_MESSAGE("grazing at g_r = "
+                     << std::setprecision(15) << g.parameter << ", R = " << R << ", state error "
+                     << (g.x - free_o.particular(0.0)).lpNorm<Eigen::Infinity>());
+  BOOST_TEST(std::abs(g.parameter - R) <= 1e-8);
+  // The state: x(m) is as smooth as p(m) and extrapolated alike; |dx/dg_r| ~ 1 on the branch.
+  BOOST_TEST((g.x - free_o.particular(0.0)).lpNorm<Eigen::Infinity>() <= 1e-8);
+  for (std::size_t i = 0; i + 1 < b.points.size(); ++i) {
+    BOOST_TEST(b.points[i].parameter < R);  // every orbit computed impacts: never beyond R
+    BOOST_TEST(b.points[i].grazing_measure > 0.0);
+  }
   // The period doubling on the way (g_r ~ 0.078) is found too.
   BOOST_TEST(firstEvent(b, analysis::ContinuationEvent::PeriodDoubling) != nullptr);
 }
