@@ -49,8 +49,9 @@ nlohmann::json pointJson(const ContinuationPoint& p) {
 }
 
 // A label (about 2 characters at font 10, above its point) takes about this fraction of the
-// 1100 x 700 figure's plot area in x and in y; two labels closer than that in both overlap.
-constexpr double kLabelWidth = 0.035, kLabelHeight = 0.045;
+// 1100 x 700 figure's plot area (the key below it) in x and in y; two labels closer than that
+// in both overlap.
+constexpr double kLabelWidth = 0.04, kLabelHeight = 0.045;
 
 // Which special points get a label: greedily, in the order found, each one whose position (in
 // fractions of the data's range, which is gnuplot's autoscaled plot area up to its rounding)
@@ -219,7 +220,7 @@ std::string continuationFigureScript(const ContinuationResult& r,
     const std::string key =
         unlabelled == 0
             ? std::string("special points")
-            : fmt::format("special points ({} too close to label: summary.json)", unlabelled);
+            : fmt::format("special points ({} unlabelled: too close)", unlabelled);
     plot += (plot.empty() ? "plot " : std::string(", \\\n     ")) +
             "$special using 1:2 with points pt 7 ps 1.3 lc rgb 'black' title " +
             gnuplotString(key) +
@@ -228,7 +229,7 @@ std::string continuationFigureScript(const ContinuationResult& r,
   if (plot.empty()) plot = "plot NaN notitle";
   plot += "\n";
   std::string s = data;
-  s += "set key outside right top noenhanced\n";
+  s += "set key below horizontal noenhanced\n";
   s += "set termoption noenhanced\n";
   s += "set xlabel " + gnuplotString(parameter_label) + "\n";
   s += "set ylabel 'orbit norm (RMS of |x(t)|)'\n";
