@@ -481,6 +481,11 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
         why = fmt::format("the corrected point is {:.3g} from the last (step {:.3g})", dist, h);
       else if (next->tangent.dot(t) < o_.min_tangent_cosine)
         why = fmt::format("the tangent turned by {:.3g} rad", std::acos(next->tangent.dot(t)));
+      else if (next->grazing < 0.0)
+        why = fmt::format(
+            "the orbit penetrates a stop (a flight's minimum gap {:.3g} of the gap scale below 0: "
+            "an impact the run did not see)",
+            -next->grazing);
       else if (!next->differentiable() && !(next->flags & core::kTangentGrazing))
         why = "the map is not differentiable there (" + core::tangentFlagNames(next->flags) + ")";
       if (!why.empty()) next.reset();
