@@ -29,9 +29,12 @@
 ///    changes, or an event is flagged grazing: a non-impacting flight's minimum gap or an
 ///    impact velocity has reached 0 (located by bisection on "same event sequence"); or the
 ///    corrector fails where the grazing measure is below grazing_measure_stop (an impacting
-///    orbit approaching grazing: the map's derivatives grow like 1 / impact velocity). The
-///    branch STOPS at the grazing point: past it the smooth branch would penetrate the stop
-///    (the simulated map follows another smooth piece).
+///    orbit approaching grazing: the map's derivatives grow like 1 / impact velocity); an impact
+///    grazing is then located from the impacting side: orbits shot at fixed p toward measure 0,
+///    (x, p) extrapolated to measure 0 by the quadratic in the measure through the last three
+///    (docs/periodic.md, "Grazing"). The branch STOPS at the grazing point: past it the smooth
+///    branch would penetrate the stop (the simulated map follows another smooth piece); a
+///    corrected orbit whose flight dips below a stop is rejected.
 /// A sign change is located by the Illinois (regula falsi) iteration on the arclength s of the
 /// step (each trial a corrector solve on the hyperplane t_j^T (y - y_j) = s), grazing by
 /// bisection on "same event sequence", to |ds| <= location_tolerance (|dp| <= |ds|).
