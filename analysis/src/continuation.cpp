@@ -22,16 +22,17 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // pair with mu_i mu_j = 1, a neutral saddle, has no such complex pair).
 constexpr double kNeimarkSackerModulusTolerance = 1e-6;
 // Impact grazing from the impacting side (locateImpactGrazing): the valid-side orbits are shot
-// at the measures kGrazingStartFactor m, then each kGrazingApproachFactor times the last, down
+// at measures each kGrazingApproachFactor times the last, down
 // to kGrazingFloorFactor times the shooting's own grazing refusal (grazing_velocity_tolerance;
 // below it the orbit is refused as grazing); a shot that fails or reduces the measure by less
 // than the factor kGrazingMinReduction (nodes too close make the extrapolation ill-conditioned)
-// aims halfway back, at most kGrazingMaxFailures times.
-constexpr double kGrazingStartFactor = 16.0;
+// aims halfway back, at most kGrazingMaxFailures times. The extrapolated grazing is accepted
+// when its error estimate is at most kGrazingAcceptFactor location_tolerance (1e-8 by default).
 constexpr double kGrazingApproachFactor = 0.25;
-constexpr double kGrazingFloorFactor = 2.0;
+constexpr double kGrazingFloorFactor = 5.0;
 constexpr double kGrazingMinReduction = 0.8;
 constexpr int kGrazingMaxFailures = 8;
+constexpr double kGrazingAcceptFactor = 100.0;
 
 void positive(double v, const char* field) {
   if (!std::isfinite(v) || !(v > 0.0))
@@ -344,17 +345,17 @@ std::optional<Solved> Continuer::shootAt(double p, const Eigen::VectorXd& x, int
   }
 }
 
-// The grazing of an impacting branch from its valid side. The orbits are shot (shootAt) at the
-// parameters predicted for the measures 16 m, 4 m, m, m / 4, m / 16, ... down to
-// kGrazingFloorFactor times grazing_velocity_tolerance (m the measure of the branch's last
-// point `last`; the predictions interpolate (x, p) in m, from the branch's last points `recent`
-// until two orbits are shot, then from the shot ones: Newton's basin shrinks like m, the
-// prediction error like m^3). Then (x, p) are extrapolated to m = 0 by the quadratic through
-// the last three shot orbits: nodes in the ratio 1 : 4 : 16 keep its weights at 1.42, -0.44,
-// 0.02 (no amplification of the shots' errors), and its truncation error is ~|p'''| m_1 m_2
-// m_3 / 6. The linear extrapolation through the last two differs from it by ~|p''| m_2 m_3 / 2,
-// far more than the quadratic's own error: that difference is the stated error estimate.
-// nullopt if fewer than three orbits were shot or the grazing parameter lies outside the range.
+// The grazing of an impacting branch from its valid side. The oldest and the newest of the
+// branch's last points (`recent`) are shot again at their own p (shootAt: accurate measures m);
+// then orbits are shot at the parameters the extrapolation in m through the shot ones predicts
+// for m / 4, m / 16, ... (m the last shot's), down to kGrazingFloorFactor times
+// grazing_velocity_tolerance (Newton's basin shrinks like m, the prediction error like m^3).
+// Then (x, p) are extrapolated to m = 0 by the quadratic through the last three shot orbits:
+// nodes in the ratio 1 : 4 : 16 keep its weights at 1.42, -0.44, 0.02 (no amplification of the
+// shots' errors), and its truncation error is ~|p'''| m_1 m_2 m_3 / 6. The linear extrapolation
+// through the last two differs from it by ~|p''| m_2 m_3 / 2, more than the quadratic's own
+// error: that difference is the stated error estimate. nullopt if fewer than three orbits were
+// shot or the grazing parameter lies outside the range.
 std::optional<Continuer::ImpactGrazing> Continuer::locateImpactGrazing(
     const std::vector<GrazeSample>& recent, const Solved& last, int k) const {
   const Eigen::Index n = last.y.size() - 1;
@@ -363,39 +364,60 @@ std::optional<Continuer::ImpactGrazing> Continuer::locateImpactGrazing(
   std::vector<GrazeSample> s;
   Eigen::VectorXd t_prev = last.tangent;
   const double floor = kGrazingFloorFactor * o_.orbit.grazing_velocity_tolerance;
-  // The prediction for measure m from the three points of `from` nearest in m.
-  auto predict = [](std::vector<GrazeSample> from, double m) {
-    std::sort(from.begin(), from.end(), [m](const GrazeSample& a, const GrazeSample& b) {
-      return std::abs(a.m - m) > std::abs(b.m - m);
-    });
-    return extrapolateInMeasure(from, std::min<std::size_t>(3, from.size()), m).first;
+  // The first nodes: the oldest and the newest of the branch's recent points, shot again at
+  // their own p (the branch's points are accurate in (x, p) but not in m: their measures
+  // scatter); the predictions extrapolate the shot nodes only.
+  auto usable = [&](const std::optional<Solved>& r) {
+    return r && r->signature == last.signature && r->grazing_is_impact && r->differentiable();
   };
-  double target = kGrazingStartFactor * last.grazing;
+  auto add = [&](Solved r) {
+    s.push_back({r.grazing, r.y, r.norm});
+    t_prev = r.tangent;
+    g.approach.push_back(std::move(r));
+  };
+  for (const GrazeSample* q : {&recent.front(), &recent.back()}) {
+    auto r = shootAt(q->y(n), q->y.head(n), k, t_prev);
+    if (usable(r) && (s.empty() || r->grazing < s.back().m)) add(std::move(*r));
+  }
+  if (s.size() < 2) return std::nullopt;
+  auto predict = [&](double m) {
+    return extrapolateInMeasure(s, std::min<std::size_t>(3, s.size()), m).first;
+  };
+  const double stop_at = floor / kGrazingMinReduction;
+  double target = s.back().m * kGrazingApproachFactor;
   int failures = 0;
-  while (failures < kGrazingMaxFailures && (s.empty() || s.back().m > floor)) {
-    const bool at_floor = target <= floor;
+  while (failures < kGrazingMaxFailures && s.back().m > stop_at) {
     target = std::max(target, floor);
-    const Eigen::VectorXd y = predict(s.size() >= 2 ? s : recent, target);
+    const Eigen::VectorXd y = predict(target);
     auto r = inRange(y(n)) ? shootAt(y(n), y.head(n), k, t_prev) : std::nullopt;
-    if (!r || r->signature != last.signature || !r->grazing_is_impact || !r->differentiable() ||
-        (!s.empty() && !(r->grazing <= kGrazingMinReduction * s.back().m))) {
-      // Aim closer to the last orbit shot (or to the branch's last point).
-      const double ref = s.empty() ? last.grazing : s.back().m;
-      target = 0.5 * (target + ref);
+    if (!usable(r) || !(r->grazing <= kGrazingMinReduction * s.back().m)) {
+      target = 0.5 * (target + s.back().m);  // aim closer to the last orbit shot
       ++failures;
       continue;
     }
-    s.push_back({r->grazing, r->y, r->norm});
-    t_prev = r->tangent;
-    g.approach.push_back(std::move(*r));
+    add(std::move(*r));
     target = s.back().m * kGrazingApproachFactor;
-    if (at_floor) break;
+  }
+  if (s.size() == 2) {  // a node between the two (interpolated: an accurate prediction)
+    const double m_mid = std::sqrt(s[0].m * s[1].m);
+    const Eigen::VectorXd y = predict(m_mid);
+    auto r = inRange(y(n)) ? shootAt(y(n), y.head(n), k, t_prev) : std::nullopt;
+    if (usable(r) && r->grazing < s[0].m && r->grazing > s[1].m) {
+      s.insert(s.begin() + 1, {r->grazing, r->y, r->norm});
+      g.approach.insert(g.approach.begin() + 1, std::move(*r));
+    }
   }
   if (s.size() < 3) return std::nullopt;
   const auto quad = extrapolateInMeasure(s, 3, 0.0);
   const auto lin = extrapolateInMeasure(s, 2, 0.0);
   const Eigen::VectorXd& y0 = quad.first;
   if (!inRange(y0(n)) || y0(n) > hi_ || y0(n) < lo_) return std::nullopt;
+  // Not claimed as located when the error estimate exceeds kGrazingAcceptFactor
+  // location_tolerance max(1, |p|) (nodes too close in m: the caller ends the branch at its last
+  // point, as without this location).
+  if (std::abs(y0(n) - lin.first(n)) >
+      kGrazingAcceptFactor * o_.location_tolerance * std::max(1.0, std::abs(y0(n))))
+    return std::nullopt;
   g.point = g.approach.back();
   const double m_last = g.point.grazing;
   g.point.y = y0;
