@@ -14,6 +14,11 @@ target_include_directories(_impactkit PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src
 target_link_libraries(_impactkit PRIVATE impactkit::proofs_checks impactkit::analysis impactkit::core impactkit::laws
   nlohmann_json::nlohmann_json fmt::fmt impactkit_warnings)
 set_target_properties(_impactkit PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${impactkit_python_dir})
+# pybind11 links with g++'s -flto: let the link-time code generation use the jobserver/cores
+# instead of the serial fallback (and its warning).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_link_options(_impactkit PRIVATE -flto=auto)
+endif()
 # The pure-Python part next to the extension, so that the build tree is an importable package.
 foreach(file __init__.py __init__.pyi py.typed)
   configure_file(${CMAKE_CURRENT_SOURCE_DIR}/impactkit/${file} ${impactkit_python_dir}/${file}

@@ -218,9 +218,8 @@ std::string continuationFigureScript(const ContinuationResult& r,
   data += "EOD\n";
   if (!specials.empty()) {
     const std::string key =
-        unlabelled == 0
-            ? std::string("special points")
-            : fmt::format("special points ({} unlabelled: too close)", unlabelled);
+        unlabelled == 0 ? std::string("special points")
+                        : fmt::format("special points ({} unlabelled: too close)", unlabelled);
     plot += (plot.empty() ? "plot " : std::string(", \\\n     ")) +
             "$special using 1:2 with points pt 7 ps 1.3 lc rgb 'black' title " +
             gnuplotString(key) +

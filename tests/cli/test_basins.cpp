@@ -82,8 +82,7 @@ BOOST_AUTO_TEST_CASE(basins_classify_by_the_stable_orbits_of_a_continuation) {
   const auto s = nlohmann::json::parse(readText(dir / "summary.json"));
   BOOST_TEST_REQUIRE(s["attractors"].size() == 1u);
   BOOST_TEST(s["attractors"][0]["period"] == 2);
-  BOOST_TEST(s["attractors"][0]["name"].get<std::string>().find("(period 2)") !=
-             std::string::npos);
+  BOOST_TEST(s["attractors"][0]["name"].get<std::string>().find("(period 2)") != std::string::npos);
   BOOST_TEST(s["attractors"][0]["cells"].get<int>() > 0);
   const auto none = runCli(grid + "2.3");
   BOOST_TEST(none.exit_code == 2);
