@@ -342,3 +342,28 @@ def check(
 ) -> StudyResult: ...
 
 # ---- end of the studies' block ----------------------------------------------------------------
+
+# ---- the sweeping studies (python/src/studies_sweeps.cpp) ------------------------------------
+
+def bifurcation(
+    system: System,
+    *,
+    parameter: str,
+    from_: float,
+    to: float,
+    values: int,
+    transient_periods: int = 100,
+    sample_periods: int = 50,
+    section: str = "strobe",
+    direction: str = "up",
+    blocks: int = 1,
+    coordinate: Optional[str] = None,
+    threads: int = 0,
+    integrator: str = "exact",
+    distinct_tol: float = 1e-6,
+    overlay: Optional[PathArg] = None,
+    out: Optional[PathArg] = None,
+    resume: bool = False,
+    no_figure: bool = False,
+    progress: Progress = None,
+) -> StudyResult: ...

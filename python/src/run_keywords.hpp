@@ -28,4 +28,9 @@ struct RunKeywords {
 /// Reads t_end (required), out, the integrator's options, force, no_figure and progress from `o`.
 [[nodiscard]] RunKeywords runKeywords(KeywordOptions& o);
 
+/// An on/off switch of the CLI (--gating-move): "on" | "off" | True | False; false if absent.
+/// A bad string is an InputError at the library's `field` (mapped to the keyword).
+[[nodiscard]] bool switchKeyword(KeywordOptions& o, const std::string& name,
+                                 const std::string& field);
+
 }  // namespace impactkit::python

@@ -107,15 +107,14 @@ RunKeywords runKeywords(KeywordOptions& o) {
   return k;
 }
 
-namespace {
-
-/// "on" | "off" | True | False (the CLI's on/off switches).
 bool switchKeyword(KeywordOptions& o, const std::string& name, const std::string& field) {
   const py::object v = o.raw(name);
   if (v.is_none()) return false;
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>();
   return core::gatingSwitchFromString(o.text(name, "off"), field);
 }
+
+namespace {
 
 /// An event log from a path (CSV t,contact,kind[,gamma_minus,gamma_plus]) or a numpy structured
 /// array with fields t, contact, kind (str) [, gamma_minus, gamma_plus].

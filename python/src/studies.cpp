@@ -92,6 +92,18 @@ py::object progressKeyword(KeywordOptions& o) {
   return progress;
 }
 
+std::vector<std::pair<double, double>> boxKeyword(KeywordOptions& o, const std::string& name) {
+  std::vector<std::pair<double, double>> box;
+  const py::object v = o.raw(name);
+  if (v.is_none()) return box;
+  const Eigen::MatrixXd m = matrixArg(v, name);
+  if (m.cols() != 2)
+    throw KeywordError(
+        name, fmt::format("{} x {}: expected one (lo, hi) pair per component", m.rows(), m.cols()));
+  for (Eigen::Index i = 0; i < m.rows(); ++i) box.emplace_back(m(i, 0), m(i, 1));
+  return box;
+}
+
 namespace {
 
 /// The lines of a JSON-lines file (trials.jsonl) as columns: {key: numpy array}, the lines
@@ -145,19 +157,6 @@ std::vector<std::string> textList(KeywordOptions& o, const std::string& name) {
     out.push_back(item.cast<std::string>());
   }
   return out;
-}
-
-/// Uniform offsets: a sequence of (lo, hi) pairs or an n x 2 array (the CLI's lo:hi,...).
-std::vector<std::pair<double, double>> boxKeyword(KeywordOptions& o, const std::string& name) {
-  std::vector<std::pair<double, double>> box;
-  const py::object v = o.raw(name);
-  if (v.is_none()) return box;
-  const Eigen::MatrixXd m = matrixArg(v, name);
-  if (m.cols() != 2)
-    throw KeywordError(
-        name, fmt::format("{} x {}: expected one (lo, hi) pair per component", m.rows(), m.cols()));
-  for (Eigen::Index i = 0; i < m.rows(); ++i) box.emplace_back(m(i, 0), m(i, 1));
-  return box;
 }
 
 py::object montecarlo(py::handle system_obj, const py::kwargs& kwargs) {
@@ -514,6 +513,7 @@ Unknown options raise impactkit.InputError naming them.)doc",
   }();
   m.def("lyapunov", &lyapunov, py::arg("system"), lyapunov_doc.c_str());
   bindProofStudies(m);
+  bindSweepStudies(m);
 }
 
 }  // namespace impactkit::python

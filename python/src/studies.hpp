@@ -10,6 +10,8 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "arrays.hpp"
 
@@ -49,7 +51,14 @@ class StudyDirectory {
 /// The progress keyword: None or a callable progress(done, total) (InputError otherwise).
 [[nodiscard]] pybind11::object progressKeyword(KeywordOptions& o);
 
+/// Uniform offsets: a sequence of (lo, hi) pairs or an n x 2 array (the CLI's --slave-box
+/// lo:hi,...); empty when absent. InputError naming `name` for another shape.
+[[nodiscard]] std::vector<std::pair<double, double>> boxKeyword(KeywordOptions& o,
+                                                                const std::string& name);
+
 /// impactkit.certify and impactkit.check (studies_proofs.cpp: the checks library).
 void bindProofStudies(pybind11::module_& m);
+/// impactkit.bifurcation, impactkit.basins and impactkit.robustness (studies_sweeps.cpp).
+void bindSweepStudies(pybind11::module_& m);
 
 }  // namespace impactkit::python

@@ -1,0 +1,26 @@
+"""What the studies' tests share (tests/python/test_studies*.py): a study run by the CLI, and
+two summaries compared field by field apart from the machine's and the front end's fields."""
+
+import subprocess
+
+# Keys of a summary that measure the machine or name the front end, not the study.
+MACHINE_KEYS = {"wall_time_s", "trials_per_second", "command_line", "command"}
+
+
+def run_cli(cli, *args):
+    r = subprocess.run([cli, *args], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return r
+
+
+def assert_same_summary(expected, actual, path="summary"):
+    """Field by field, recursively: the same keys and the same numbers (both files are written
+    by the same code from the same doubles), apart from MACHINE_KEYS."""
+    if isinstance(expected, dict):
+        assert isinstance(actual, dict), path
+        assert set(expected) == set(actual), path
+        for key in expected:
+            if key not in MACHINE_KEYS:
+                assert_same_summary(expected[key], actual[key], f"{path}.{key}")
+    else:
+        assert actual == expected, path
