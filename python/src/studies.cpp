@@ -104,21 +104,23 @@ std::vector<std::pair<double, double>> boxKeyword(KeywordOptions& o, const std::
   return box;
 }
 
-namespace {
-
-/// The lines of a JSON-lines file (trials.jsonl) as columns: {key: numpy array}, the lines
-/// sorted by `order_key` (a trial's index), one array per key of the first line (numbers ->
-/// float64 or int64, a null among numbers -> NaN, booleans -> bool, strings -> str, nested lists
-/// -> an n-d array when regular, objects -> an object array of dicts).
-py::dict jsonLinesColumns(const fs::path& file, const std::string& order_key) {
+py::dict jsonLinesColumns(const fs::path& file, const std::vector<std::string>& order_keys) {
   std::ifstream in(file);
   if (!in) throw core::IoError("cannot read " + file.string());
   std::vector<nlohmann::json> lines;
   for (std::string line; std::getline(in, line);)
     if (!line.empty()) lines.push_back(nlohmann::json::parse(line));
   std::stable_sort(lines.begin(), lines.end(), [&](const auto& a, const auto& b) {
-    return a.value(order_key, 0LL) < b.value(order_key, 0LL);
+    for (const auto& key : order_keys) {
+      const long long x = a.value(key, 0LL), y = b.value(key, 0LL);
+      if (x != y) return x < y;
+    }
+    return false;
   });
+  return jsonColumns(lines);
+}
+
+py::dict jsonColumns(const std::vector<nlohmann::json>& lines) {
   py::dict columns;
   if (lines.empty()) return columns;
   const py::module_ numpy = py::module_::import("numpy");
@@ -144,7 +146,6 @@ py::dict jsonLinesColumns(const fs::path& file, const std::string& order_key) {
   return columns;
 }
 
-/// A list of strings (a repeatable CLI option); one string is a list of one.
 std::vector<std::string> textList(KeywordOptions& o, const std::string& name) {
   std::vector<std::string> out;
   const py::object v = o.raw(name);
@@ -158,6 +159,8 @@ std::vector<std::string> textList(KeywordOptions& o, const std::string& name) {
   }
   return out;
 }
+
+namespace {
 
 py::object montecarlo(py::handle system_obj, const py::kwargs& kwargs) {
   const SystemHandle& h = systemArg(system_obj);
@@ -210,7 +213,7 @@ py::object montecarlo(py::handle system_obj, const py::kwargs& kwargs) {
         k.progress);
     py::object r = py::cast(StudyResult{});
     r.attr("summary") = jsonToPython(readJsonFile(dir.path() / "summary.json"));
-    r.attr("trials") = jsonLinesColumns(dir.path() / "trials.jsonl", "index");
+    r.attr("trials") = jsonLinesColumns(dir.path() / "trials.jsonl", {"index"});
     r.attr("trials_done") = outcome.trials_done;
     r.attr("trials_failed") = outcome.trials_failed;
     r.attr("complete") = outcome.complete;

@@ -43,6 +43,16 @@ class StudyDirectory {
 /// (numpy.genfromtxt: one named field per column); None when the file is absent.
 [[nodiscard]] pybind11::object csvArray(const std::filesystem::path& file);
 
+/// JSON objects (the lines of trials.jsonl, a summary's list of levels) as columns: {key: numpy
+/// array}, one array per key of the first object (numbers -> float64 or int64, a null among
+/// numbers -> NaN, booleans -> bool, strings -> str, nested lists -> an n-d array when regular,
+/// objects -> an object array of dicts).
+[[nodiscard]] pybind11::dict jsonColumns(const std::vector<nlohmann::json>& lines);
+/// The lines of a JSON-lines file as jsonColumns, the lines sorted by the integer keys
+/// `order_keys` (lexicographically: a trial's index, or (study, trial)).
+[[nodiscard]] pybind11::dict jsonLinesColumns(const std::filesystem::path& file,
+                                              const std::vector<std::string>& order_keys);
+
 /// A seed keyword: a non-negative integer below 2^64 (the CLI's --seed); `fallback` if absent.
 [[nodiscard]] std::uint64_t seedKeyword(KeywordOptions& o, const std::string& name,
                                         std::uint64_t fallback);
@@ -51,6 +61,9 @@ class StudyDirectory {
 /// The progress keyword: None or a callable progress(done, total) (InputError otherwise).
 [[nodiscard]] pybind11::object progressKeyword(KeywordOptions& o);
 
+/// A list of strings (a repeatable CLI option: --vary, --orbits); one string is a list of one;
+/// empty when absent.
+[[nodiscard]] std::vector<std::string> textList(KeywordOptions& o, const std::string& name);
 /// Uniform offsets: a sequence of (lo, hi) pairs or an n x 2 array (the CLI's --slave-box
 /// lo:hi,...); empty when absent. InputError naming `name` for another shape.
 [[nodiscard]] std::vector<std::pair<double, double>> boxKeyword(KeywordOptions& o,

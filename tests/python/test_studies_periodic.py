@@ -65,14 +65,135 @@ def test_bifurcation_same_numbers_as_the_cli(cli, tmp_path):
 @pytest.mark.parametrize("keyword,value", [
     ("values", 0), ("direction", "sideways"), ("section", "wall"), ("parameter", "mass"),
     ("integrator", "timestep"), ("blocks", 9), ("distinct_tol", "x"), ("from_", float("inf")),
-    ("sample_periods", 0), ("colour", 1)])
+    ("to", float("nan")), ("sample_periods", 0), ("colour", 1)])
 def test_bifurcation_bad_input_names_the_keyword(keyword, value):
     kwargs = dict(BIFURCATION, **{keyword: value})
     with pytest.raises(impactkit.InputError) as e:
         impactkit.bifurcation(oscillator(), **kwargs)
-    assert keyword in str(e.value)
+    assert e.value.field == keyword and str(e.value).startswith(keyword + ":")
 
 
 def test_bifurcation_needs_its_range():
     with pytest.raises(impactkit.InputError, match="from_"):
         impactkit.bifurcation(oscillator(), parameter="omega", to=1.0, values=3)
+
+
+# ---- basins -----------------------------------------------------------------------------------
+
+def test_basins_same_numbers_as_the_cli(cli, tmp_path):
+    run_cli(cli, "basins", "--example", "impact-oscillator", "--resolution", "4,4",
+            "--x-range", "-1,1.5", "--threads", "2", "--no-figure", "--quiet", "--out",
+            str(tmp_path / "cli"))
+    r = impactkit.basins(oscillator(), resolution=(4, 4), x_range=(-1, 1.5), threads=2,
+                         no_figure=True, out=str(tmp_path / "py"))
+    assert_same_summary(read_json(tmp_path / "cli" / "summary.json"), r.summary)
+    assert_same_files(tmp_path / "cli", tmp_path / "py", ["cells.csv"])
+    expected = csv_table(tmp_path / "cli" / "cells.csv")
+    assert r.cells.dtype.names == expected.dtype.names
+    for name in expected.dtype.names:
+        np.testing.assert_array_equal(r.cells[name], expected[name], name)
+    # The outcome is the table's: every cell once, row-major; the counts per attractor (then
+    # "other") are the table's counts of each id.
+    assert r.complete and r.cells_done == r.cells_total == 16 == len(r.cells)
+    np.testing.assert_array_equal(r.cells["ix"], np.tile(np.arange(4), 4))
+    np.testing.assert_array_equal(r.cells["iy"], np.repeat(np.arange(4), 4))
+    ids = [str(a) for a in range(r.attractors)] + ["other"]
+    assert r.cells_per_attractor == [int(np.sum(r.cells["attractor"].astype(str) == i))
+                                     for i in ids]
+    # This grid reaches two attractors (a period-1 and a period-3 orbit) besides the
+    # infeasible cells.
+    assert r.attractors == 2
+
+
+def test_basins_classify_by_a_periodic_orbit_as_the_cli(cli, tmp_path):
+    orbit = impactkit.periodic(oscillator(), out=str(tmp_path / "orbit"), no_figure=True)
+    assert orbit.stable
+    summary = str(tmp_path / "orbit" / "summary.json")
+    run_cli(cli, "basins", "--example", "impact-oscillator", "--resolution", "3,3",
+            "--orbits", summary, "--threads", "2", "--no-figure", "--quiet", "--out",
+            str(tmp_path / "cli"))
+    r = impactkit.basins(oscillator(), resolution=(3, 3), orbits=summary, threads=2,
+                         no_figure=True, out=str(tmp_path / "py"))
+    assert_same_summary(read_json(tmp_path / "cli" / "summary.json"), r.summary)
+    assert_same_files(tmp_path / "cli", tmp_path / "py", ["cells.csv"])
+    assert r.attractors == 1
+
+
+def test_basins_at_a_parameter_value_as_the_cli(cli, tmp_path):
+    run_cli(cli, "basins", "--example", "impact-oscillator", "--resolution", "3,2",
+            "--parameter", "omega", "--value", "1.1", "--threads", "2", "--no-figure",
+            "--quiet", "--out", str(tmp_path / "cli"))
+    r = impactkit.basins(oscillator(), resolution=(3, 2), parameter="omega", value=1.1,
+                         threads=2, no_figure=True, out=str(tmp_path / "py"))
+    assert_same_summary(read_json(tmp_path / "cli" / "summary.json"), r.summary)
+    assert_same_files(tmp_path / "cli", tmp_path / "py", ["cells.csv"])
+    # The value changed the study: not the grid of the system's own omega.
+    own = impactkit.basins(oscillator(), resolution=(3, 2), threads=2)
+    assert own.summary["study"] != r.summary["study"]
+
+
+@pytest.mark.parametrize("kwargs,keyword", [
+    (dict(resolution=(4, 4.5)), "resolution"), (dict(resolution=(0, 4)), "resolution"),
+    (dict(x_range=(1, -1)), "x_range"), (dict(y_range=(0, 1, 2)), "y_range"),
+    (dict(x_coordinate="q7"), "x_coordinate"), (dict(y_coordinate="q0"), "y_coordinate"),
+    (dict(max_period=0), "max_period"), (dict(tolerance=2.0), "tolerance"),
+    (dict(parameter="omega"), "parameter, value"), (dict(orbits="/nonexistent.json"), "orbits"),
+    (dict(resume=True), "resume"), (dict(grid=3), "grid")])
+def test_basins_bad_input_names_the_keyword(kwargs, keyword):
+    with pytest.raises(impactkit.InputError) as e:
+        impactkit.basins(oscillator(), **dict(dict(resolution=(2, 2)), **kwargs))
+    assert e.value.field == keyword and str(e.value).startswith(keyword + ":")
+
+
+# ---- robustness -------------------------------------------------------------------------------
+
+def sorted_lines(path):
+    with open(path) as f:
+        return sorted(line for line in f if line.strip())
+
+
+def test_robustness_same_numbers_as_the_cli(cli, tmp_path):
+    run_cli(cli, "robustness", "--example", "impact-oscillator", "--t-end", "20", "--jitter",
+            "0,1e-3", "--trials", "2", "--threads", "2", "--no-figure", "--quiet", "--out",
+            str(tmp_path / "cli"))
+    r = impactkit.robustness(oscillator(), t_end=20, jitter=[0, 1e-3], trials=2, threads=2,
+                             no_figure=True, out=str(tmp_path / "py"))
+    cli_summary = read_json(tmp_path / "cli" / "summary.json")
+    assert_same_summary(cli_summary, r.summary)
+    assert sorted_lines(tmp_path / "cli" / "trials.jsonl") == \
+        sorted_lines(tmp_path / "py" / "trials.jsonl")
+    # 2 levels x 2 gates (none, window by default) x 2 trials.
+    assert r.complete and r.trials_done == 8 and r.trials_failed == 0
+    np.testing.assert_array_equal(r.trials["study"], np.repeat(np.arange(4), 2))
+    np.testing.assert_array_equal(r.trials["trial"], np.tile(np.arange(2), 4))
+    # levels: summary.json's results.levels as columns (nested objects flattened).
+    levels = cli_summary["results"]["levels"]
+    assert len(r.levels["level"]) == len(levels) == 4
+    np.testing.assert_array_equal(r.levels["level"], [row["level"] for row in levels])
+    np.testing.assert_array_equal(r.levels["gating"], [row["gating"] for row in levels])
+    np.testing.assert_array_equal(r.levels["V_floor.q50"],
+                                  [row["V_floor"]["q50"] for row in levels])
+    # The median floor of a level is the median of its trials' floors (2 trials: their mean).
+    for s in range(4):
+        floors = r.trials["V_floor"][r.trials["study"] == s]
+        assert r.levels["V_floor.q50"][s] == pytest.approx(np.median(floors), rel=1e-12)
+
+
+@pytest.mark.parametrize("kwargs,keyword", [
+    (dict(jitter=[-1e-3]), "jitter"), (dict(miss=[2.0]), "miss"),
+    (dict(gating="both"), "gating"), (dict(trials=0), "trials"), (dict(tail=0.0), "tail"),
+    (dict(v_sync=0.0), "v_sync"), (dict(slave_box=[[0, 1]]), "slave_box"),
+    (dict(gating_move="maybe"), "gating_move"), (dict(t_end=-1.0), "t_end"),
+    (dict(resume=True), "resume"), (dict(noise=1), "noise")])
+def test_robustness_bad_input_names_the_keyword(kwargs, keyword):
+    base = dict(t_end=5, jitter=[0.0], trials=1, gating="none")
+    with pytest.raises(impactkit.InputError) as e:
+        impactkit.robustness(oscillator(), **dict(base, **kwargs))
+    assert e.value.field == keyword and str(e.value).startswith(keyword + ":")
+
+
+def test_robustness_needs_a_noise_kind():
+    # The library names the first kind (robustness.noise is --jitter in the CLI's table).
+    with pytest.raises(impactkit.InputError, match="no noise kind given") as e:
+        impactkit.robustness(oscillator(), t_end=5, trials=1)
+    assert e.value.field == "jitter"
