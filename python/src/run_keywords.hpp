@@ -10,6 +10,7 @@
 
 #include "arrays.hpp"
 #include "impactkit/analysis/run_setup.hpp"
+#include "impactkit/core/engine/slave_simulation.hpp"
 #include "impactkit/core/integrators/integrator_options.hpp"
 
 namespace impactkit::python {
@@ -32,5 +33,9 @@ struct RunKeywords {
 /// A bad string is an InputError at the library's `field` (mapped to the keyword).
 [[nodiscard]] bool switchKeyword(KeywordOptions& o, const std::string& name,
                                  const std::string& field);
+/// The window gate's parameters (gating_window, gating_floor, gating_memory, gating_reopen,
+/// gating_move, gating_fill, gating_sync_v: the CLI's --gating-* flags) into `gate`, whose
+/// values are the defaults; its kind is the caller's.
+void gateKeywords(KeywordOptions& o, core::GatingOptions& gate);
 
 }  // namespace impactkit::python

@@ -114,6 +114,16 @@ bool switchKeyword(KeywordOptions& o, const std::string& name, const std::string
   return core::gatingSwitchFromString(o.text(name, "off"), field);
 }
 
+void gateKeywords(KeywordOptions& o, core::GatingOptions& gate) {
+  gate.ratio = o.number("gating_window", gate.ratio);
+  gate.floor = o.number("gating_floor", gate.floor);
+  gate.memory = o.integer("gating_memory", gate.memory);
+  gate.reopen_after = o.integer("gating_reopen", gate.reopen_after);
+  gate.move = switchKeyword(o, "gating_move", "slave_options.gating.move");
+  gate.fill = switchKeyword(o, "gating_fill", "slave_options.gating.fill");
+  gate.sync_v = o.number("gating_sync_v", gate.sync_v);
+}
+
 namespace {
 
 /// An event log from a path (CSV t,contact,kind[,gamma_minus,gamma_plus]) or a numpy structured
@@ -324,13 +334,7 @@ py::object observe(py::handle system_obj, const py::kwargs& kwargs) {
     if (!slave_law.empty())
       setup.slave_law = laws::impactLawKindFromString(slave_law, "slave_options.law");
     setup.gating.kind = core::gatingKindFromString(o.text("gating", "none"));
-    setup.gating.ratio = o.number("gating_window", setup.gating.ratio);
-    setup.gating.floor = o.number("gating_floor", setup.gating.floor);
-    setup.gating.memory = o.integer("gating_memory", setup.gating.memory);
-    setup.gating.reopen_after = o.integer("gating_reopen", setup.gating.reopen_after);
-    setup.gating.move = switchKeyword(o, "gating_move", "slave_options.gating.move");
-    setup.gating.fill = switchKeyword(o, "gating_fill", "slave_options.gating.fill");
-    setup.gating.sync_v = o.number("gating_sync_v", setup.gating.sync_v);
+    gateKeywords(o, setup.gating);
     setup.latency_compensation = o.number("latency_compensation", 0.0);
     if (o.has("slave_q0")) setup.slave_q0 = vectorArg(o.raw("slave_q0"), "slave_q0", f);
     if (o.has("slave_u0")) setup.slave_u0 = vectorArg(o.raw("slave_u0"), "slave_u0", f);

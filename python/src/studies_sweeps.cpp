@@ -248,13 +248,7 @@ py::object robustness(py::handle system_obj, const py::kwargs& kwargs) {
     }
     const std::vector<std::string> gating = textList(o, "gating");
     const bool gating_given = o.has("gating");
-    ro.gate.ratio = o.number("gating_window", ro.gate.ratio);
-    ro.gate.floor = o.number("gating_floor", ro.gate.floor);
-    ro.gate.memory = o.integer("gating_memory", ro.gate.memory);
-    ro.gate.reopen_after = o.integer("gating_reopen", ro.gate.reopen_after);
-    ro.gate.move = switchKeyword(o, "gating_move", "slave_options.gating.move");
-    ro.gate.fill = switchKeyword(o, "gating_fill", "slave_options.gating.fill");
-    ro.gate.sync_v = o.number("gating_sync_v", ro.gate.sync_v);
+    gateKeywords(o, ro.gate);
     ro.trials = o.integer("trials", ro.trials);
     ro.seed = seedKeyword(o, "seed", ro.seed);
     ro.threads = o.integer("threads", ro.threads);
