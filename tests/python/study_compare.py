@@ -1,7 +1,12 @@
 """What the studies' tests share (tests/python/test_studies*.py): a study run by the CLI, and
-two summaries compared field by field apart from the machine's and the front end's fields."""
+two summaries compared field by field apart from the machine's and the front end's fields, and
+a SIGINT (Ctrl-C) sent to this process once a study has started."""
 
+import contextlib
+import os
+import signal
 import subprocess
+import threading
 
 # Keys of a summary that measure the machine or name the front end, not the study.
 MACHINE_KEYS = {"wall_time_s", "trials_per_second", "command_line", "command"}
@@ -24,3 +29,21 @@ def assert_same_summary(expected, actual, path="summary"):
                 assert_same_summary(expected[key], actual[key], f"{path}.{key}")
     else:
         assert actual == expected, path
+
+
+@contextlib.contextmanager
+def sigint_once(started):
+    """Sends SIGINT to this process when the threading.Event `started` is set (a study's
+    progress callback sets it), as Ctrl-C would; the event is set on leaving, so the helper
+    thread always ends."""
+    def interrupt():
+        if started.wait(60):  # a safety timeout, not a measurement
+            os.kill(os.getpid(), signal.SIGINT)
+
+    killer = threading.Thread(target=interrupt)
+    killer.start()
+    try:
+        yield
+    finally:
+        started.set()
+        killer.join()

@@ -4,8 +4,6 @@ that resume=True finishes with an uninterrupted run's summary), and on bad input
 naming the keyword)."""
 
 import json
-import os
-import signal
 import subprocess
 import threading
 import time
@@ -15,7 +13,7 @@ import pytest
 
 import impactkit
 
-from study_compare import MACHINE_KEYS, assert_same_summary, run_cli
+from study_compare import MACHINE_KEYS, assert_same_summary, run_cli, sigint_once
 
 
 def read_trials(path):
@@ -88,20 +86,10 @@ def test_montecarlo_ctrl_c_leaves_a_resumable_study(tmp_path):
         if done >= 3:
             started.set()
 
-    def interrupt():
-        if started.wait(60):  # a safety timeout, not a measurement
-            os.kill(os.getpid(), signal.SIGINT)
-
     out = tmp_path / "study"
-    killer = threading.Thread(target=interrupt)
-    killer.start()
     begin = time.monotonic()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            impactkit.montecarlo(system, out=out, progress=progress, **options)
-    finally:
-        started.set()
-        killer.join()
+    with sigint_once(started), pytest.raises(KeyboardInterrupt):
+        impactkit.montecarlo(system, out=out, progress=progress, **options)
     assert time.monotonic() - begin < 120  # safety bound
     kept = read_trials(out / "trials.jsonl")
     assert 3 <= len(kept) < options["trials"]  # whole lines only (json.loads read each)

@@ -3,13 +3,14 @@ the CLI on the same input (summary.json field by field, the tables byte for byte
 CLI's files and as arrays equal to them), and on bad input (InputError naming the keyword)."""
 
 import json
+import threading
 
 import numpy as np
 import pytest
 
 import impactkit
 
-from study_compare import assert_same_summary, run_cli
+from study_compare import assert_same_summary, run_cli, sigint_once
 
 
 def read_json(path):
@@ -197,3 +198,27 @@ def test_robustness_needs_a_noise_kind():
     with pytest.raises(impactkit.InputError, match="no noise kind given") as e:
         impactkit.robustness(oscillator(), t_end=5, trials=1)
     assert e.value.field == "jitter"
+
+
+def test_bifurcation_ctrl_c_leaves_a_resumable_sweep(tmp_path):
+    # With CVODE and 80 + 10 periods each value takes about 25 ms, the sweep half a second,
+    # so the signal (sent after the second value, acted on within 50 ms) arrives in the middle.
+    options = dict(BIFURCATION, values=24, transient_periods=80, direction="up", threads=1,
+                   integrator="cvode", no_figure=True)
+    started = threading.Event()
+
+    def progress(done, total):
+        if done >= 2:
+            started.set()
+
+    out = tmp_path / "sweep"
+    with sigint_once(started), pytest.raises(KeyboardInterrupt):
+        impactkit.bifurcation(oscillator(), out=str(out), progress=progress, **options)
+    with open(out / "values.jsonl") as f:
+        kept = [json.loads(line) for line in f if line.strip()]  # whole lines only
+    assert 2 <= len(kept) < options["values"]
+    resumed = impactkit.bifurcation(oscillator(), out=str(out), resume=True, **options)
+    assert resumed.complete and resumed.values_done == options["values"]
+    reference = impactkit.bifurcation(oscillator(), out=str(tmp_path / "ref"), **options)
+    assert_same_summary(reference.summary, resumed.summary)
+    assert_same_files(tmp_path / "ref", out, ["samples.csv", "values.jsonl"])
