@@ -336,9 +336,12 @@ def test_sigint_during_observe_leaves_a_valid_partial_directory(tmp_path):
 
 
 def test_the_gil_is_released_during_a_run():
-    # A Python thread counts while observe runs. Holding the GIL for the whole call would leave
-    # it (almost) no time; released, it runs for most of the call. Compared with its own rate
-    # over the same wall time before the call (the same machine load), with a wide margin: 0.25.
+    # A Python thread counts while observe runs, compared with its own rate over the same wall
+    # time before the call. Held, the GIL leaves the counter nothing during the call (C++ code
+    # never hands it back at the interpreter's switch interval); released, the counter kept 57 %
+    # of its rate on an idle machine. The bound 0.1 sits between the two, low enough for a CI
+    # machine whose other core runs another test (the counter then shares one core with the
+    # run's worker thread).
     count = [0]
     stop = threading.Event()
 
@@ -362,4 +365,4 @@ def test_the_gil_is_released_during_a_run():
         stop.set()
         thread.join()
     assert wall > 0.1, "the run was too short to tell"
-    assert during > 0.25 * alone_rate * wall, (during, alone_rate, wall)
+    assert during > 0.1 * alone_rate * wall, (during, alone_rate, wall)
