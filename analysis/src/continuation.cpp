@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <Eigen/Dense>
 #include <algorithm>
+#include <boost/math/tools/toms748_solve.hpp>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -10,6 +11,7 @@
 #include <optional>
 #include <utility>
 
+#include "impactkit/core/engine/master_simulation.hpp"
 #include "impactkit/laws/errors.hpp"
 
 namespace impactkit::analysis {
@@ -33,6 +35,20 @@ constexpr double kGrazingFloorFactor = 5.0;
 constexpr double kGrazingMinReduction = 0.8;
 constexpr int kGrazingMaxFailures = 8;
 constexpr double kGrazingAcceptFactor = 100.0;
+// Grazing as a regular root (locateGrazingAsRoot): the grazing contact's stop is moved out of
+// reach by kFreeShiftFactor max(1, gap scale) (the orbit's gaps stay within +- the gap scale, so
+// the moved stop is never reached; its round-off, ~1e-16 kFreeShiftFactor max(1, gap scale),
+// is far below the location tolerance). The gap minimum's time is refined by the secant on
+// gamma_i(t) = 0 from the smallest grid sample until |dt| <= kMinimumTimeTolerance kT (at most
+// kMinimumIterations runs). The bracket is searched for in at most kBracketSteps steps.
+// The impacting side agrees when the impact velocity's linear extrapolation to 0 lands within
+// kSideAgreement times the distance of its last orbit from the root (the extrapolation's error
+// is second order in that distance) plus kGrazingAcceptFactor location_tolerance.
+constexpr double kFreeShiftFactor = 10.0;
+constexpr double kMinimumTimeTolerance = 1e-14;
+constexpr int kMinimumIterations = 30;
+constexpr int kBracketSteps = 60;
+constexpr double kSideAgreement = 0.1;
 
 void positive(double v, const char* field) {
   if (!std::isfinite(v) || !(v > 0.0))
@@ -75,6 +91,32 @@ std::pair<Eigen::VectorXd, double> extrapolateInMeasure(const std::vector<GrazeS
   return {y, norm};
 }
 
+// The RMS norm over the period (trapezoid over the samples, events included); |x0| without
+// samples.
+double rmsNorm(const std::vector<OrbitSample>& S, const Eigen::VectorXd& x0) {
+  double integral = 0.0;
+  for (std::size_t i = 1; i < S.size(); ++i)
+    integral += 0.5 * (S[i].t - S[i - 1].t) * (S[i].x.squaredNorm() + S[i - 1].x.squaredNorm());
+  const double span = S.empty() ? 0.0 : S.back().t - S.front().t;
+  return span > 0.0 ? std::sqrt(integral / span) : x0.norm();
+}
+
+// The orbit with one contact's impact removed (locateGrazingAsRoot): the periodic orbit of the
+// system whose contact i has its stop moved out of reach, and the minimum over the period of
+// contact i's own gap along it. Near a grazing of contact i this orbit is smooth in the
+// parameter on both sides (it is a flight orbit for contact i), and its minimum gap is 0 exactly
+// at the grazing orbit.
+struct FreeOrbit {
+  PeriodicOrbit orbit;  // samples' gaps: contact i's own (not the moved stop's)
+  double gap = 0.0;     // min over the period of contact i's gap
+  double t = 0.0;       // where, in (0, kT]
+};
+
+// Thrown out of the root finder when an evaluation fails.
+struct RootFailure {
+  std::string why;
+};
+
 // A converged point of the branch with everything the test functions need.
 struct Solved {
   Eigen::VectorXd y;        // (x, p)
@@ -87,6 +129,7 @@ struct Solved {
   Signature signature;
   double grazing = kInf;
   bool grazing_is_impact = false;  // the grazing measure is an impact's |gamma-| / scale
+  int grazing_contact = -1;        // the contact the grazing measure belongs to
   double norm = 0.0;
   double psi_pd = 0.0, psi_lp = 0.0, psi_ns = 0.0, det_minus = 0.0;
   [[nodiscard]] bool differentiable() const { return flags == core::kTangentDifferentiable; }
@@ -149,6 +192,11 @@ class Continuer {
                                                    const Solved& last, int k) const;
   std::optional<Solved> shootAt(double p, const Eigen::VectorXd& x, int k,
                                 const Eigen::VectorXd& t_ref) const;
+  FreeOrbit freeOrbitAt(double p, const Eigen::VectorXd& guess, int k, int contact,
+                        double shift) const;
+  std::optional<ImpactGrazing> locateGrazingAsRoot(const Solved& last,
+                                                   const std::vector<GrazeSample>& recent, int k,
+                                                   std::string& why) const;
 
   const core::SystemDescription& base_;
   const ContinuationOptions& o_;
@@ -254,6 +302,7 @@ void Continuer::finish(Solved& s, const Eigen::VectorXd& t_ref, int k) const {
         std::abs(ev.gamma_minus) / s.orbit.velocity_scale < s.grazing) {
       s.grazing = std::abs(ev.gamma_minus) / s.orbit.velocity_scale;
       s.grazing_is_impact = true;
+      s.grazing_contact = ev.contact;
     }
   }
   for (Eigen::Index i = 0; i < s.orbit.min_flight_gap.size(); ++i)
@@ -261,6 +310,7 @@ void Continuer::finish(Solved& s, const Eigen::VectorXd& t_ref, int k) const {
         s.orbit.min_flight_gap(i) / s.orbit.gap_scale < s.grazing) {
       s.grazing = s.orbit.min_flight_gap(i) / s.orbit.gap_scale;
       s.grazing_is_impact = false;
+      s.grazing_contact = static_cast<int>(i);
     }
   // Neimark-Sacker: prod_{i<j} (mu_i mu_j - 1) (real: the factors come in conjugate pairs).
   std::complex<double> ns = 1.0;
@@ -268,13 +318,7 @@ void Continuer::finish(Solved& s, const Eigen::VectorXd& t_ref, int k) const {
   for (std::size_t i = 0; i < mu.size(); ++i)
     for (std::size_t j = i + 1; j < mu.size(); ++j) ns *= mu[i].mu * mu[j].mu - 1.0;
   s.psi_ns = ns.real();
-  // The RMS norm over the period (trapezoid over the samples, events included).
-  double integral = 0.0;
-  const auto& S = s.orbit.samples;
-  for (std::size_t i = 1; i < S.size(); ++i)
-    integral += 0.5 * (S[i].t - S[i - 1].t) * (S[i].x.squaredNorm() + S[i - 1].x.squaredNorm());
-  const double span = S.empty() ? 0.0 : S.back().t - S.front().t;
-  s.norm = span > 0.0 ? std::sqrt(integral / span) : s.y.head(n).norm();
+  s.norm = rmsNorm(s.orbit.samples, s.y.head(n));
 }
 
 ContinuationPoint Continuer::makePoint(const Solved& s, int branch, int index, int k,
@@ -433,6 +477,262 @@ std::optional<Continuer::ImpactGrazing> Continuer::locateImpactGrazing(
   return g;
 }
 
+// The orbit without contact i's impacts at p (FreeOrbit), shot from `guess`; throws RootFailure.
+FreeOrbit Continuer::freeOrbitAt(double p, const Eigen::VectorXd& guess, int k, int i,
+                                 double shift) const {
+  try {
+    core::SystemDescription d = withSystemParameter(o_.parameter, base_, p);
+    d.master.reset();
+    d.slave.reset();
+    d.g_r(i) += shift;
+    const core::LinearLagrangianSystem sys(std::move(d));
+    PoincareMapOptions mo = o_.orbit.map;
+    mo.period_multiple = k;
+    const StroboscopicMap map(sys, mo);
+    FreeOrbit f;
+    f.orbit = findPeriodicOrbit(map, guess, o_.orbit);
+    const auto iu = static_cast<std::size_t>(i);
+    if (f.orbit.impacts_per_contact[iu] != 0 || !(f.orbit.min_gap(i) > 0.0))
+      throw RootFailure{fmt::format("contact {} moved by {:.3g} is still reached", i, shift)};
+    auto& S = f.orbit.samples;
+    f.orbit.gap_scale = 0.0;
+    std::size_t best = 0;
+    for (std::size_t j = 0; j < S.size(); ++j) {
+      S[j].g(i) -= shift;
+      f.orbit.gap_scale = std::max(f.orbit.gap_scale, S[j].g.cwiseAbs().maxCoeff());
+      if (S[j].g(i) < S[best].g(i)) best = j;
+    }
+    // The minimum: the secant on gamma_i(t) = 0 from the smallest sample, each gamma_i(t) from a
+    // run of the master from x0 to t (wrapped into (0, kT]: the orbit is periodic).
+    const double kT = map.mapTime();
+    const int dofs = sys.dofs();
+    core::SimulationOptions so = mo.tangent.simulation;
+    const Eigen::VectorXd& x0 = f.orbit.x0;
+    auto wrap = [kT](double t) {
+      t = std::fmod(t, kT);
+      return t <= 0.0 ? t + kT : t;
+    };
+    auto gapAndRate = [&](double t, double& gap) {
+      const double tw = wrap(t);
+      so.dt_output = tw;
+      const core::SimulationResult r =
+          core::simulateMaster(sys, core::InitialState{x0.head(dofs), x0.tail(dofs)}, tw, so);
+      gap = sys.gap(r.final_state.q_m, tw)(i) - shift;
+      return sys.constraintVelocity(r.final_state.u_m, tw)(i);
+    };
+    double g0 = 0.0, g1 = 0.0;
+    double t0 = S[best].t, t1 = t0 + 0.25 * map.forcingPeriod() / o_.orbit.samples_per_period;
+    double r0 = gapAndRate(t0, g0), r1 = gapAndRate(t1, g1);
+    bool converged = false;
+    for (int it = 0; it < kMinimumIterations && r1 != r0; ++it) {
+      const double t2 = t1 - r1 * (t1 - t0) / (r1 - r0);
+      t0 = t1;
+      r0 = r1;
+      g0 = g1;
+      t1 = t2;
+      r1 = gapAndRate(t1, g1);
+      if (std::abs(t1 - t0) <= kMinimumTimeTolerance * kT || r1 == 0.0) {
+        converged = true;
+        break;
+      }
+    }
+    if (!converged || !std::isfinite(g1) || g1 > S[best].g(i))
+      throw RootFailure{fmt::format("the minimum of contact {}'s gap was not refined", i)};
+    f.gap = g1;
+    f.t = wrap(t1);
+    f.orbit.min_gap(i) = f.gap;
+    f.orbit.min_gap_time(i) = f.t;
+    f.orbit.min_flight_gap(i) = f.gap;
+    return f;
+  } catch (const laws::NumericalError& e) {
+    throw RootFailure{fmt::format("the orbit without contact {}: {}", i, e.what())};
+  } catch (const laws::InputError& e) {
+    throw RootFailure{fmt::format("the system is not usable at p = {:.12g}: {}", p, e.what())};
+  }
+}
+
+// The grazing of contact i (an impact velocity or a flight's minimum gap reaching 0) located as
+// a regular root: the orbit with contact i's impact removed (FreeOrbit: for a contact with one
+// impact per period, or none, the contact moved out of reach) is smooth in p through the
+// grazing, and its minimum gap on contact i, G(p), is a smooth function with a simple root at
+// the grazing orbit (the grazing orbit is the limit of both the impacting and the free orbits).
+// The root is bracketed from the branch's last point along the branch's direction (secant steps
+// with overshoot) and found by TOMS 748 to |dp| <= location_tolerance; the endpoint on the
+// branch's side is the graze point (so never a penetrating orbit). From the impacting side the
+// result is checked: the branch's orbits are where G < 0 (the free orbit penetrates there), and
+// the impact velocity of the impacting orbits shot at the last and an earlier point of the
+// branch extrapolates linearly to 0 near the root (kSideAgreement). nullopt (reason in `why`)
+// when the contact's events are not one impact or none, the root is not in range, an
+// evaluation fails or the sides disagree.
+std::optional<Continuer::ImpactGrazing> Continuer::locateGrazingAsRoot(
+    const Solved& last, const std::vector<GrazeSample>& recent, int k, std::string& why) const {
+  const Eigen::Index n = last.y.size() - 1;
+  const int i = last.grazing_contact;
+  if (i < 0) return std::nullopt;
+  const bool impact = last.grazing_is_impact;
+  int impacts = 0, others = 0;
+  Signature expected;
+  for (const auto& ev : last.orbit.events) {
+    if (ev.contact != i)
+      expected.emplace_back(ev.contact, static_cast<int>(ev.kind));
+    else if (ev.kind == core::EventKind::Impact)
+      ++impacts;
+    else
+      ++others;
+  }
+  if (others > 0 || impacts != (impact ? 1 : 0)) {
+    why =
+        fmt::format("contact {} has {} impacts and {} other events per period", i, impacts, others);
+    return std::nullopt;
+  }
+  const double shift = kFreeShiftFactor * std::max(1.0, last.orbit.gap_scale);
+  std::vector<std::pair<double, FreeOrbit>> evals;
+  auto G = [&](double p) {
+    Eigen::VectorXd x = last.y.head(n);
+    double dist = std::abs(p - last.y(n));
+    for (const auto& e : evals)
+      if (std::abs(e.first - p) < dist) {
+        dist = std::abs(e.first - p);
+        x = e.second.orbit.x0;
+      }
+    FreeOrbit f = freeOrbitAt(p, x, k, i, shift);
+    Signature sig;
+    for (const auto& ev : f.orbit.events) sig.emplace_back(ev.contact, static_cast<int>(ev.kind));
+    if (sig != expected)
+      throw RootFailure{fmt::format(
+          "the orbit without contact {} at p = {:.12g} has another event sequence", i, p)};
+    const double g = f.gap;
+    evals.emplace_back(p, std::move(f));
+    return g;
+  };
+  const double dir = last.tangent(n) >= 0.0 ? 1.0 : -1.0;
+  try {
+    double pa = last.y(n), ga = G(pa);
+    // The branch's side: impacting orbits where the free orbit penetrates (G < 0), free orbits
+    // where it does not.
+    if ((impact && !(ga < 0.0)) || (!impact && !(ga > 0.0))) {
+      why = fmt::format(
+          "the orbit without contact {}'s impact has the minimum gap {:.3g} at the branch's last "
+          "point (an impacting branch needs < 0, a free one > 0)",
+          i, ga);
+      return std::nullopt;
+    }
+    const double side = ga;  // the sign of the branch's side
+    const double bound = dir > 0.0 ? hi_ : lo_;
+    double pb = pa + dir * 1e-6 * std::max(1.0, std::abs(pa)), gb = 0.0;
+    bool bracketed = false;
+    for (int it = 0; it < kBracketSteps; ++it) {
+      if ((pb - bound) * dir > 0.0) pb = bound;
+      gb = G(pb);
+      if ((gb > 0.0) != (side > 0.0) || gb == 0.0) {
+        bracketed = true;
+        break;
+      }
+      if (pb == bound) break;
+      // The secant's root, overshot by half, at most 10 times the last step; else double it.
+      const double ps = pb - gb * (pb - pa) / (gb - ga);
+      double next = pb + dir * 2.0 * std::abs(pb - pa);
+      if (std::isfinite(ps) && (ps - pb) * dir > 0.0)
+        next = pb + dir * std::min(1.5 * std::abs(ps - pb), 10.0 * std::abs(pb - pa));
+      pa = pb;
+      ga = gb;
+      pb = next;
+    }
+    if (!bracketed) {
+      why = fmt::format("no root of contact {}'s minimum gap before p = {:.12g}", i, pb);
+      return std::nullopt;
+    }
+    double lo = std::min(pa, pb), hi = std::max(pa, pb);
+    double glo = lo == pa ? ga : gb, ghi = lo == pa ? gb : ga;
+    if (gb != 0.0) {
+      boost::uintmax_t iterations = static_cast<boost::uintmax_t>(o_.max_location_iterations);
+      const double tol = o_.location_tolerance;
+      const auto r = boost::math::tools::toms748_solve(
+          G, lo, hi, glo, ghi, [tol](double a, double b) { return std::abs(b - a) <= tol; },
+          iterations);
+      lo = r.first;
+      hi = r.second;
+    }
+    // The endpoint on the branch's side (or an exact root).
+    const FreeOrbit* at = nullptr;
+    double pg = 0.0;
+    for (const auto& e : evals)
+      if ((e.first == lo || e.first == hi) &&
+          (e.second.gap == 0.0 || (e.second.gap > 0.0) == (side > 0.0)) &&
+          (!at || std::abs(e.second.gap) < std::abs(at->gap))) {
+        at = &e.second;
+        pg = e.first;
+      }
+    if (!at || hi - lo > o_.location_tolerance) {
+      why = fmt::format("contact {}'s minimum gap not located in [{:.12g}, {:.12g}]", i, lo, hi);
+      return std::nullopt;
+    }
+    if (!inRange(pg) || pg > hi_ || pg < lo_) return std::nullopt;
+    ImpactGrazing g;
+    // From the impacting side: the impact velocity of orbits shot at the branch's last point and
+    // an earlier one extrapolates to 0 at the root.
+    std::string sides = "";
+    if (impact) {
+      std::optional<Solved> s1 = shootAt(last.y(n), last.y.head(n), k, last.tangent);
+      std::optional<Solved> s0;
+      if (!recent.empty() && recent.front().y(n) != last.y(n))
+        s0 = shootAt(recent.front().y(n), recent.front().y.head(n), k, last.tangent);
+      auto usable = [&](const std::optional<Solved>& r) {
+        return r && r->signature == last.signature && r->grazing_is_impact &&
+               r->grazing_contact == i;
+      };
+      if (usable(s0) && usable(s1) && s0->grazing != s1->grazing) {
+        const double p0 = s0->y(n), p1 = s1->y(n);
+        const double p_lin = p1 - s1->grazing * (p1 - p0) / (s1->grazing - s0->grazing);
+        const double allowed = kSideAgreement * std::abs(p1 - pg) + kGrazingAcceptFactor *
+                                                                        o_.location_tolerance *
+                                                                        std::max(1.0, std::abs(pg));
+        sides = fmt::format(
+            "; from the impacting side the impact velocity (measures {:.3g} at p = {:.12g}, "
+            "{:.3g} at p = {:.12g}) extrapolates linearly to 0 at p = {:.12g} ({:.2g} from the "
+            "root)",
+            s0->grazing, p0, s1->grazing, p1, p_lin, std::abs(p_lin - pg));
+        if (!(std::abs(p_lin - pg) <= allowed)) {
+          why = "the sides disagree" + sides;
+          return std::nullopt;
+        }
+      } else {
+        sides =
+            "; the impacting side's velocity extrapolation could not be made (shooting "
+            "failed there)";
+      }
+    }
+    Solved& s = g.point;
+    s = last;
+    s.y << at->orbit.x0, pg;
+    s.Phi = at->orbit.monodromy;
+    s.flags = core::kTangentDifferentiable;
+    s.orbit = at->orbit;
+    if (impact) s.orbit.impacts_per_contact[static_cast<std::size_t>(i)] = 1;
+    s.grazing = s.orbit.gap_scale > 0.0 ? std::abs(at->gap) / s.orbit.gap_scale : 0.0;
+    s.grazing_contact = i;
+    s.grazing_is_impact = impact;
+    s.norm = rmsNorm(s.orbit.samples, at->orbit.x0);
+    s.iterations = static_cast<int>(at->orbit.history.size());
+    g.detail = fmt::format(
+        "grazing: contact {}'s {} reaches 0 at t = {:.10g} of the period; located as a regular "
+        "root: the orbit without contact {}'s impacts (its stop moved out of reach, smooth in p "
+        "through the grazing) has its minimum gap on contact {} equal to 0 there (TOMS 748, "
+        "|dp| <= {:.1g}; gap {:.2g} at the point, on the branch's side){}; multipliers: {}",
+        i, impact ? "impact velocity" : "flight's minimum gap", at->t, i, i, o_.location_tolerance,
+        at->gap, sides,
+        impact ? "those of the orbit without the grazing impact (the free side's limit; on the "
+                 "impacting side the monodromy grows like 1 / impact velocity)"
+               : "the free orbit's");
+    return g;
+  } catch (const RootFailure& e) {
+    why = e.why;
+  } catch (const std::exception& e) {  // Boost.Math's evaluation errors
+    why = std::string("the root finder failed: ") + e.what();
+  }
+  return std::nullopt;
+}
+
 // A located special point inside one step.
 struct Located {
   double s = 0.0;
@@ -482,6 +782,25 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
          fmt::format("grazing at p = {:.12g} (an impact velocity reaches 0)", g->point.y(n)));
     return true;
   };
+  // Ends the branch at a grazing located as a regular root (locateGrazingAsRoot), else, for an
+  // impact, from the impacting side (stopAtImpactGrazing); false if neither could (why the root
+  // could not in root_why).
+  std::string root_why;
+  auto stopAtGrazing = [&](const Solved& last) {
+    root_why.clear();
+    if (auto g = locateGrazingAsRoot(last, recent, k, root_why)) {
+      arclength += (g->point.y - last.y).norm();
+      stop(g->point, ContinuationEvent::Grazing, g->detail,
+           fmt::format("grazing at p = {:.12g} (contact {}'s {} reaches 0)", g->point.y(n),
+                       g->point.grazing_contact,
+                       g->point.grazing_is_impact ? "impact velocity" : "minimum gap"));
+      return true;
+    }
+    return last.grazing_is_impact && stopAtImpactGrazing(last);
+  };
+  auto rootNote = [&] {
+    return root_why.empty() ? std::string() : "; not located as a regular root: " + root_why;
+  };
   remember(cur);
   if (!emit(branch, makePoint(cur, branch.id, 0, k, 0.0, ContinuationEvent::Start, "start"),
             result))
@@ -516,7 +835,7 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
       h *= o_.shrink;
       if (h < o_.min_step) {
         if (cur.grazing <= o_.grazing_measure_stop) {
-          if (cur.grazing_is_impact && stopAtImpactGrazing(cur)) return;
+          if (stopAtGrazing(cur)) return;
           // Near grazing the map's derivatives grow like 1 / (impact velocity): the corrector
           // cannot reach the grazing orbit itself. The branch ends here as a grazing point; the
           // grazing parameter is estimated by the linear extrapolation of the measure.
@@ -530,8 +849,8 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
           }
           const std::string detail = fmt::format(
               "grazing: the corrector cannot continue past p = {:.12g}, where the grazing "
-              "measure is {:.3g} <= grazing_measure_stop ({}){}",
-              cur.y(n), cur.grazing, why, est);
+              "measure is {:.3g} <= grazing_measure_stop ({}){}{}",
+              cur.y(n), cur.grazing, why, est, rootNote());
           stop(cur, ContinuationEvent::Grazing, detail,
                fmt::format("grazing at p = {:.12g} (measure {:.3g})", cur.y(n), cur.grazing));
           return;
@@ -680,14 +999,14 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
     // Emit the special points inside the step (before the bound), then the step's end.
     for (auto& l : found) {
       if (at_bound && l.s > at_bound->s) continue;
-      if (l.event == ContinuationEvent::Grazing && l.point.grazing_is_impact &&
-          l.point.signature == cur.signature) {
-        // An impact vanishes within the step: the last orbit of the old sequence is still
-        // O(grazing_velocity_tolerance) from grazing; locate the grazing itself from it.
+      if (l.event == ContinuationEvent::Grazing && l.point.signature == cur.signature) {
+        // The sequence changes within the step: the last orbit of the old sequence is still
+        // O(location_tolerance) from grazing; locate the grazing itself from it.
         remember(l.point);
         arclength += l.s;
-        if (stopAtImpactGrazing(l.point)) return;
+        if (stopAtGrazing(l.point)) return;
         arclength -= l.s;
+        l.detail += rootNote();
       }
       const double al = arclength + l.s;
       ContinuationPoint pt = makePoint(l.point, branch.id, 0, k, al, l.event, l.detail);

@@ -3,6 +3,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <boost/math/tools/toms748_solve.hpp>
 #include <cmath>
 #include <complex>
 #include <iomanip>
@@ -272,7 +273,7 @@ BOOST_AUTO_TEST_CASE(grazing_from_the_impacting_side_is_located_to_1e_8) {
   BOOST_TEST_MESSAGE(b.stop_reason << "; " << b.points.back().detail);
   const auto& g = b.points.back();
   BOOST_TEST((g.event == analysis::ContinuationEvent::Grazing));
-  BOOST_TEST(g.grazing_measure == 0.0);  // extrapolated to the grazing orbit
+  BOOST_TEST(g.grazing_measure <= 1e-9);  // the located grazing orbit's gap / gap scale
   BOOST_TEST(g.impacts == 1);
   BOOST_TEST_MESSAGE("grazing at g_r = "
                      << std::setprecision(15) << g.parameter << ", R = " << R << ", state error "
@@ -286,6 +287,81 @@ BOOST_AUTO_TEST_CASE(grazing_from_the_impacting_side_is_located_to_1e_8) {
   }
   // The period doubling on the way (g_r ~ 0.078) is found too.
   BOOST_TEST(firstEvent(b, analysis::ContinuationEvent::PeriodDoubling) != nullptr);
+}
+
+BOOST_AUTO_TEST_CASE(grazing_in_omega_is_located_to_1e_8_from_both_sides) {
+  // Closed form: without impacts the orbit is the free periodic response of the linear
+  // oscillator, of amplitude R(omega) = F / sqrt((k - m omega^2)^2 + (c omega)^2) about its
+  // equilibrium q = 0; the stop is at q = g_r, so the free orbit touches it (grazes, at zero
+  // velocity) where R(omega) = g_r. Above the resonance R falls with omega: impacting orbits
+  // below omega_g, free ones above. omega_g by TOMS 748 on [2, 10] (R(2) = 0.33 and R(10) = 0.010
+  // bracket g_r = 0.05).
+  const core::ImpactOscillatorParameters par;
+  auto amplitudeMinusGap = [&par](double w) {
+    const double a = par.k - par.m * w * w, b = par.c * w;
+    return par.F / std::sqrt(a * a + b * b) - par.g_r;
+  };
+  boost::uintmax_t iterations = 200;
+  const auto root = boost::math::tools::toms748_solve(
+      amplitudeMinusGap, 2.0, 10.0, [](double a, double b) { return std::abs(b - a) <= 1e-15; },
+      iterations);
+  const double omega_g = 0.5 * (root.first + root.second);
+  core::ImpactOscillatorParameters at_g = par;
+  at_g.omega = omega_g;
+  const Eigen::Vector2d x_g = Oscillator(at_g).particular(0.0);  // the grazing orbit at t = 0
+  BOOST_TEST_MESSAGE("closed-form grazing at omega = " << std::setprecision(15) << omega_g);
+
+  // From the impacting side: omega from 4.5 up. Near grazing the transient settles slowly and
+  // Newton's basin is small, so the first orbit is shot from the closed form's state.
+  {
+    core::ImpactOscillatorParameters p45 = par;
+    p45.omega = 4.5;
+    const Oscillator osc(p45);
+    const Eigen::Vector2d tv = osc.solve(Eigen::Vector2d(0.69, 1.8e-3));
+    BOOST_REQUIRE(osc.residual(tv(0), tv(1)).norm() <= 1e-13);
+    auto o = oscillatorOptions("omega", 4.5, 4.7);
+    o.max_points = 2000;  // the corrector's steps shrink near grazing (the map's 1 / v terms)
+    o.orbit.samples_per_period = 200;
+    const auto r = analysis::continuePeriodicOrbit(core::impactOscillatorExample(),
+                                                   osc.stateAtZero(tv(0), tv(1)), o);
+    const auto& b = r.branches[0];
+    const auto& g = b.points.back();
+    BOOST_TEST_MESSAGE(b.points.size() << " points; " << b.stop_reason << "; " << g.detail);
+    BOOST_TEST((g.event == analysis::ContinuationEvent::Grazing));
+    BOOST_TEST(g.impacts == 1);  // the branch's impact, at velocity 0 at the graze point
+    BOOST_TEST_MESSAGE("from below: omega = " << std::setprecision(15) << g.parameter << ", "
+                                              << g.parameter - omega_g << " from the closed form");
+    BOOST_TEST(std::abs(g.parameter - omega_g) <= 1e-8);
+    BOOST_TEST((g.x - x_g).lpNorm<Eigen::Infinity>() <= 1e-8);
+    BOOST_TEST(g.grazing_measure <= 1e-9);  // the located orbit's gap / gap scale
+    for (std::size_t i = 0; i + 1 < b.points.size(); ++i) {
+      BOOST_TEST(b.points[i].parameter < omega_g);  // every computed orbit impacts
+      BOOST_TEST(b.points[i].impacts == 1);
+    }
+  }
+  // From the free side: omega from 4.8 down, from the free orbit.
+  {
+    core::ImpactOscillatorParameters p48 = par;
+    p48.omega = 4.8;
+    auto o = oscillatorOptions("omega", 4.8, 4.4);
+    o.orbit.samples_per_period = 200;
+    const auto r = analysis::continuePeriodicOrbit(core::impactOscillatorExample(),
+                                                   Oscillator(p48).particular(0.0), o);
+    const auto& b = r.branches[0];
+    const auto& g = b.points.back();
+    BOOST_TEST_MESSAGE(b.points.size() << " points; " << b.stop_reason << "; " << g.detail);
+    BOOST_TEST((g.event == analysis::ContinuationEvent::Grazing));
+    BOOST_TEST(g.impacts == 0);
+    BOOST_TEST_MESSAGE("from above: omega = " << std::setprecision(15) << g.parameter << ", "
+                                              << g.parameter - omega_g << " from the closed form");
+    BOOST_TEST(std::abs(g.parameter - omega_g) <= 1e-8);
+    BOOST_TEST((g.x - x_g).lpNorm<Eigen::Infinity>() <= 1e-8);
+    BOOST_TEST(g.grazing_measure <= 1e-9);
+    for (const auto& p : b.points) {
+      BOOST_TEST(p.parameter >= omega_g - 1e-12);  // never a penetrating orbit
+      BOOST_TEST(p.impacts == 0);
+    }
+  }
 }
 
 BOOST_AUTO_TEST_CASE(the_callback_interrupts_and_options_are_checked) {
