@@ -91,6 +91,22 @@ std::pair<Eigen::VectorXd, double> extrapolateInMeasure(const std::vector<GrazeS
   return {y, norm};
 }
 
+// j when `b` is `a` with its events j and j + 1, impacts of different contacts, swapped; else
+// -1.
+int swappedPair(const Signature& a, const Signature& b) {
+  if (a.size() != b.size()) return -1;
+  const int impact = static_cast<int>(core::EventKind::Impact);
+  for (std::size_t j = 0; j + 1 < a.size(); ++j) {
+    if (a[j] == b[j]) continue;
+    const bool swapped = a[j] == b[j + 1] && a[j + 1] == b[j] && a[j].first != a[j + 1].first &&
+                         a[j].second == impact && a[j + 1].second == impact &&
+                         std::equal(a.begin() + static_cast<std::ptrdiff_t>(j) + 2, a.end(),
+                                    b.begin() + static_cast<std::ptrdiff_t>(j) + 2);
+    return swapped ? static_cast<int>(j) : -1;
+  }
+  return -1;
+}
+
 // The RMS norm over the period (trapezoid over the samples, events included); |x0| without
 // samples.
 double rmsNorm(const std::vector<OrbitSample>& S, const Eigen::VectorXd& x0) {
@@ -872,13 +888,17 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
       return r;
     };
     std::vector<Located> found;
-    // Grazing first: a changed event sequence or a grazing flag ends the branch.
-    const bool grazes = next->signature != cur.signature || (next->flags & core::kTangentGrazing);
+    // Event-sequence changes first: a changed event sequence or a grazing flag.
+    const bool changes = next->signature != cur.signature || (next->flags & core::kTangentGrazing);
     double s_end = step_s;
     std::optional<Solved> end_point;
-    if (grazes) {
+    // At simultaneous impacts the branch goes on from the first orbit of the new sequence.
+    std::optional<std::pair<double, Solved>> resume;
+    if (changes) {
       double a = 0.0, b = step_s;
       Solved best = cur;
+      std::optional<Solved> after;  // the orbit of the new sequence nearest the change
+      double s_after = step_s;
       for (int it = 0; it < o_.max_location_iterations && b - a > o_.location_tolerance; ++it) {
         const double mid = 0.5 * (a + b);
         fd_measure_ = best.grazing;
@@ -888,17 +908,58 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
           best = std::move(*m);
         } else {
           b = mid;
+          if (m && m->differentiable()) {
+            after = std::move(m);
+            s_after = mid;
+          }
         }
       }
       s_end = a;
       end_point = best;
-      found.push_back(
-          {a, ContinuationEvent::Grazing, best,
-           fmt::format("the event sequence changes ({} -> {} events, flags {}) between s = {:.3g} "
-                       "and {:.3g} of the step; grazing measure {:.3g} at the last orbit of the "
-                       "same sequence",
-                       cur.signature.size(), next->signature.size(),
-                       core::tangentFlagNames(next->flags), a, b, best.grazing)});
+      // A grazing has an event (impact or flight minimum) of measure ~0 at the change, or a
+      // grazing flag; otherwise the sequence changes without grazing: two impacts of different
+      // contacts that swap order are simultaneous there (SI); anything else is an event-
+      // sequence change (seq).
+      const bool grazing = (next->flags & core::kTangentGrazing) ||
+                           best.grazing <= o_.grazing_measure_stop ||
+                           (after && after->grazing <= o_.grazing_measure_stop);
+      const int swap = after ? swappedPair(best.signature, after->signature) : -1;
+      if (grazing) {
+        found.push_back(
+            {a, ContinuationEvent::Grazing, best,
+             fmt::format(
+                 "the event sequence changes ({} -> {} events, flags {}) between s = {:.3g} "
+                 "and {:.3g} of the step; grazing measure {:.3g} at the last orbit of the "
+                 "same sequence",
+                 cur.signature.size(), next->signature.size(), core::tangentFlagNames(next->flags),
+                 a, b, best.grazing)});
+      } else if (swap >= 0) {
+        const auto& e0 = best.orbit.events[static_cast<std::size_t>(swap)];
+        const auto& e1 = best.orbit.events[static_cast<std::size_t>(swap) + 1];
+        found.push_back(
+            {a, ContinuationEvent::SimultaneousImpacts, best,
+             fmt::format(
+                 "simultaneous impacts, not a grazing: the impacts of contacts {} and {} at t = "
+                 "{:.10g} of the period ({:.2g} s apart, velocities {:.3g} and {:.3g}) swap "
+                 "order between s = {:.3g} and {:.3g} of the step (grazing measure {:.3g}); the "
+                 "map is continuous there but its derivative jumps (the saltation matrices' "
+                 "products in the two orders differ): largest |mu| {:.6g} before, {:.6g} after "
+                 "({} -> {}); the branch goes on",
+                 e0.contact, e1.contact, e0.t, e1.t - e0.t, e0.gamma_minus, e1.gamma_minus, a,
+                 s_after, best.grazing, best.orbit.multipliers.front().modulus,
+                 after->orbit.multipliers.front().modulus,
+                 best.orbit.stable ? "stable" : "unstable",
+                 after->orbit.stable ? "stable" : "unstable")});
+        resume.emplace(s_after, std::move(*after));
+      } else {
+        found.push_back(
+            {a, ContinuationEvent::SequenceChange, best,
+             fmt::format("the event sequence changes without grazing ({} -> {} events, flags "
+                         "{}) between s = {:.3g} and {:.3g} of the step; grazing measure {:.3g} "
+                         "at the last orbit of the same sequence",
+                         cur.signature.size(), next->signature.size(),
+                         core::tangentFlagNames(next->flags), a, b, best.grazing)});
+      }
     }
     // The parameter bound.
     const double p_new = end_point ? end_point->y(n) : next->y(n);
@@ -997,6 +1058,7 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
     std::sort(found.begin(), found.end(),
               [](const Located& a, const Located& b) { return a.s < b.s; });
     // Emit the special points inside the step (before the bound), then the step's end.
+    bool resumed = false;
     for (auto& l : found) {
       if (at_bound && l.s > at_bound->s) continue;
       if (l.event == ContinuationEvent::Grazing && l.point.signature == cur.signature) {
@@ -1015,9 +1077,27 @@ void Continuer::continueBranch(ContinuationBranch& branch, Solved cur, Continuat
         branch.stop_reason = fmt::format("grazing at p = {:.12g}", l.point.y(n));
         return;
       }
+      if (l.event == ContinuationEvent::SequenceChange) {
+        branch.stop_reason =
+            fmt::format("the event sequence changes (not a grazing) at p = {:.12g}", l.point.y(n));
+        return;
+      }
+      if (l.event == ContinuationEvent::SimultaneousImpacts && !at_bound) {
+        // The new sequence's piece from its first orbit (the rest of the step is dropped).
+        arclength += resume->first;
+        cur = std::move(resume->second);
+        remember(cur);
+        ++regular;
+        if (!emit(branch, makePoint(cur, branch.id, 0, k, arclength, ContinuationEvent::None, ""),
+                  result))
+          return;
+        resumed = true;
+        break;
+      }
       if (l.event == ContinuationEvent::PeriodDoubling && o_.switch_branches)
         switches.emplace_back(branch.id, branch.points.back().index);
     }
+    if (resumed) continue;
     if (at_bound) {
       arclength += at_bound->s;
       stop(at_bound->point, ContinuationEvent::End, at_bound->detail,
@@ -1111,6 +1191,10 @@ std::string eventLabel(ContinuationEvent e) {
       return "NS";
     case ContinuationEvent::Grazing:
       return "graze";
+    case ContinuationEvent::SimultaneousImpacts:
+      return "SI";
+    case ContinuationEvent::SequenceChange:
+      return "seq";
   }
   return "";
 }
@@ -1120,7 +1204,9 @@ std::vector<ContinuationPoint> ContinuationResult::specialPoints() const {
   for (const auto& b : branches)
     for (const auto& p : b.points)
       if (p.event == ContinuationEvent::PeriodDoubling || p.event == ContinuationEvent::Fold ||
-          p.event == ContinuationEvent::NeimarkSacker || p.event == ContinuationEvent::Grazing)
+          p.event == ContinuationEvent::NeimarkSacker || p.event == ContinuationEvent::Grazing ||
+          p.event == ContinuationEvent::SimultaneousImpacts ||
+          p.event == ContinuationEvent::SequenceChange)
         out.push_back(p);
   return out;
 }

@@ -364,6 +364,65 @@ BOOST_AUTO_TEST_CASE(grazing_in_omega_is_located_to_1e_8_from_both_sides) {
   }
 }
 
+BOOST_AUTO_TEST_CASE(simultaneous_impacts_are_not_called_grazing) {
+  // The double mass's stable period-3 orbit at omega = 3.5 (docs/periodic.md), continued up: near
+  // omega = 3.5653 two impacts of its period, on contacts 0 and 1, coincide and swap order. No
+  // impact velocity or flight gap is near 0 there, so it is no grazing: the point is reported as
+  // simultaneous impacts (SI) and the branch goes on.
+  auto o = oscillatorOptions("omega", 3.5, 3.6);
+  o.orbit.map.period_multiple = 3;
+  o.orbit.samples_per_period = 100;
+  const core::SystemDescription dm = core::exampleByName("double-mass");
+  const core::LinearLagrangianSystem sys35 = analysis::systemAtParameter(o.parameter, dm, 3.5);
+  analysis::PoincareMapOptions three;
+  three.period_multiple = 3;
+  const analysis::StroboscopicMap map35(sys35, three);
+  Eigen::VectorXd x0(4);
+  x0 << dm.master->q0, dm.master->u0;
+  const auto r =
+      analysis::continuePeriodicOrbit(dm, analysis::stroboscopicTransient(map35, x0, 2000), o);
+  const auto& b = r.branches[0];
+  BOOST_TEST_MESSAGE(b.points.size() << " points: " << b.stop_reason);
+  const auto* si = firstEvent(b, analysis::ContinuationEvent::SimultaneousImpacts);
+  BOOST_REQUIRE(si != nullptr);
+  BOOST_TEST_MESSAGE("SI at omega = " << std::setprecision(12) << si->parameter << ": "
+                                      << si->detail);
+  BOOST_TEST(std::abs(si->parameter - 3.56533) <= 1e-4);
+  BOOST_TEST(firstEvent(b, analysis::ContinuationEvent::Grazing) == nullptr);
+  BOOST_TEST(si->grazing_measure > 0.1);
+  // The branch goes on past it to the bound.
+  BOOST_TEST(b.stop_reason.find("bound") != std::string::npos);
+  BOOST_TEST(std::abs(b.points.back().parameter - 3.6) <= 1e-10);
+  // Independently, by shooting on either side (from the branch's points nearest the SI point):
+  // the same two impacts in opposite orders, both far from grazing, and orbits close to each
+  // other (the orbit is continuous through the swap).
+  const auto i = static_cast<std::size_t>(si->index);
+  BOOST_REQUIRE(i >= 1u);
+  BOOST_REQUIRE(i + 1 < b.points.size());
+  auto orderAt = [&](const analysis::ContinuationPoint& near, double omega, Eigen::VectorXd& x) {
+    const core::LinearLagrangianSystem sys = analysis::systemAtParameter(o.parameter, dm, omega);
+    const analysis::StroboscopicMap map(sys, three);
+    const auto orbit = analysis::findPeriodicOrbit(map, near.x, o.orbit);
+    x = orbit.x0;
+    std::vector<int> contacts;
+    for (const auto& e : orbit.events) {
+      BOOST_TEST(std::abs(e.gamma_minus) > 0.1 * orbit.velocity_scale);
+      contacts.push_back(e.contact);
+    }
+    return contacts;
+  };
+  Eigen::VectorXd below, above;
+  const double d = 1e-5;
+  const auto before = orderAt(b.points[i - 1], si->parameter - d, below);
+  const auto after = orderAt(b.points[i + 1], si->parameter + d, above);
+  BOOST_REQUIRE(before.size() == after.size());
+  int differing = 0;
+  for (std::size_t j = 0; j < before.size(); ++j) differing += before[j] != after[j] ? 1 : 0;
+  BOOST_TEST(differing == 2);  // one adjacent pair swapped
+  BOOST_TEST(std::is_permutation(before.begin(), before.end(), after.begin()));
+  BOOST_TEST((below - above).lpNorm<Eigen::Infinity>() <= 1e3 * d);
+}
+
 BOOST_AUTO_TEST_CASE(the_callback_interrupts_and_options_are_checked) {
   auto o = oscillatorOptions("omega", 2.5, 2.6);
   int calls = 0;

@@ -51,9 +51,22 @@
 namespace impactkit::analysis {
 
 /// What happens at a point of a branch (branches.csv's `event` column).
-enum class ContinuationEvent { None, Start, End, PeriodDoubling, Fold, NeimarkSacker, Grazing };
+/// SimultaneousImpacts: two impacts of different contacts coincide and swap order (no grazing:
+/// the map stays continuous, its derivative jumps; the branch goes on). SequenceChange: the event
+/// sequence changes in another way without grazing (the branch ends).
+enum class ContinuationEvent {
+  None,
+  Start,
+  End,
+  PeriodDoubling,
+  Fold,
+  NeimarkSacker,
+  Grazing,
+  SimultaneousImpacts,
+  SequenceChange
+};
 
-/// "", "start", "end", "PD", "LP", "NS", "graze".
+/// "", "start", "end", "PD", "LP", "NS", "graze", "SI", "seq".
 [[nodiscard]] std::string eventLabel(ContinuationEvent event);
 
 struct ContinuationPoint;
@@ -142,7 +155,7 @@ struct ContinuationBranch {
 struct ContinuationResult {
   std::vector<ContinuationBranch> branches;
   bool interrupted = false;
-  /// Every special point (PD, LP, NS, graze) of every branch, in the order found.
+  /// Every special point (PD, LP, NS, graze, SI, seq) of every branch, in the order found.
   [[nodiscard]] std::vector<ContinuationPoint> specialPoints() const;
 };
 
