@@ -29,12 +29,19 @@
 ///    changes, or an event is flagged grazing: a non-impacting flight's minimum gap or an
 ///    impact velocity has reached 0 (located by bisection on "same event sequence"); or the
 ///    corrector fails where the grazing measure is below grazing_measure_stop (an impacting
-///    orbit approaching grazing: the map's derivatives grow like 1 / impact velocity); an impact
-///    grazing is then located from the impacting side: orbits shot at fixed p toward measure 0,
-///    (x, p) extrapolated to measure 0 by the quadratic in the measure through the last three
-///    (docs/periodic.md, "Grazing"). The branch STOPS at the grazing point: past it the smooth
-///    branch would penetrate the stop (the simulated map follows another smooth piece); a
-///    corrected orbit whose flight dips below a stop is rejected.
+///    orbit approaching grazing: the map's derivatives grow like 1 / impact velocity). The
+///    grazing point is then located as a regular root: the minimum gap on the grazing contact of
+///    the orbit without that contact's impact (its stop moved out of reach; a contact with one
+///    impact per period or none), smooth in p, is 0 there (TOMS 748 to location_tolerance),
+///    checked on an impacting branch against the impacting orbits' velocity extrapolated to 0;
+///    for a contact with several impacts, from the impacting side by extrapolation in the
+///    measure (docs/periodic.md, "Grazing"). The branch STOPS at the grazing point: past it the
+///    smooth branch would penetrate the stop (the simulated map follows another smooth piece); a
+///    corrected orbit whose flight dips below a stop is rejected;
+///  - an event-sequence change without grazing (no event's measure near 0): two impacts of
+///    different contacts swapping order are simultaneous impacts (SI; the map stays continuous,
+///    its derivative jumps; the branch goes on from the first orbit of the new sequence), any
+///    other change is reported as such (seq) and ends the branch.
 /// A sign change is located by the Illinois (regula falsi) iteration on the arclength s of the
 /// step (each trial a corrector solve on the hyperplane t_j^T (y - y_j) = s), grazing by
 /// bisection on "same event sequence", to |ds| <= location_tolerance (|dp| <= |ds|).
