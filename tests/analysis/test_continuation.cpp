@@ -423,6 +423,60 @@ BOOST_AUTO_TEST_CASE(simultaneous_impacts_are_not_called_grazing) {
   BOOST_TEST((below - above).lpNorm<Eigen::Infinity>() <= 1e3 * d);
 }
 
+BOOST_AUTO_TEST_CASE(the_beams_period_one_orbit_continued_in_omega) {
+  // The beam example (3 modes, one support): its period-1 orbit at omega = 9.5 (unstable, from
+  // a 300-period transient) continued down to 8.85 through its Neimark-Sacker point near 8.9234
+  // (docs/periodic.md). Checked independently of the continuation's tangent: every point is a
+  // fixed point of the plain map (a run without tangent), and at the NS point the monodromy by
+  // central differences of that map has a complex pair on the unit circle.
+  auto o = oscillatorOptions("omega", 9.5, 8.85);
+  o.orbit.samples_per_period = 100;
+  const core::SystemDescription beam = core::exampleByName("beam");
+  const core::LinearLagrangianSystem sys95 = analysis::systemAtParameter(o.parameter, beam, 9.5);
+  const analysis::StroboscopicMap map95(sys95, {});
+  Eigen::VectorXd x0(2 * beam.dofs());
+  x0 << beam.master->q0, beam.master->u0;
+  const auto r =
+      analysis::continuePeriodicOrbit(beam, analysis::stroboscopicTransient(map95, x0, 300), o);
+  const auto& b = r.branches[0];
+  BOOST_TEST_MESSAGE(b.points.size() << " points: " << b.stop_reason);
+  BOOST_TEST(b.stop_reason.find("bound") != std::string::npos);
+  const auto* ns = firstEvent(b, analysis::ContinuationEvent::NeimarkSacker);
+  BOOST_REQUIRE(ns != nullptr);
+  BOOST_TEST_MESSAGE("NS at omega = " << std::setprecision(12) << ns->parameter);
+  BOOST_TEST(std::abs(ns->parameter - 8.92338) <= 1e-4);
+  for (const auto& p : b.points) {
+    const core::LinearLagrangianSystem sys =
+        analysis::systemAtParameter(o.parameter, beam, p.parameter);
+    const analysis::StroboscopicMap map(sys, {});
+    BOOST_TEST_INFO("omega = " << p.parameter);
+    BOOST_TEST((map(p.x) - p.x).lpNorm<Eigen::Infinity>() <= 1e-9);
+    BOOST_TEST(p.impacts == 1);
+    // Unstable above the NS point, stable below it.
+    if (std::abs(p.parameter - ns->parameter) > 1e-6)
+      BOOST_TEST(p.stable == (p.parameter < ns->parameter));
+  }
+  const core::LinearLagrangianSystem sys =
+      analysis::systemAtParameter(o.parameter, beam, ns->parameter);
+  const analysis::StroboscopicMap map(sys, {});
+  const Eigen::Index n = ns->x.size();
+  Eigen::MatrixXd D(n, n);
+  const double h = 1e-6;  // central differences: truncation ~h^2, round-off ~1e-16 / h
+  for (Eigen::Index j = 0; j < n; ++j) {
+    Eigen::VectorXd xp = ns->x, xm = ns->x;
+    xp(j) += h;
+    xm(j) -= h;
+    D.col(j) = (map(xp) - map(xm)) / (2.0 * h);
+  }
+  const Eigen::VectorXcd mu = Eigen::EigenSolver<Eigen::MatrixXd>(D).eigenvalues();
+  double closest = 1.0;
+  for (Eigen::Index j = 0; j < mu.size(); ++j)
+    if (std::abs(mu(j).imag()) > 1e-3) closest = std::min(closest, std::abs(std::abs(mu(j)) - 1.0));
+  BOOST_TEST_MESSAGE("finite-difference monodromy: |mu| of its complex pair within " << closest
+                                                                                     << " of 1");
+  BOOST_TEST(closest <= 1e-5);
+}
+
 BOOST_AUTO_TEST_CASE(the_callback_interrupts_and_options_are_checked) {
   auto o = oscillatorOptions("omega", 2.5, 2.6);
   int calls = 0;
