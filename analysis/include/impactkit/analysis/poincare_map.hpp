@@ -7,7 +7,7 @@
 ///
 /// The section is t = 0 mod T: since f(t) and r(t) are T-periodic, P_k^n = P_{n k} and a fixed
 /// point of P_k is a k T-periodic orbit. The impact map (a section at the impacts of a chosen
-/// contact) is later work (issue 19).
+/// contact) is impact_map.hpp.
 
 #include <Eigen/Core>
 
