@@ -49,6 +49,9 @@ constexpr double kMinimumTimeTolerance = 1e-14;
 constexpr int kMinimumIterations = 30;
 constexpr int kBracketSteps = 60;
 constexpr double kSideAgreement = 0.1;
+// A new impact on an impacting contact (locateNewImpactGrazing): the orbits are described with at
+// least this many samples per forcing period.
+constexpr int kRootSamplesPerPeriod = 4000;
 
 void positive(double v, const char* field) {
   if (!std::isfinite(v) || !(v > 0.0))
@@ -213,6 +216,8 @@ class Continuer {
   std::optional<ImpactGrazing> locateGrazingAsRoot(const Solved& last,
                                                    const std::vector<GrazeSample>& recent, int k,
                                                    std::string& why) const;
+  std::optional<ImpactGrazing> locateNewImpactGrazing(const Solved& last, int k,
+                                                      std::string& why) const;
 
   const core::SystemDescription& base_;
   const ContinuationOptions& o_;
@@ -494,9 +499,21 @@ std::optional<Continuer::ImpactGrazing> Continuer::locateImpactGrazing(
 }
 
 // The orbit without contact i's impacts at p (FreeOrbit), shot from `guess`; throws RootFailure.
+// With shift = 0 the contact is kept: the orbit is the branch's own (its impacts on contact i
+// kept) and the minimum is its smallest interior flight minimum on contact i, the shooting's
+// flight-grazing refusal off (a penetrating flight is still refused: its minimum is < 0).
 FreeOrbit Continuer::freeOrbitAt(double p, const Eigen::VectorXd& guess, int k, int i,
                                  double shift) const {
   try {
+    PeriodicOrbitOptions oo = o_.orbit;
+    const bool kept = shift == 0.0;
+    if (kept) {
+      oo.grazing_gap_tolerance = std::numeric_limits<double>::min();
+      // The shooting's penetration test reads the sampled flight minima (parabolas through grid
+      // samples): finer samples keep their error (~h^3 times the gap's third derivative) below
+      // the gaps resolved here.
+      oo.samples_per_period = std::max(oo.samples_per_period, kRootSamplesPerPeriod);
+    }
     core::SystemDescription d = withSystemParameter(o_.parameter, base_, p);
     d.master.reset();
     d.slave.reset();
@@ -506,18 +523,42 @@ FreeOrbit Continuer::freeOrbitAt(double p, const Eigen::VectorXd& guess, int k, 
     mo.period_multiple = k;
     const StroboscopicMap map(sys, mo);
     FreeOrbit f;
-    f.orbit = findPeriodicOrbit(map, guess, o_.orbit);
+    f.orbit = findPeriodicOrbit(map, guess, oo);
     const auto iu = static_cast<std::size_t>(i);
-    if (f.orbit.impacts_per_contact[iu] != 0 || !(f.orbit.min_gap(i) > 0.0))
+    if (!kept && (f.orbit.impacts_per_contact[iu] != 0 || !(f.orbit.min_gap(i) > 0.0)))
       throw RootFailure{fmt::format("contact {} moved by {:.3g} is still reached", i, shift)};
     auto& S = f.orbit.samples;
     f.orbit.gap_scale = 0.0;
-    std::size_t best = 0;
-    for (std::size_t j = 0; j < S.size(); ++j) {
-      S[j].g(i) -= shift;
-      f.orbit.gap_scale = std::max(f.orbit.gap_scale, S[j].g.cwiseAbs().maxCoeff());
-      if (S[j].g(i) < S[best].g(i)) best = j;
+    for (auto& sample : S) {
+      sample.g(i) -= shift;
+      f.orbit.gap_scale = std::max(f.orbit.gap_scale, sample.g.cwiseAbs().maxCoeff());
     }
+    // The smallest minimum: each local minimum of three grid samples estimated by the parabola
+    // through them (two flights' minima can be ordered otherwise than their samples); without
+    // the contact any sample counts (the minimum may lie at the period's ends).
+    std::size_t best = S.size();
+    double best_value = kInf;
+    for (std::size_t j = 0; j < S.size(); ++j) {
+      const bool interior = j > 0 && j + 1 < S.size() && S[j - 1].kind == 0 && S[j].kind == 0 &&
+                            S[j + 1].kind == 0 && S[j].g(i) < S[j - 1].g(i) &&
+                            S[j].g(i) <= S[j + 1].g(i);
+      if (!kept && !interior) {
+        if (S[j].g(i) < best_value) {
+          best = j;
+          best_value = S[j].g(i);
+        }
+        continue;
+      }
+      if (!interior) continue;
+      const double a = S[j - 1].g(i), b = S[j].g(i), c = S[j + 1].g(i), curv = a - 2.0 * b + c;
+      const double value = curv > 0.0 ? b - 0.125 * (a - c) * (a - c) / curv : b;
+      if (value < best_value) {
+        best = j;
+        best_value = value;
+      }
+    }
+    if (best == S.size())
+      throw RootFailure{fmt::format("contact {} has no flight minimum at p = {:.12g}", i, p)};
     // The minimum: the secant on gamma_i(t) = 0 from the smallest sample, each gamma_i(t) from a
     // run of the master from x0 to t (wrapped into (0, kT]: the orbit is periodic).
     const double kT = map.mapTime();
@@ -552,12 +593,14 @@ FreeOrbit Continuer::freeOrbitAt(double p, const Eigen::VectorXd& guess, int k, 
         break;
       }
     }
-    if (!converged || !std::isfinite(g1) || g1 > S[best].g(i))
+    if (!converged || !std::isfinite(g1) || g1 > S[best].g(i) + 1e-9 * f.orbit.gap_scale)
       throw RootFailure{fmt::format("the minimum of contact {}'s gap was not refined", i)};
     f.gap = g1;
     f.t = wrap(t1);
-    f.orbit.min_gap(i) = f.gap;
-    f.orbit.min_gap_time(i) = f.t;
+    if (!kept) {
+      f.orbit.min_gap(i) = f.gap;
+      f.orbit.min_gap_time(i) = f.t;
+    }
     f.orbit.min_flight_gap(i) = f.gap;
     return f;
   } catch (const laws::NumericalError& e) {
@@ -596,6 +639,7 @@ std::optional<Continuer::ImpactGrazing> Continuer::locateGrazingAsRoot(
     else
       ++others;
   }
+  if (!impact && impacts > 0 && others == 0) return locateNewImpactGrazing(last, k, why);
   if (others > 0 || impacts != (impact ? 1 : 0)) {
     why =
         fmt::format("contact {} has {} impacts and {} other events per period", i, impacts, others);
@@ -747,6 +791,102 @@ std::optional<Continuer::ImpactGrazing> Continuer::locateGrazingAsRoot(
     why = std::string("the root finder failed: ") + e.what();
   }
   return std::nullopt;
+}
+
+// A new impact appearing on a contact that already impacts (a flight of contact i, between its
+// impacts, reaching the stop): the orbit without the new impact is the branch's own, smooth in p
+// up to the grazing, but past it the run sees the new impact, so its flight minimum G(p) can be
+// evaluated on the branch's side only. A one-sided root search: secant steps from the last two
+// orbits of the branch's sequence (G > 0), alternately overshooting and undershooting the secant's
+// root by 5 % of its distance (at least location_tolerance / 2), each candidate shot from the
+// nearest such orbit; a candidate whose orbit has another event sequence, a penetrating flight or
+// fails is beyond the grazing and bounds it. Located when the last orbit of the branch's sequence
+// and the nearest point beyond are at most location_tolerance apart; the graze point is that
+// orbit (the branch's side).
+std::optional<Continuer::ImpactGrazing> Continuer::locateNewImpactGrazing(const Solved& last, int k,
+                                                                          std::string& why) const {
+  const Eigen::Index n = last.y.size() - 1;
+  const int i = last.grazing_contact;
+  const double dir = last.tangent(n) >= 0.0 ? 1.0 : -1.0;
+  const double bound = dir > 0.0 ? hi_ : lo_;
+  const double tol = o_.location_tolerance;
+  std::vector<std::pair<double, FreeOrbit>> good;
+  auto shoot = [&](double p, const Eigen::VectorXd& guess) -> std::optional<FreeOrbit> {
+    try {
+      FreeOrbit f = freeOrbitAt(p, guess, k, i, 0.0);
+      Signature sig;
+      for (const auto& ev : f.orbit.events) sig.emplace_back(ev.contact, static_cast<int>(ev.kind));
+      if (sig == last.signature && f.gap > 0.0) return f;
+    } catch (const RootFailure&) {
+    }
+    return std::nullopt;
+  };
+  auto first = shoot(last.y(n), last.y.head(n));
+  if (!first) {
+    why = fmt::format(
+        "the branch's last orbit (a new impact of contact {}) could not be shot again", i);
+    return std::nullopt;
+  }
+  good.emplace_back(last.y(n), std::move(*first));
+  double beyond = std::numeric_limits<double>::quiet_NaN();
+  bool overshoot = true;
+  for (int it = 0; it < o_.max_location_iterations; ++it) {
+    const double p1 = good.back().first, g1 = good.back().second.gap;
+    if (std::isfinite(beyond) && std::abs(beyond - p1) <= tol) break;
+    double c = p1 + dir * 1e-6 * std::max(1.0, std::abs(p1));
+    if (good.size() >= 2) {
+      const double p0 = good[good.size() - 2].first, g0 = good[good.size() - 2].second.gap;
+      const double root = p1 - g1 * (p1 - p0) / (g1 - g0);
+      if (std::isfinite(root) && (root - p1) * dir > 0.0) {
+        const double d = std::max(0.5 * tol, 0.05 * std::abs(root - p1));
+        c = root + (overshoot ? dir : -dir) * d;
+      } else {
+        c = p1 + dir * 2.0 * std::abs(p1 - p0);
+      }
+    }
+    if (std::isfinite(beyond) && !((c - p1) * dir > 0.0 && (beyond - c) * dir > 0.0))
+      c = 0.5 * (p1 + beyond);
+    if ((c - bound) * dir > 0.0) c = bound;
+    if (c == p1) break;
+    if (auto f = shoot(c, good.back().second.orbit.x0)) {
+      good.emplace_back(c, std::move(*f));
+      overshoot = true;
+    } else {
+      beyond = c;
+      overshoot = false;
+    }
+  }
+  const double pg = good.back().first;
+  if (!std::isfinite(beyond) || std::abs(beyond - pg) > tol) {
+    why = fmt::format(
+        "the new impact of contact {} not located (last orbit without it at p = {:.12g}, flight "
+        "gap {:.3g}{})",
+        i, pg, good.back().second.gap,
+        std::isfinite(beyond) ? fmt::format(", beyond at p = {:.12g}", beyond) : std::string());
+    return std::nullopt;
+  }
+  const FreeOrbit& at = good.back().second;
+  ImpactGrazing g;
+  Solved& s = g.point;
+  s = last;
+  s.y << at.orbit.x0, pg;
+  s.Phi = at.orbit.monodromy;
+  s.flags = core::kTangentDifferentiable;
+  s.orbit = at.orbit;
+  s.grazing = s.orbit.gap_scale > 0.0 ? at.gap / s.orbit.gap_scale : 0.0;
+  s.grazing_contact = i;
+  s.grazing_is_impact = false;
+  s.norm = rmsNorm(s.orbit.samples, at.orbit.x0);
+  s.iterations = static_cast<int>(at.orbit.history.size());
+  g.detail = fmt::format(
+      "grazing: a flight of contact {} (which impacts {} times per period) reaches the stop at t "
+      "= {:.10g} of the period: a new impact appears; located from the branch's side as the "
+      "root of the flight's minimum gap (one-sided secant steps, {} orbits shot: |dp| <= {:.1g} "
+      "to the nearest p with the new impact or no orbit of the branch's sequence, {:.12g}; "
+      "flight gap {:.3g} at the point); multipliers: the branch's orbit there",
+      i, s.orbit.impacts_per_contact[static_cast<std::size_t>(i)], at.t, good.size(), tol, beyond,
+      at.gap);
+  return g;
 }
 
 // A located special point inside one step.

@@ -364,12 +364,11 @@ BOOST_AUTO_TEST_CASE(grazing_in_omega_is_located_to_1e_8_from_both_sides) {
   }
 }
 
-BOOST_AUTO_TEST_CASE(simultaneous_impacts_are_not_called_grazing) {
-  // The double mass's stable period-3 orbit at omega = 3.5 (docs/periodic.md), continued up: near
-  // omega = 3.5653 two impacts of its period, on contacts 0 and 1, coincide and swap order. No
-  // impact velocity or flight gap is near 0 there, so it is no grazing: the point is reported as
-  // simultaneous impacts (SI) and the branch goes on.
-  auto o = oscillatorOptions("omega", 3.5, 3.6);
+// The double mass's period-3 orbit at omega = 3.5 (from a 2000-period transient) continued to
+// `to` (docs/periodic.md, "The double mass (Example 1) and the beam in omega").
+namespace {
+analysis::ContinuationResult doubleMassPeriodThree(double to, analysis::ContinuationOptions& o) {
+  o = oscillatorOptions("omega", 3.5, to);
   o.orbit.map.period_multiple = 3;
   o.orbit.samples_per_period = 100;
   const core::SystemDescription dm = core::exampleByName("double-mass");
@@ -379,8 +378,20 @@ BOOST_AUTO_TEST_CASE(simultaneous_impacts_are_not_called_grazing) {
   const analysis::StroboscopicMap map35(sys35, three);
   Eigen::VectorXd x0(4);
   x0 << dm.master->q0, dm.master->u0;
-  const auto r =
-      analysis::continuePeriodicOrbit(dm, analysis::stroboscopicTransient(map35, x0, 2000), o);
+  return analysis::continuePeriodicOrbit(dm, analysis::stroboscopicTransient(map35, x0, 2000), o);
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(simultaneous_impacts_are_not_called_grazing) {
+  // The double mass's stable period-3 orbit at omega = 3.5 (docs/periodic.md), continued up: near
+  // omega = 3.5653 two impacts of its period, on contacts 0 and 1, coincide and swap order. No
+  // impact velocity or flight gap is near 0 there, so it is no grazing: the point is reported as
+  // simultaneous impacts (SI) and the branch goes on.
+  analysis::ContinuationOptions o;
+  const auto r = doubleMassPeriodThree(3.6, o);
+  const core::SystemDescription dm = core::exampleByName("double-mass");
+  analysis::PoincareMapOptions three;
+  three.period_multiple = 3;
   const auto& b = r.branches[0];
   BOOST_TEST_MESSAGE(b.points.size() << " points: " << b.stop_reason);
   const auto* si = firstEvent(b, analysis::ContinuationEvent::SimultaneousImpacts);
@@ -421,6 +432,43 @@ BOOST_AUTO_TEST_CASE(simultaneous_impacts_are_not_called_grazing) {
   BOOST_TEST(differing == 2);  // one adjacent pair swapped
   BOOST_TEST(std::is_permutation(before.begin(), before.end(), after.begin()));
   BOOST_TEST((below - above).lpNorm<Eigen::Infinity>() <= 1e3 * d);
+}
+
+BOOST_AUTO_TEST_CASE(a_new_impact_on_an_impacting_contact_is_located) {
+  // Past its SI point the double mass's period-3 branch runs on to omega ~ 4.19985, where a
+  // flight of the first mass between its impacts reaches its stop: a new impact appears on a
+  // contact that already impacts. Located from the branch's side (the new impact cannot be
+  // removed alone); checked by shooting: 1e-6 before it the orbit has the branch's events and a
+  // positive flight gap there, 1e-6 past it no orbit of the branch's sequence with a positive
+  // flight gap exists near it.
+  analysis::ContinuationOptions o;
+  const auto r = doubleMassPeriodThree(4.3, o);
+  const auto& b = r.branches[0];
+  const auto& g = b.points.back();
+  BOOST_TEST_MESSAGE(b.stop_reason << "; " << g.detail);
+  BOOST_REQUIRE((g.event == analysis::ContinuationEvent::Grazing));
+  BOOST_TEST(g.grazing_measure <= 1e-9);
+  BOOST_TEST(std::abs(g.parameter - 4.19985) <= 1e-4);
+  const core::SystemDescription dm = core::exampleByName("double-mass");
+  analysis::PeriodicOrbitOptions tight = o.orbit;
+  tight.grazing_gap_tolerance = 1e-12;
+  auto shoot = [&](double omega) {
+    const core::LinearLagrangianSystem sys = analysis::systemAtParameter(o.parameter, dm, omega);
+    const analysis::StroboscopicMap map(sys, tight.map);
+    return analysis::findPeriodicOrbit(map, g.x, tight);
+  };
+  const auto before = shoot(g.parameter - 1e-6 * (g.tangent(4) > 0.0 ? 1.0 : -1.0));
+  BOOST_TEST(before.min_flight_gap(0) > 0.0);
+  BOOST_TEST(static_cast<int>(before.events.size()) == g.impacts);
+  bool same_sequence_beyond = false;
+  try {
+    const auto after = shoot(g.parameter + 1e-6 * (g.tangent(4) > 0.0 ? 1.0 : -1.0));
+    same_sequence_beyond =
+        static_cast<int>(after.events.size()) == g.impacts && after.min_flight_gap(0) > 0.0;
+  } catch (const analysis::PeriodicOrbitError& e) {
+    BOOST_TEST_MESSAGE("past the grazing: " << e.what());
+  }
+  BOOST_TEST(!same_sequence_beyond);
 }
 
 BOOST_AUTO_TEST_CASE(the_beams_period_one_orbit_continued_in_omega) {
