@@ -879,7 +879,7 @@ std::optional<Continuer::ImpactGrazing> Continuer::locateNewImpactGrazing(const 
   s.norm = rmsNorm(s.orbit.samples, at.orbit.x0);
   s.iterations = static_cast<int>(at.orbit.history.size());
   g.detail = fmt::format(
-      "grazing: a flight of contact {} (which impacts {} times per period) reaches the stop at t "
+      "grazing: a flight of contact {} (with {} impacts per period) reaches the stop at t "
       "= {:.10g} of the period: a new impact appears; located from the branch's side as the "
       "root of the flight's minimum gap (one-sided secant steps, {} orbits shot: |dp| <= {:.1g} "
       "to the nearest p with the new impact or no orbit of the branch's sequence, {:.12g}; "
