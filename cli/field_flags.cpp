@@ -78,6 +78,7 @@ constexpr std::array kRows{
     FieldFlag{"measure", "measurement.false_contact", "--false-contact"},
     FieldFlag{"measure", "measurement.p_swap", "--swap"},
     FieldFlag{"measure", "measurement.t_end", "--t-end"},
+    FieldFlag{"measure", "measurement.events", "--events"},
     // robustness (analysis::RobustnessOptions).
     FieldFlag{"robustness", "robustness.noise", "--jitter"},
     FieldFlag{"robustness", "robustness.jitter", "--jitter"},

@@ -20,9 +20,11 @@
 #include "impactkit/analysis/basins.hpp"
 #include "impactkit/analysis/bifurcation_diagram.hpp"
 #include "impactkit/analysis/continuation.hpp"
+#include "impactkit/analysis/continuation_study.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
 #include "impactkit/analysis/lyapunov_study.hpp"
 #include "impactkit/analysis/measurement_model.hpp"
+#include "impactkit/analysis/measurement_run.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
 #include "impactkit/analysis/periodic_orbit.hpp"
 #include "impactkit/analysis/robustness_study.hpp"
@@ -354,6 +356,21 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
                    fieldOf([] { (void)analysis::corruptEventLog(core::EventLog(1), {}, 1, 0.0); }));
   out.emplace_back("measure",
                    fieldOf([] { (void)core::integratorKindFromString("x", "integrator.kind"); }));
+  // measure's run (analysis::runMeasure): the true log, the horizon, the master's integrator.
+  auto run_measure = [&](auto change) {
+    analysis::MeasureRequest rq;
+    rq.t_end = 1.0;
+    change(rq);
+    const core::LinearLagrangianSystem dm(core::doubleMassExample());
+    out.emplace_back("measure", fieldOf([&] { (void)analysis::runMeasure(dm, rq); }));
+  };
+  run_measure([](auto& rq) { rq.events_file = "/nonexistent/impactkit_true_events.csv"; });
+  run_measure([](auto& rq) {
+    rq.t_end.reset();
+    rq.events = core::EventLog(2);
+  });
+  run_measure([](auto& rq) { rq.t_end = -1.0; });
+  run_measure([](auto& rq) { rq.integrator = "timestep"; });
   // periodic: analysis::PeriodicOrbitOptions (with its PoincareMapOptions and TangentOptions),
   // the transient and the guess.
   auto per = [&](auto change) {
@@ -419,6 +436,15 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
                      c.to = 2.6;
                      (void)analysis::continuePeriodicOrbit(core::impactOscillatorExample(),
                                                            Eigen::Vector3d::Zero(), c);
+                   }));
+  // continue's study (analysis::runContinuationStudy): the guess checked on the system.
+  out.emplace_back("continue", fieldOf([] {
+                     analysis::ContinuationStudyRequest rq;
+                     rq.parameter = "omega";
+                     rq.continuation.from = 2.5;
+                     rq.continuation.to = 2.6;
+                     rq.guess.x0 = Eigen::Vector3d::Zero();
+                     (void)analysis::runContinuationStudy(core::impactOscillatorExample(), rq);
                    }));
   // robustness: analysis::RobustnessOptions (validated before the study touches --out).
   auto rob = [&](auto change) {
