@@ -79,10 +79,13 @@ Runner addContinueCommand(CLI::App& app) {
       "doublings; docs/periodic.md");
   auto o = std::make_shared<ContinueCliOptions>();
   o->source.addOptions(*cmd);
-  cmd->add_option("--parameter", o->rq.parameter, "The parameter: " + analysis::systemParameterNames())
+  cmd->add_option("--parameter", o->rq.parameter,
+                  "The parameter: " + analysis::systemParameterNames())
       ->required();
-  cmd->add_option("--from", o->rq.continuation.from, "The branch starts at this parameter value")->required();
-  cmd->add_option("--to", o->rq.continuation.to, "... and runs toward this one (it ends there)")->required();
+  cmd->add_option("--from", o->rq.continuation.from, "The branch starts at this parameter value")
+      ->required();
+  cmd->add_option("--to", o->rq.continuation.to, "... and runs toward this one (it ends there)")
+      ->required();
   cmd->add_option("--period-multiple", o->rq.continuation.orbit.map.period_multiple,
                   "k: the first orbit's period is k forcing periods")
       ->capture_default_str();
@@ -95,7 +98,8 @@ Runner addContinueCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--step", o->rq.continuation.initial_step, "Initial arclength step in (x, p)")
       ->capture_default_str();
-  cmd->add_option("--min-step", o->rq.continuation.min_step, "Smallest step: below it the branch ends")
+  cmd->add_option("--min-step", o->rq.continuation.min_step,
+                  "Smallest step: below it the branch ends")
       ->capture_default_str();
   cmd->add_option("--max-step", o->rq.continuation.max_step, "Largest step")->capture_default_str();
   cmd->add_option("--max-points", o->rq.continuation.max_points, "Points per branch at most")
@@ -117,7 +121,8 @@ Runner addContinueCommand(CLI::App& app) {
   cmd->add_option("--max-period-multiple", o->rq.continuation.max_period_multiple,
                   "Branch switching up to this period multiple")
       ->capture_default_str();
-  cmd->add_option("--max-branches", o->rq.continuation.max_branches, "Branches at most (with switching)")
+  cmd->add_option("--max-branches", o->rq.continuation.max_branches,
+                  "Branches at most (with switching)")
       ->capture_default_str();
   cmd->add_option("--grazing-velocity-tol", o->rq.continuation.orbit.grazing_velocity_tolerance,
                   "An impact with |gamma-| below this times the velocity scale is grazing (also "

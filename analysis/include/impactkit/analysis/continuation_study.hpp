@@ -34,7 +34,7 @@ struct ContinuationStudyRequest {
   /// The study's directory (branches.csv, summary.json, branches.png/.svg), owned by the run;
   /// empty: no files (the outcome holds their texts).
   std::filesystem::path out;
-  bool figure = true;  ///< with out: render branches.png / .svg (gnuplot)
+  bool figure = true;        ///< with out: render branches.png / .svg (gnuplot)
   std::string command_line;  ///< summary.json's run.command_line
   /// Polled after each point: once true the continuation stops (the outcome is interrupted;
   /// branches.csv and summary.json keep the points so far, no figure). nullptr: never.
