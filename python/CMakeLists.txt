@@ -8,6 +8,7 @@
 set(impactkit_python_dir ${PROJECT_BINARY_DIR}/python/impactkit)
 pybind11_add_module(_impactkit MODULE
   src/module.cpp src/errors.cpp src/system.cpp src/runs.cpp src/studies.cpp src/studies_proofs.cpp src/studies_sweeps.cpp
+  src/studies_continuation.cpp
   src/interruptible.cpp src/json_to_python.cpp ${PROJECT_SOURCE_DIR}/cli/field_flags.cpp)
 target_include_directories(_impactkit PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src
   ${PROJECT_SOURCE_DIR}/cli ${Python3_NumPy_INCLUDE_DIRS})

@@ -26,6 +26,8 @@ void bindSystem(py::module_& m);
 void bindRuns(py::module_& m);
 /// The studies (certify, check, montecarlo, ...; studies.cpp).
 void bindStudies(py::module_& m);
+/// impactkit.continuation (alias continue_) and impactkit.measure (studies_continuation.cpp).
+void bindContinuationStudies(py::module_& m);
 
 /// A library's field path as the keyword the user of `function` typed: the option the CLI's
 /// table (cli/field_flags.cpp) names it by for the command of the same name, in snake_case

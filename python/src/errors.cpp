@@ -63,11 +63,20 @@ std::string keywordForField(std::string_view function, std::string_view field) {
   if (flags.empty()) flags = std::string(field);
   std::string out;
   out.reserve(flags.size());
+  std::size_t part = 0;  // where the current part starts in out
+  // A flag that is a Python keyword has a trailing underscore as a keyword argument (--from:
+  // from_, as bifurcation and continuation take it).
+  auto endPart = [&] {
+    if (out.compare(part, std::string::npos, "from") == 0) out += '_';
+  };
   for (std::size_t i = 0; i < flags.size(); ++i) {
     // "--slave-q0" -> "slave_q0"; ", " between parts stays.
     if (flags[i] == '-' && (i == 0 || flags[i - 1] == '-' || flags[i - 1] == ' ')) continue;
+    if (flags[i] == ',') endPart();
     out += flags[i] == '-' ? '_' : flags[i];
+    if (flags[i] == ' ') part = out.size();
   }
+  endPart();
   return out;
 }
 

@@ -15,4 +15,5 @@ PYBIND11_MODULE(_impactkit, m) {
   ip::bindSystem(m);
   ip::bindRuns(m);
   ip::bindStudies(m);
+  ip::bindContinuationStudies(m);
 }

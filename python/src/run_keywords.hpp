@@ -12,6 +12,7 @@
 #include "impactkit/analysis/run_setup.hpp"
 #include "impactkit/core/engine/slave_simulation.hpp"
 #include "impactkit/core/integrators/integrator_options.hpp"
+#include "impactkit/core/io/event_log.hpp"
 
 namespace impactkit::python {
 
@@ -37,5 +38,13 @@ struct RunKeywords {
 /// gating_move, gating_fill, gating_sync_v: the CLI's --gating-* flags) into `gate`, whose
 /// values are the defaults; its kind is the caller's.
 void gateKeywords(KeywordOptions& o, core::GatingOptions& gate);
+
+/// An event log (observe's and measure's events): a path (CSV t,contact,kind[,gamma_minus,
+/// gamma_plus]), a numpy structured array with fields t, contact, kind (str) [, gamma_minus,
+/// gamma_plus], or a result with such an `events` attribute (measure's, simulate's).
+/// InputError "events" otherwise or for a bad log.
+[[nodiscard]] core::EventLog eventsArg(py::handle events, int contacts);
+/// An event log as that structured array (t, contact, kind, gamma_minus, gamma_plus).
+[[nodiscard]] py::array eventsArray(const core::EventLog& log);
 
 }  // namespace impactkit::python

@@ -124,11 +124,12 @@ void gateKeywords(KeywordOptions& o, core::GatingOptions& gate) {
   gate.sync_v = o.number("gating_sync_v", gate.sync_v);
 }
 
-namespace {
-
-/// An event log from a path (CSV t,contact,kind[,gamma_minus,gamma_plus]) or a numpy structured
-/// array with fields t, contact, kind (str) [, gamma_minus, gamma_plus].
-core::EventLog eventsArg(py::handle obj, int contacts) {
+core::EventLog eventsArg(py::handle events, int contacts) {
+  // A result holding a log (measure's, simulate's): its events.
+  const py::object obj = !py::isinstance<py::str>(events) && !py::isinstance<py::array>(events) &&
+                                 py::hasattr(events, "events")
+                             ? py::object(events.attr("events"))
+                             : py::reinterpret_borrow<py::object>(events);
   if (py::isinstance<py::str>(obj) || py::hasattr(obj, "__fspath__")) {
     const std::string path =
         py::str(py::hasattr(obj, "__fspath__") ? obj.attr("__fspath__")() : obj);
@@ -186,7 +187,6 @@ core::EventLog eventsArg(py::handle obj, int contacts) {
   return log;
 }
 
-/// A run's event log as a numpy structured array (t, contact, kind, gamma_minus, gamma_plus).
 py::array eventsArray(const core::EventLog& log) {
   const py::module_ numpy = py::module_::import("numpy");
   py::list fields;
@@ -215,6 +215,8 @@ py::array eventsArray(const core::EventLog& log) {
   out[py::str("gamma_plus")] = toArray(gp);
   return out;
 }
+
+namespace {
 
 /// The table as an n x columns float64 array owning the moved values (no copy).
 py::array tableArray(analysis::RunTable& table) {
