@@ -1,21 +1,36 @@
-"""What the studies' tests share (tests/python/test_studies*.py): a study run by the CLI, and
-two summaries compared field by field apart from the machine's and the front end's fields, and
-a SIGINT (Ctrl-C) sent to this process once a study has started."""
+"""What the studies' tests share (tests/python/test_studies*.py): a study run by the CLI, its
+JSON and CSV files read back, two summaries compared field by field apart from the machine's and
+the front end's fields, and a SIGINT (Ctrl-C) sent to this process once a study has started."""
 
 import contextlib
+import json
 import os
 import signal
 import subprocess
 import threading
 
+import numpy as np
+
 # Keys of a summary that measure the machine or name the front end, not the study.
-MACHINE_KEYS = {"wall_time_s", "trials_per_second", "command_line", "command"}
+MACHINE_KEYS = {"wall_time_s", "trials_per_second", "simulated_seconds_per_wall_second",
+                "command_line", "command"}
 
 
 def run_cli(cli, *args):
     r = subprocess.run([cli, *args], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     return r
+
+
+def read_json(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def csv_table(path):
+    """A CSV of the CLI as the module reads its own (numpy.genfromtxt, one named field per
+    column)."""
+    return np.genfromtxt(path, delimiter=",", names=True, dtype=None, encoding="utf-8", ndmin=1)
 
 
 def assert_same_summary(expected, actual, path="summary"):

@@ -10,18 +10,7 @@ import pytest
 
 import impactkit
 
-from study_compare import assert_same_summary, run_cli, sigint_once
-
-
-def read_json(path):
-    with open(path) as f:
-        return json.load(f)
-
-
-def csv_table(path):
-    """A CSV of the CLI as the module reads its own (numpy.genfromtxt, one named field per
-    column)."""
-    return np.genfromtxt(path, delimiter=",", names=True, dtype=None, encoding="utf-8", ndmin=1)
+from study_compare import assert_same_summary, csv_table, read_json, run_cli, sigint_once
 
 
 def assert_same_files(cli_dir, py_dir, names):
