@@ -160,7 +160,7 @@ def observe(
     *,
     t_end: float,
     out: Optional[PathArg] = None,
-    events: Optional[Union[PathArg, np.ndarray]] = None,
+    events: Optional[Union[PathArg, np.ndarray, RunResult, StudyResult]] = None,
     slave_q0: Optional[ArrayLike] = None,
     slave_u0: Optional[ArrayLike] = None,
     slave_law: Optional[str] = None,
@@ -229,6 +229,14 @@ class StudyResult:
     # check
     checks: dict
     passed: bool
+    # continuation
+    branches: np.ndarray
+    special_points: dict
+    points: int
+    # measure
+    events: np.ndarray
+    truth: np.ndarray
+    record: np.ndarray
 
 def montecarlo(
     system: System,
@@ -429,4 +437,81 @@ def robustness(
     force: bool = False,
     no_figure: bool = False,
     progress: Progress = None,
+) -> StudyResult: ...
+
+# ---- continuation and measure (python/src/studies_continuation.cpp) ---------------------------
+
+def continuation(
+    system: System,
+    *,
+    parameter: str,
+    from_: float,
+    to: float,
+    period_multiple: int = 1,
+    x0: Optional[ArrayLike] = None,
+    transient_periods: int = 100,
+    step: float = 1e-2,
+    min_step: float = 1e-7,
+    max_step: float = 5e-2,
+    max_points: int = 200,
+    corrector_tol: float = 1e-11,
+    location_tol: float = 1e-10,
+    parameter_step: float = 1e-6,
+    switch_branches: bool = False,
+    switch_eps: float = 1e-3,
+    max_period_multiple: int = 16,
+    max_branches: int = 8,
+    grazing_velocity_tol: float = 1e-6,
+    grazing_gap_tol: float = 1e-6,
+    grazing_stop: float = 1e-4,
+    samples: int = 1000,
+    out: Optional[PathArg] = None,
+    no_figure: bool = False,
+    progress: Progress = None,
+) -> StudyResult: ...
+def continue_(
+    system: System,
+    *,
+    parameter: str,
+    from_: float,
+    to: float,
+    period_multiple: int = 1,
+    x0: Optional[ArrayLike] = None,
+    transient_periods: int = 100,
+    step: float = 1e-2,
+    min_step: float = 1e-7,
+    max_step: float = 5e-2,
+    max_points: int = 200,
+    corrector_tol: float = 1e-11,
+    location_tol: float = 1e-10,
+    parameter_step: float = 1e-6,
+    switch_branches: bool = False,
+    switch_eps: float = 1e-3,
+    max_period_multiple: int = 16,
+    max_branches: int = 8,
+    grazing_velocity_tol: float = 1e-6,
+    grazing_gap_tol: float = 1e-6,
+    grazing_stop: float = 1e-4,
+    samples: int = 1000,
+    out: Optional[PathArg] = None,
+    no_figure: bool = False,
+    progress: Progress = None,
+) -> StudyResult: ...
+def measure(
+    system: System,
+    *,
+    t_end: Optional[float] = None,
+    events: Optional[Union[PathArg, np.ndarray, RunResult, StudyResult]] = None,
+    integrator: str = "cvode",
+    jitter: float = 0.0,
+    jitter_kind: str = "gaussian",
+    latency: float = 0.0,
+    clock: float = 0.0,
+    miss: float = 0.0,
+    dead_time: float = 0.0,
+    false_rate: float = 0.0,
+    false_contact: int = -1,
+    swap: float = 0.0,
+    seed: int = 1,
+    out: Optional[PathArg] = None,
 ) -> StudyResult: ...

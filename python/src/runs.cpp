@@ -425,8 +425,8 @@ progress=None: a callable progress(t, t_end), called about every 50 ms from the 
            run_options +
            fmt::format(
                R"doc(events=None: a measured event log to replay instead of a master run: a path
-  (CSV t,contact,kind[,gamma_minus,gamma_plus]) or a structured array with fields t, contact,
-  kind (as RunResult.events).
+  (CSV t,contact,kind[,gamma_minus,gamma_plus]), a structured array with fields t, contact,
+  kind (as RunResult.events), or a result with events (measure()'s, simulate()'s).
 slave_q0=None, slave_u0=None: the slave's initial state (default: the system's; the other
   zeros when one is given).
 slave_law=None: 'poisson' | 'newton' (default: the system's; newton is the negative control).

@@ -131,9 +131,9 @@ py::object measure(py::handle system_obj, const py::kwargs& kwargs) {
     analysis::checkMeasureRequest(rq);
     if (!events.is_none()) {
       if (py::isinstance<py::str>(events) || py::hasattr(events, "__fspath__"))
-        rq.events_file = py::str(py::hasattr(events, "__fspath__") ? events.attr("__fspath__")()
-                                                                   : events)
-                             .cast<std::string>();
+        rq.events_file =
+            py::str(py::hasattr(events, "__fspath__") ? events.attr("__fspath__")() : events)
+                .cast<std::string>();
       else
         rq.events = eventsArg(events, h.system->contacts());
     }

@@ -22,22 +22,39 @@ def test_stub_names_are_the_module_names():
     assert public == top
 
 
-@pytest.mark.parametrize("function", ["simulate", "observe"])
-def test_every_stub_keyword_is_accepted_with_its_default(function):
+def stub_defaults(function):
+    """The stub's keyword defaults of `function`, checked against its docstring, which must state
+    the same default (printed from the C++ defaults)."""
     node = next(n for n in stub_tree().body if isinstance(n, ast.FunctionDef) and n.name == function)
     keywords = {a.arg: ast.literal_eval(d) for a, d in zip(node.args.kwonlyargs, node.args.kw_defaults)
                 if d is not None}
-    assert "rtol" in keywords and "dt_output" in keywords
     doc = getattr(impactkit, function).__doc__
     for name, default in keywords.items():
-        # The docstring states the same default (printed from the C++ defaults).
         if default is None or isinstance(default, bool):
             continue
         m = re.search(rf"\b{name}=([^:,\s]+)", doc)
         assert m, f"{name} is not in help({function})"
         stated = m.group(1).strip("'")
         assert (stated == default if isinstance(default, str) else float(stated) == default), name
+    return {k: v for k, v in keywords.items() if v is not None}
+
+
+@pytest.mark.parametrize("function", ["simulate", "observe"])
+def test_every_stub_keyword_is_accepted_with_its_default(function):
+    given = stub_defaults(function)
+    assert "rtol" in given and "dt_output" in given
     system = impactkit.System.example("double-mass")
-    given = {k: v for k, v in keywords.items() if v is not None}
     r = getattr(impactkit, function)(system, t_end=0.5, **given)
     assert r.t[-1] == 0.5
+
+
+def test_continuation_and_measure_accept_their_stub_keywords():
+    given = stub_defaults("continuation")
+    assert given == stub_defaults("continue_") and "max_points" in given
+    r = impactkit.continuation(impactkit.System.example("impact-oscillator"), parameter="omega",
+                               from_=2.5, to=2.51, **given)
+    assert r.summary["parameter"]["to"] == 2.51
+    given = stub_defaults("measure")
+    assert "jitter" in given and "seed" in given
+    m = impactkit.measure(impactkit.System.example("double-mass"), t_end=5.0, **given)
+    assert m.summary["kept"] == m.summary["true_entries"] > 0  # the defaults: a perfect sensor
