@@ -266,3 +266,16 @@ def test_measure_needs_a_horizon_or_a_log():
     with pytest.raises(impactkit.InputError, match="at least 2 contacts") as e:
         impactkit.measure(impactkit.System.example("beam"), t_end=1.0, swap=0.1)
     assert e.value.field == "swap"
+
+
+def test_sigint_during_measure_writes_nothing(tmp_path):
+    # A master run far longer than the test (about 1.8 million impacts): SIGINT after 0.2 s,
+    # as Ctrl-C would, stops it at its next event; no file is written.
+    started = threading.Event()
+    timer = threading.Timer(0.2, started.set)
+    timer.start()
+    with sigint_once(started), pytest.raises(KeyboardInterrupt):
+        impactkit.measure(impactkit.System.example("double-mass"), t_end=1e6, integrator="exact",
+                          out=str(tmp_path / "m.csv"))
+    timer.cancel()
+    assert list(tmp_path.iterdir()) == []
