@@ -16,8 +16,15 @@ def stub_tree():
     return ast.parse(STUB.read_text())
 
 
+def stub_aliases():
+    """The stub's `alias = name` lines (continue_ = continuation)."""
+    return {t.id: node.value.id for node in stub_tree().body if isinstance(node, ast.Assign)
+            and isinstance(node.value, ast.Name) for t in node.targets}
+
+
 def test_stub_names_are_the_module_names():
     top = {node.name for node in stub_tree().body if isinstance(node, (ast.FunctionDef, ast.ClassDef))}
+    top |= set(stub_aliases())
     public = {name for name in dir(impactkit) if not name.startswith("_")}
     assert public == top
 
@@ -25,7 +32,8 @@ def test_stub_names_are_the_module_names():
 def stub_defaults(function):
     """The stub's keyword defaults of `function`, checked against its docstring, which must state
     the same default (printed from the C++ defaults)."""
-    node = next(n for n in stub_tree().body if isinstance(n, ast.FunctionDef) and n.name == function)
+    name = stub_aliases().get(function, function)
+    node = next(n for n in stub_tree().body if isinstance(n, ast.FunctionDef) and n.name == name)
     keywords = {a.arg: ast.literal_eval(d) for a, d in zip(node.args.kwonlyargs, node.args.kw_defaults)
                 if d is not None}
     doc = getattr(impactkit, function).__doc__
@@ -49,8 +57,9 @@ def test_every_stub_keyword_is_accepted_with_its_default(function):
 
 
 def test_continuation_and_measure_accept_their_stub_keywords():
+    assert impactkit.continue_ is impactkit.continuation
     given = stub_defaults("continuation")
-    assert given == stub_defaults("continue_") and "max_points" in given
+    assert "max_points" in given
     r = impactkit.continuation(impactkit.System.example("impact-oscillator"), parameter="omega",
                                from_=2.5, to=2.51, **given)
     assert r.summary["parameter"]["to"] == 2.51
