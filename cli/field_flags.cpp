@@ -79,6 +79,8 @@ constexpr std::array kRows{
     FieldFlag{"measure", "measurement.p_swap", "--swap"},
     FieldFlag{"measure", "measurement.t_end", "--t-end"},
     FieldFlag{"measure", "measurement.events", "--events"},
+    // measure without a master state to simulate: the true log is what is missing.
+    FieldFlag{"measure", "master", "--events"},
     // robustness (analysis::RobustnessOptions).
     FieldFlag{"robustness", "robustness.noise", "--jitter"},
     FieldFlag{"robustness", "robustness.jitter", "--jitter"},

@@ -371,6 +371,16 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
   });
   run_measure([](auto& rq) { rq.t_end = -1.0; });
   run_measure([](auto& rq) { rq.integrator = "timestep"; });
+  {
+    core::SystemDescription no_master = core::doubleMassExample();
+    no_master.master.reset();
+    const core::LinearLagrangianSystem bare(no_master);
+    out.emplace_back("measure", fieldOf([&] {
+                       analysis::MeasureRequest rq;
+                       rq.t_end = 1.0;
+                       (void)analysis::runMeasure(bare, rq);
+                     }));
+  }
   // periodic: analysis::PeriodicOrbitOptions (with its PoincareMapOptions and TangentOptions),
   // the transient and the guess.
   auto per = [&](auto change) {

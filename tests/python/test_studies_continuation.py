@@ -258,10 +258,15 @@ def test_measure_bad_input_names_the_keyword(keyword, value, field):
     assert e.value.field == field and str(e.value).startswith(field + ":")
 
 
-def test_measure_needs_a_horizon_or_a_log():
+def test_measure_needs_a_horizon_or_a_log(source_dir):
     with pytest.raises(impactkit.InputError) as e:
         impactkit.measure(impactkit.System.example("double-mass"))
     assert e.value.field == "t_end"
+    # No master state to simulate: the true log (events) is what is missing.
+    bare = impactkit.System.from_file(source_dir / "tests" / "data" / "no_master.yaml")
+    with pytest.raises(impactkit.InputError, match="no master initial state") as e:
+        impactkit.measure(bare, t_end=1.0)
+    assert e.value.field == "events"
     # Swaps need two contacts (the beam has one).
     with pytest.raises(impactkit.InputError, match="at least 2 contacts") as e:
         impactkit.measure(impactkit.System.example("beam"), t_end=1.0, swap=0.1)
