@@ -74,9 +74,13 @@ def test_continuation_same_numbers_as_the_cli(cli, tmp_path):
     # The rows of branches.csv marked PD are the special points.
     np.testing.assert_array_equal(r.branches["parameter"][r.branches["event"] == "PD"],
                                   r.special_points["parameter"][pd])
-    # Without out: the same numbers, no files.
-    m = impactkit.continue_(oscillator(), **CASCADE)
+    # Without out: the same numbers, no files; progress in points against max_points x
+    # max_branches (defaults 200 and 8), its last call the final count.
+    calls = []
+    m = impactkit.continue_(oscillator(), **CASCADE, progress=lambda *a: calls.append(a))
     assert m.out is None
+    assert calls[-1] == (m.points, 200 * 8)
+    assert [c[0] for c in calls] == sorted(c[0] for c in calls)
     assert_same_table(m.branches, r.branches)
     assert_same_summary(r.summary, m.summary)
 
