@@ -124,11 +124,12 @@ void gateKeywords(KeywordOptions& o, core::GatingOptions& gate) {
   gate.sync_v = o.number("gating_sync_v", gate.sync_v);
 }
 
-namespace {
-
-/// An event log from a path (CSV t,contact,kind[,gamma_minus,gamma_plus]) or a numpy structured
-/// array with fields t, contact, kind (str) [, gamma_minus, gamma_plus].
-core::EventLog eventsArg(py::handle obj, int contacts) {
+core::EventLog eventsArg(py::handle events, int contacts) {
+  // A result holding a log (measure's, simulate's): its events.
+  const py::object obj = !py::isinstance<py::str>(events) && !py::isinstance<py::array>(events) &&
+                                 py::hasattr(events, "events")
+                             ? py::object(events.attr("events"))
+                             : py::reinterpret_borrow<py::object>(events);
   if (py::isinstance<py::str>(obj) || py::hasattr(obj, "__fspath__")) {
     const std::string path =
         py::str(py::hasattr(obj, "__fspath__") ? obj.attr("__fspath__")() : obj);
@@ -186,7 +187,6 @@ core::EventLog eventsArg(py::handle obj, int contacts) {
   return log;
 }
 
-/// A run's event log as a numpy structured array (t, contact, kind, gamma_minus, gamma_plus).
 py::array eventsArray(const core::EventLog& log) {
   const py::module_ numpy = py::module_::import("numpy");
   py::list fields;
@@ -215,6 +215,8 @@ py::array eventsArray(const core::EventLog& log) {
   out[py::str("gamma_plus")] = toArray(gp);
   return out;
 }
+
+namespace {
 
 /// The table as an n x columns float64 array owning the moved values (no copy).
 py::array tableArray(analysis::RunTable& table) {
@@ -423,8 +425,8 @@ progress=None: a callable progress(t, t_end), called about every 50 ms from the 
            run_options +
            fmt::format(
                R"doc(events=None: a measured event log to replay instead of a master run: a path
-  (CSV t,contact,kind[,gamma_minus,gamma_plus]) or a structured array with fields t, contact,
-  kind (as RunResult.events).
+  (CSV t,contact,kind[,gamma_minus,gamma_plus]), a structured array with fields t, contact,
+  kind (as RunResult.events), or a result with events (measure()'s, simulate()'s).
 slave_q0=None, slave_u0=None: the slave's initial state (default: the system's; the other
   zeros when one is given).
 slave_law=None: 'poisson' | 'newton' (default: the system's; newton is the negative control).
