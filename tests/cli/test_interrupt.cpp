@@ -171,9 +171,14 @@ BOOST_AUTO_TEST_CASE(signal_while_loading_a_large_system_ends_the_run) {
 // Issue 14: the first output interval of a large system under CVODE is one CVode call of many
 // internal steps with no sample in between (the f = 500 beam's first 0.01 s ignored a SIGTERM
 // for minutes). CVODE's callbacks poll the flag (core::RunHooks::stop): the run ends within one
-// callback, exit 143, with whole files. The bound is the test's own measurement: the same run
-// over a horizon 1000 times shorter (loading included) takes W; the interrupted run would need
-// about 1000 times its integration part to finish, and must end within 20 W of the signal.
+// callback, exit 143, with whole files. No clock is read but the safety timeout: the first
+// interval is made so long that a run polling only at samples could not end within it. The
+// first sample after t = 0 is the report time t = 1 (analysis::reportTimes), and --max-step
+// 1e-9 makes that 1e9 CVODE steps, about 1e5 s at the f = 100 beam's 1.2e-4 s per step (2e4
+// steps of --max-step 1e-7 over 0.002 s took 2.4 s here): a day, against the 600 s the test
+// waits. A stop at the next sample instead of inside the call would also leave t_reached at
+// t = 0 (the sample sink checks the flag before recording): what the run wrote cannot tell the
+// two apart, only whether it ends.
 BOOST_AUTO_TEST_CASE(sigterm_during_the_first_cvode_step_of_a_large_system) {
   const auto dir = scratchDirectory("interrupt_first_step");
   const auto big = dir / "beam100.yaml";
@@ -182,49 +187,37 @@ BOOST_AUTO_TEST_CASE(sigterm_during_the_first_cvode_step_of_a_large_system) {
     BOOST_TEST_REQUIRE(r.exit_code == 0, r.err);
     std::ofstream(big) << r.out;
   }
-  auto args = [&](const std::string& t_end, const fs::path& out) {
-    // --dt-output = t_end: the only samples are t = 0 and t_end (and events).
-    return std::vector<std::string>{"simulate", "--system",    big.string(), "--t-end",
-                                    t_end,      "--dt-output", t_end,        "--no-figure",
-                                    "--quiet",  "--force",     "--out",      out.string()};
-  };
   const auto err = dir / "stderr.txt";
-  using clock = std::chrono::steady_clock;
-  const auto ref_start = clock::now();
-  const pid_t ref = startCli(args("0.002", dir / "ref"), err);
-  BOOST_TEST_REQUIRE(waitExit(ref, 300) == 0, readText(err));
-  const double w = std::chrono::duration<double>(clock::now() - ref_start).count();
-
   const auto out = dir / "run";
-  const pid_t pid = startCli(args("2", out), err);
+  // --dt-output = t_end: the only samples are t = 0, the report time t = 1 and t_end.
+  const pid_t pid =
+      startCli({"simulate", "--system", big.string(), "--t-end", "2", "--dt-output", "2",
+                "--max-step", "1e-9", "--no-figure", "--quiet", "--force", "--out", out.string()},
+               err);
   BOOST_TEST_REQUIRE(pid > 0);
   // The run phase has begun (loading is over) once its trajectory.csv exists.
   for (int k = 0; k < 6000 && !fs::exists(out / "trajectory.csv"); ++k)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   BOOST_TEST_REQUIRE(fs::exists(out / "trajectory.csv"));
   BOOST_TEST_REQUIRE(waitForHandler(pid, SIGTERM, 60));
-  const auto signal_at = clock::now();
   BOOST_TEST_REQUIRE(::kill(pid, SIGTERM) == 0);
-  const int status = waitExit(pid, 600);
-  const double after = std::chrono::duration<double>(clock::now() - signal_at).count();
-  BOOST_TEST_REQUIRE(status != -1, "the run ended after SIGTERM");
+  const int status = waitExit(pid, 600);  // the safety timeout (see above)
+  BOOST_TEST_REQUIRE(status != -1, "the run ended after SIGTERM, inside its first CVode call");
   BOOST_TEST(WIFEXITED(status), "exited (not killed by the signal)");
   BOOST_TEST(WEXITSTATUS(status) == 143);
-  BOOST_TEST(after < 20.0 * w, "ended " << after
-                                        << " s after the signal; the run over 1/1000 of "
-                                           "the horizon took "
-                                        << w << " s");
   const std::string message = readText(err);
   BOOST_TEST(lineCount(message) == 1, message);
   BOOST_TEST(message.find("SIGTERM") != std::string::npos, message);
   BOOST_TEST(message.find("while loading") == std::string::npos, "signalled in the run phase");
   const auto summary = readJson(out / "summary.json");
   BOOST_TEST(summary["status"] == "interrupted");
-  // The signal may land before the t = 0 sample (the engine's set-up): then no t_reached.
-  if (!summary["t_reached"].is_null()) BOOST_TEST(summary["t_reached"].get<double>() < 2.0);
+  // The signal may land before the t = 0 sample (the engine's set-up): then no t_reached; else
+  // t = 0 is the last sample, the next one (t = 1) being a day of steps away.
+  if (!summary["t_reached"].is_null()) BOOST_TEST(summary["t_reached"].get<double>() == 0.0);
   std::size_t lines = 0;
   std::string problem;
   BOOST_TEST(wholeCsv(readText(out / "trajectory.csv"), lines, problem), problem);
+  BOOST_TEST(lines <= 2u, "the header and at most the t = 0 sample");
   BOOST_TEST(wholeCsv(readText(out / "events.csv"), lines, problem), problem);
   fs::remove_all(dir);
 }
