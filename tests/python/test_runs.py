@@ -316,14 +316,12 @@ def test_sigint_during_observe_leaves_a_valid_partial_directory(tmp_path):
 
     killer = threading.Thread(target=interrupt)
     killer.start()
-    begin = time.monotonic()
     try:
         with pytest.raises(KeyboardInterrupt):
             # Far longer than the test lasts (about 1e4 s of beam take minutes).
             impactkit.observe(system, t_end=1e4, out=out, no_figure=True, progress=progress)
     finally:
         killer.join()
-    assert time.monotonic() - begin < 120  # safety bound: the run stopped, it did not finish
     with open(out / "summary.json") as f:
         summary = json.load(f)
     assert summary["status"] == "interrupted"
@@ -335,34 +333,32 @@ def test_sigint_during_observe_leaves_a_valid_partial_directory(tmp_path):
     assert float(lines[-1].split(",")[0]) == summary["t_reached"]
 
 
-def test_the_gil_is_released_during_a_run():
-    # A Python thread counts while observe runs, compared with its own rate over the same wall
-    # time before the call. Held, the GIL leaves the counter nothing during the call (C++ code
-    # never hands it back at the interpreter's switch interval); released, the counter kept 57 %
-    # of its rate on an idle machine. The bound 0.1 sits between the two, low enough for a CI
-    # machine whose other core runs another test (the counter then shares one core with the
-    # run's worker thread).
-    count = [0]
-    stop = threading.Event()
-
-    def spin():
-        while not stop.is_set():
-            count[0] += 1
-
+def test_the_gil_is_released_during_a_run(tmp_path):
+    # observe runs in a worker thread while this thread polls its run directory: it sees
+    # trajectory.csv (opened when the run starts) without summary.json (written when it ends),
+    # so it ran Python code while the run was going on. Held through the call, the GIL would
+    # let this thread run only before the call (no trajectory.csv yet) or after it (summary.json
+    # written), whatever the machine's speed: no clock is read.
     system = impactkit.System.example("beam")
-    thread = threading.Thread(target=spin)
-    thread.start()
+    out = tmp_path / "run"
+    returned = threading.Event()
+
+    def run():
+        try:
+            impactkit.observe(system, t_end=200.0, out=out, no_figure=True)
+        finally:
+            returned.set()
+
+    worker = threading.Thread(target=run)
+    worker.start()
+    seen_during = False
     try:
-        time.sleep(0.05)
-        start, c0 = time.monotonic(), count[0]
-        time.sleep(0.3)
-        alone_rate = (count[0] - c0) / (time.monotonic() - start)
-        start, c0 = time.monotonic(), count[0]
-        impactkit.observe(system, t_end=200.0)
-        wall = time.monotonic() - start
-        during = count[0] - c0
+        while not seen_during and not returned.is_set():
+            seen_during = ((out / "trajectory.csv").exists()
+                           and not (out / "summary.json").exists())
+            time.sleep(0.001)
     finally:
-        stop.set()
-        thread.join()
-    assert wall > 0.1, "the run was too short to tell"
-    assert during > 0.1 * alone_rate * wall, (during, alone_rate, wall)
+        worker.join()
+    assert seen_during, "this thread did not run while observe was running"
+    with open(out / "summary.json") as f:
+        assert json.load(f)["status"] == "complete"

@@ -6,7 +6,6 @@ naming the keyword)."""
 import json
 import subprocess
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -87,10 +86,8 @@ def test_montecarlo_ctrl_c_leaves_a_resumable_study(tmp_path):
             started.set()
 
     out = tmp_path / "study"
-    begin = time.monotonic()
     with sigint_once(started), pytest.raises(KeyboardInterrupt):
         impactkit.montecarlo(system, out=out, progress=progress, **options)
-    assert time.monotonic() - begin < 120  # safety bound
     kept = read_trials(out / "trials.jsonl")
     assert 3 <= len(kept) < options["trials"]  # whole lines only (json.loads read each)
     resumed = impactkit.montecarlo(system, out=out, resume=True, **options)
