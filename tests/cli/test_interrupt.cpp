@@ -171,14 +171,16 @@ BOOST_AUTO_TEST_CASE(signal_while_loading_a_large_system_ends_the_run) {
 // Issue 14: the first output interval of a large system under CVODE is one CVode call of many
 // internal steps with no sample in between (the f = 500 beam's first 0.01 s ignored a SIGTERM
 // for minutes). CVODE's callbacks poll the flag (core::RunHooks::stop): the run ends within one
-// callback, exit 143, with whole files. No clock is read but the safety timeout: the first
-// interval is made so long that a run polling only at samples could not end within it. The
-// first sample after t = 0 is the report time t = 1 (analysis::reportTimes), and --max-step
-// 1e-9 makes that 1e9 CVODE steps, about 1e5 s at the f = 100 beam's 1.2e-4 s per step (2e4
-// steps of --max-step 1e-7 over 0.002 s took 2.4 s here): a day, against the 600 s the test
-// waits. A stop at the next sample instead of inside the call would also leave t_reached at
-// t = 0 (the sample sink checks the flag before recording): what the run wrote cannot tell the
-// two apart, only whether it ends.
+// callback, exit 143, with whole files. No clock is read but the safety timeout: --max-step
+// 1e-9 puts the first sample after t = 0 (the report time t = 1, analysis::reportTimes) 1e9
+// steps away, so a run that polled the flag only at samples would go on until CVODE's cap of
+// IntegratorOptions::max_internal_steps = 1e5 steps between two outputs (t = 1e-4, before any
+// impact) and end as a numerical failure: exit 3, summary "incomplete". With the callbacks'
+// polling removed it did, 15 s after the signal here, well within the 600 s the test waits
+// (and the signal, sent milliseconds after trajectory.csv appears, lands well inside those 15 s).
+// (At the automatic step the same run instead stops at its first impact's sample, 16 s after
+// the signal, with the same files as a prompt stop: the sample sink checks the flag before
+// recording, so only the step cap makes the difference visible.)
 BOOST_AUTO_TEST_CASE(sigterm_during_the_first_cvode_step_of_a_large_system) {
   const auto dir = scratchDirectory("interrupt_first_step");
   const auto big = dir / "beam100.yaml";
@@ -202,7 +204,7 @@ BOOST_AUTO_TEST_CASE(sigterm_during_the_first_cvode_step_of_a_large_system) {
   BOOST_TEST_REQUIRE(waitForHandler(pid, SIGTERM, 60));
   BOOST_TEST_REQUIRE(::kill(pid, SIGTERM) == 0);
   const int status = waitExit(pid, 600);  // the safety timeout (see above)
-  BOOST_TEST_REQUIRE(status != -1, "the run ended after SIGTERM, inside its first CVode call");
+  BOOST_TEST_REQUIRE(status != -1, "the run ended after SIGTERM");
   BOOST_TEST(WIFEXITED(status), "exited (not killed by the signal)");
   BOOST_TEST(WEXITSTATUS(status) == 143);
   const std::string message = readText(err);
@@ -212,7 +214,7 @@ BOOST_AUTO_TEST_CASE(sigterm_during_the_first_cvode_step_of_a_large_system) {
   const auto summary = readJson(out / "summary.json");
   BOOST_TEST(summary["status"] == "interrupted");
   // The signal may land before the t = 0 sample (the engine's set-up): then no t_reached; else
-  // t = 0 is the last sample, the next one (t = 1) being a day of steps away.
+  // t = 0 is the last sample (the next one is t = 1).
   if (!summary["t_reached"].is_null()) BOOST_TEST(summary["t_reached"].get<double>() == 0.0);
   std::size_t lines = 0;
   std::string problem;
