@@ -21,12 +21,7 @@ struct ObserveOptions {
   std::string slave_law;
   double latency_compensation = 0.0;
   std::string gating = "none";
-  double gating_window = 10.0;
-  double gating_floor = 0.0;
-  int gating_memory = 16;
-  int gating_reopen = 2;
-  std::string gating_move = "off", gating_fill = "off";
-  double gating_sync_v = 1e-6;
+  analysis::GateSettings gate;  // --gating-window, ... --gating-sync-v
 };
 
 int runObserve(ObserveOptions& o) {
@@ -35,14 +30,7 @@ int runObserve(ObserveOptions& o) {
   analysis::ObserveSetup setup;
   if (!o.slave_law.empty())
     setup.slave_law = laws::impactLawKindFromString(o.slave_law, "slave_options.law");
-  setup.gating.kind = core::gatingKindFromString(o.gating);
-  setup.gating.ratio = o.gating_window;
-  setup.gating.floor = o.gating_floor;
-  setup.gating.memory = o.gating_memory;
-  setup.gating.reopen_after = o.gating_reopen;
-  setup.gating.move = core::gatingSwitchFromString(o.gating_move, "slave_options.gating.move");
-  setup.gating.fill = core::gatingSwitchFromString(o.gating_fill, "slave_options.gating.fill");
-  setup.gating.sync_v = o.gating_sync_v;
+  setup.gating = analysis::gatingOptions(core::gatingKindFromString(o.gating), o.gate);
   setup.latency_compensation = o.latency_compensation;
   if (!o.slave_q0.empty()) setup.slave_q0 = parseVector(o.slave_q0, "--slave-q0");
   if (!o.slave_u0.empty()) setup.slave_u0 = parseVector(o.slave_u0, "--slave-u0");
@@ -86,23 +74,23 @@ Runner addObserveCommand(CLI::App& app) {
   cmd->add_option("--gating", o->gating,
                   "none (the paper's observer, default) | window: apply a logged impact only if "
                   "the slave's own gap is within the window (docs/robustness.md)");
-  cmd->add_option("--gating-window", o->gating_window,
+  cmd->add_option("--gating-window", o->gate.window,
                   "Window ratio W: |g_s,i| <= W sqrt(2 c_i V_hat) + floor (default 10)");
-  cmd->add_option("--gating-floor", o->gating_floor,
+  cmd->add_option("--gating-floor", o->gate.floor,
                   "Absolute part of the window, in the gap's units (default 0)");
   cmd->add_option(
-      "--gating-memory", o->gating_memory,
+      "--gating-memory", o->gate.memory,
       "Applied impacts in the residual estimate V_hat, and of the warm-up (default 16)");
-  cmd->add_option("--gating-reopen", o->gating_reopen,
+  cmd->add_option("--gating-reopen", o->gate.reopen,
                   "Consecutive rejected impacts after which the gate forgets V_hat and warms up "
                   "again (default 2; 0: never)");
-  cmd->add_option("--gating-move", o->gating_move,
+  cmd->add_option("--gating-move", o->gate.move,
                   "on | off (default): with --gating window and --events, apply an accepted impact "
                   "at the slave's own gap crossing within the window (docs/robustness.md)");
-  cmd->add_option("--gating-fill", o->gating_fill,
+  cmd->add_option("--gating-fill", o->gate.fill,
                   "on | off (default): with --gating window and --events, apply the slave's own "
                   "impact at a gap crossing the sensor did not report within the window");
-  cmd->add_option("--gating-sync-v", o->gating_sync_v,
+  cmd->add_option("--gating-sync-v", o->gate.sync_v,
                   "V_hat at or below which moves and fills act (the slave counts itself "
                   "synchronised; default 1e-6)");
   return [o] { return runObserve(*o); };

@@ -30,6 +30,19 @@ RunRequest simulateRequest(const core::LinearLagrangianSystem& system, double t_
   return rq;
 }
 
+core::GatingOptions gatingOptions(core::GatingKind kind, const GateSettings& settings) {
+  core::GatingOptions gate;
+  gate.kind = kind;
+  gate.ratio = settings.window;
+  gate.floor = settings.floor;
+  gate.memory = settings.memory;
+  gate.reopen_after = settings.reopen;
+  gate.move = core::gatingSwitchFromString(settings.move, "slave_options.gating.move");
+  gate.fill = core::gatingSwitchFromString(settings.fill, "slave_options.gating.fill");
+  gate.sync_v = settings.sync_v;
+  return gate;
+}
+
 RunRequest observeRequest(const core::LinearLagrangianSystem& system, ObserveSetup& setup,
                           double t_end, const core::SimulationOptions& options) {
   const auto& d = system.description();

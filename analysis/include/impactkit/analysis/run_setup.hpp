@@ -36,6 +36,25 @@ void checkRunOptions(double t_end, const IntegratorNames& names, core::Simulatio
 [[nodiscard]] RunRequest simulateRequest(const core::LinearLagrangianSystem& system, double t_end,
                                          const core::SimulationOptions& options);
 
+/// The window gate's parameters as a front end takes them (the CLI's --gating-window,
+/// --gating-floor, --gating-memory, --gating-reopen, --gating-move, --gating-fill and
+/// --gating-sync-v): the switches as text, the defaults core::GatingOptions'.
+struct GateSettings {
+  double window = core::GatingOptions{}.ratio;      ///< GatingOptions::ratio, W
+  double floor = core::GatingOptions{}.floor;       ///< GatingOptions::floor
+  int memory = core::GatingOptions{}.memory;        ///< GatingOptions::memory
+  int reopen = core::GatingOptions{}.reopen_after;  ///< GatingOptions::reopen_after
+  std::string move = "off";                         ///< GatingOptions::move: on | off
+  std::string fill = "off";                         ///< GatingOptions::fill: on | off
+  double sync_v = core::GatingOptions{}.sync_v;     ///< GatingOptions::sync_v
+};
+
+/// The gate of `kind` with `settings` (the gate of Section 7's observer, docs/robustness.md):
+/// the switches parsed (core::gatingSwitchFromString: InputError "slave_options.gating.move",
+/// then ".fill"), the numbers as given (core::validateGating checks them against the system).
+[[nodiscard]] core::GatingOptions gatingOptions(core::GatingKind kind,
+                                                const GateSettings& settings);
+
 /// What observe takes beyond the run options.
 struct ObserveSetup {
   std::optional<Eigen::VectorXd> slave_q0, slave_u0;  ///< none: the system's (else zeros)
