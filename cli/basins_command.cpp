@@ -9,7 +9,7 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "impactkit/analysis/basins.hpp"
-#include "impactkit/analysis/system_parameter.hpp"
+#include "impactkit/analysis/study_setup.hpp"
 #include "interrupt.hpp"
 #include "progress.hpp"
 #include "study_mpi.hpp"
@@ -21,9 +21,7 @@ struct BasinsCliOptions {
   SystemSource source;
   analysis::BasinOptions b;
   std::string x_range = "-1,1", y_range = "-1,1", resolution = "20,20";
-  std::vector<std::string> orbits;
-  std::string parameter;
-  double value = 0.0;
+  analysis::BasinSetup setup;  // --parameter, --value, --orbits
   std::string out;
   bool quiet = false, no_figure = false;
 };
@@ -47,15 +45,10 @@ int runBasinsCommand(BasinsCliOptions& o) {
   o.b.nx = static_cast<int>(r(0));
   o.b.ny = static_cast<int>(r(1));
   setPhase("loading the system");
-  auto system = o.source.loadDescription();
-  if (!o.parameter.empty()) {
-    const auto p = analysis::parseSystemParameter(o.parameter);
-    system = analysis::withSystemParameter(p, system, o.value);
-  }
+  // The system at --parameter's --value, then the orbits read on it: shared with Python.
+  const auto system = analysis::basinSystem(o.setup, o.source.loadDescription());
   (void)o.source.build(system);
-  // A periodic's summary.json: its orbit; a continue's: its stable orbits at this system's value.
-  for (const auto& f : o.orbits)
-    for (auto& orbit : analysis::readKnownOrbits(f, system)) o.b.orbits.push_back(std::move(orbit));
+  analysis::readBasinOrbits(o.setup, system, o.b);
   o.b.out = o.out;
   o.b.figure = !o.no_figure;
   o.b.distributor = mpi.distributor();
@@ -109,14 +102,14 @@ Runner addBasinsCommand(CLI::App& app) {
                   "Section points closer than this (relative, inf-norm) are the same")
       ->capture_default_str();
   cmd->add_option(
-      "--orbits", o->orbits,
+      "--orbits", o->setup.orbits,
       "summary.json files of impactkit periodic (its orbit) or impactkit continue (its stable "
       "orbits at this system's value of the continued parameter, --value with --parameter): "
       "classify by these orbits (repeatable)");
-  cmd->add_option("--parameter", o->parameter,
+  cmd->add_option("--parameter", o->setup.parameter,
                   "Set this system parameter (omega, amplitude, restitution[i], gap[i], damping) "
                   "to --value first");
-  cmd->add_option("--value", o->value, "The value of --parameter");
+  cmd->add_option("--value", o->setup.value, "The value of --parameter");
   cmd->add_option("--threads", o->b.threads, "Worker threads: 0 = one per hardware thread")
       ->capture_default_str();
   cmd->add_option("--out", o->out, "Output directory")->required();
@@ -124,8 +117,6 @@ Runner addBasinsCommand(CLI::App& app) {
   cmd->add_flag("--quiet", o->quiet, "No progress on stderr");
   cmd->add_flag("--no-figure", o->no_figure, "Do not run gnuplot");
   return [o, cmd] {
-    if (cmd->count("--parameter") != cmd->count("--value"))
-      throw BadInput("--parameter, --value: give both or neither");
     o->b.command_line = commandLine(*cmd, "impactkit basins", {"--resume"});
     return runBasinsCommand(*o);
   };

@@ -9,6 +9,7 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "impactkit/analysis/bifurcation_diagram.hpp"
+#include "impactkit/analysis/study_setup.hpp"
 #include "interrupt.hpp"
 #include "progress.hpp"
 #include "study_mpi.hpp"
@@ -19,10 +20,7 @@ namespace {
 struct BifurcationCliOptions {
   SystemSource source;
   analysis::BifurcationOptions b;
-  std::string section = "strobe";
-  std::string direction = "up";
-  std::string integrator = "exact";
-  std::string overlay;
+  analysis::BifurcationSetup setup;  // --section, --direction, --integrator
   std::string out;
   bool quiet = false;
   bool no_figure = false;
@@ -32,24 +30,7 @@ int runBifurcation(BifurcationCliOptions& o) {
   // First: under mpirun, MPI_Init before anything else (and before the signal handlers below).
   const MpiSession mpi;
   checkOutOption(o.out);
-  o.b.section = analysis::parseSection(o.section);
-  if (o.direction == "up") {
-    o.b.up = true;
-    o.b.down = false;
-  } else if (o.direction == "down") {
-    o.b.up = false;
-    o.b.down = true;
-  } else if (o.direction == "both") {
-    o.b.up = o.b.down = true;
-  } else {
-    throw BadInput("--direction: '" + o.direction + "' (expected up, down or both)");
-  }
-  o.b.simulation.integrator.kind = core::integratorKindFromString(o.integrator, "integrator.kind");
-  if (o.b.simulation.integrator.kind == core::IntegratorKind::TimeStep)
-    throw BadInput(
-        "--integrator: timestep is not offered (the impact section needs located "
-        "impacts): exact or cvode");
-  o.b.overlay = o.overlay;
+  analysis::applyBifurcationSetup(o.setup, o.b);  // shared with the Python module
   o.b.out = o.out;
   o.b.figure = !o.no_figure;
   o.b.distributor = mpi.distributor();
@@ -99,10 +80,11 @@ Runner addBifurcationCommand(CLI::App& app) {
   cmd->add_option("--sample-periods", o->b.sample_periods,
                   "Forcing periods sampled at each value after the transient")
       ->capture_default_str();
-  cmd->add_option("--section", o->section,
+  cmd->add_option("--section", o->setup.section,
                   "strobe (t = 0 mod T) | impact[i] (the impacts of contact i)")
       ->capture_default_str();
-  cmd->add_option("--direction", o->direction, "up (--from to --to) | down (--to to --from) | both")
+  cmd->add_option("--direction", o->setup.direction,
+                  "up (--from to --to) | down (--to to --from) | both")
       ->capture_default_str();
   cmd->add_option("--blocks", o->b.blocks,
                   "Split each direction into this many chains, each starting from the initial "
@@ -114,11 +96,11 @@ Runner addBifurcationCommand(CLI::App& app) {
   cmd->add_option("--threads", o->b.threads,
                   "Worker threads (chains run in parallel): 0 = one per hardware thread")
       ->capture_default_str();
-  cmd->add_option("--integrator", o->integrator, "exact | cvode")->capture_default_str();
+  cmd->add_option("--integrator", o->setup.integrator, "exact | cvode")->capture_default_str();
   cmd->add_option("--distinct-tol", o->b.distinct_tolerance,
                   "Section points of one value closer than this (relative) count as one")
       ->capture_default_str();
-  cmd->add_option("--overlay", o->overlay,
+  cmd->add_option("--overlay", o->b.overlay,
                   "A branches.csv of impactkit continue, drawn over the samples");
   cmd->add_option("--out", o->out, "Output directory")->required();
   cmd->add_flag("--resume", o->b.resume, "Continue the sweep in --out");

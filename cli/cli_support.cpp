@@ -6,6 +6,7 @@
 #include <charconv>
 
 #include <cmath>
+#include <sstream>
 #include <string_view>
 
 #include "impactkit/core/examples/examples.hpp"
@@ -176,6 +177,20 @@ Eigen::VectorXd parseVector(const std::string& text, const std::string& option) 
     start = comma + 1;
   }
   return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+std::vector<std::pair<double, double>> parseBox(const std::string& text,
+                                                const std::string& option) {
+  std::vector<std::pair<double, double>> box;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) {
+    const auto colon = item.find(':');
+    if (colon == std::string::npos) throw BadInput(option + ": '" + item + "' is not lo:hi");
+    const auto lo = parseVector(item.substr(0, colon), option);
+    const auto hi = parseVector(item.substr(colon + 1), option);
+    box.emplace_back(lo(0), hi(0));
+  }
+  return box;
 }
 
 std::string contactRange(int m) {

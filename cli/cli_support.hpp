@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "impactkit/core/io/system_file.hpp"
@@ -98,6 +99,9 @@ void checkOutOption(const std::string& dir, const std::string& option = "--out")
 
 /// Parses "v1,v2,..." into a vector; throws BadInput naming the option.
 [[nodiscard]] Eigen::VectorXd parseVector(const std::string& text, const std::string& option);
+/// Parses "lo:hi,..." into (lo, hi) pairs (empty text: none); throws BadInput naming the option.
+[[nodiscard]] std::vector<std::pair<double, double>> parseBox(const std::string& text,
+                                                              const std::string& option);
 /// Parses "i,j,..." into non-negative indices; throws BadInput naming the option.
 [[nodiscard]] std::vector<int> parseIndexList(const std::string& text, const std::string& option);
 

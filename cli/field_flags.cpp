@@ -229,6 +229,7 @@ constexpr std::array kRows{
     FieldFlag{"basins", "basins.out", "--out"},
     FieldFlag{"basins", "basins.system", "--system"},
     FieldFlag{"basins", "continuation.parameter", "--parameter"},
+    FieldFlag{"basins", "basins.value", "--value"},
     FieldFlag{"basins", "monte_carlo.resume", "--resume"},
 };
 

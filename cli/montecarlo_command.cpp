@@ -6,7 +6,6 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
-#include <sstream>
 
 #include "cli_support.hpp"
 #include "commands.hpp"
@@ -37,20 +36,6 @@ struct MonteCarloCliOptions {
   std::string command_line;
 };
 
-std::vector<std::pair<double, double>> parseBox(const std::string& text) {
-  std::vector<std::pair<double, double>> box;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    const auto colon = item.find(':');
-    if (colon == std::string::npos) throw BadInput("--slave-box: '" + item + "' is not lo:hi");
-    const auto lo = parseVector(item.substr(0, colon), "--slave-box");
-    const auto hi = parseVector(item.substr(colon + 1), "--slave-box");
-    box.emplace_back(lo(0), hi(0));
-  }
-  return box;
-}
-
 int runMonteCarloCommand(MonteCarloCliOptions& o) {
   // First: under mpirun, MPI_Init before anything else (and before the signal handlers below).
   const MpiSession mpi;
@@ -75,7 +60,7 @@ int runMonteCarloCommand(MonteCarloCliOptions& o) {
   analysis::MonteCarloSetup setup;
   setup.path = o.path;
   setup.integrator_given = o.integrator_given;
-  if (!o.box.empty()) setup.box = parseBox(o.box);
+  if (!o.box.empty()) setup.box = parseBox(o.box, "--slave-box");
   if (!o.gauss.empty()) {
     const auto s = parseVector(o.gauss, "--slave-gauss");
     setup.sigma.assign(s.data(), s.data() + s.size());

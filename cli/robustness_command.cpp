@@ -5,11 +5,11 @@
 
 #include <iostream>
 #include <memory>
-#include <sstream>
 
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "impactkit/analysis/robustness_study.hpp"
+#include "impactkit/analysis/study_setup.hpp"
 #include "interrupt.hpp"
 #include "progress.hpp"
 #include "run_options.hpp"
@@ -25,6 +25,7 @@ struct RobustnessCliOptions {
   int threads = 0;
   std::map<std::string, std::string> levels;  // kind -> "L1,L2,..."
   std::string gating = "none,window";
+  bool integrator_given = false;
   double gating_window = 10.0, gating_floor = 0.0;
   int gating_memory = 16;
   int gating_reopen = 2;
@@ -33,17 +34,8 @@ struct RobustnessCliOptions {
   std::string box;
   double tail = 1.0 / 3.0, v_sync = 1e-6;
   bool resume = false;
-  bool integrator_given = false;
   std::string command_line;
 };
-
-std::vector<std::string> splitList(const std::string& text) {
-  std::vector<std::string> items;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) items.push_back(item);
-  return items;
-}
 
 int runRobustnessCommand(RobustnessCliOptions& o) {
   // First: under mpirun, MPI_Init before anything else (and before the signal handlers below).
@@ -56,12 +48,6 @@ int runRobustnessCommand(RobustnessCliOptions& o) {
     if (it == o.levels.end()) continue;
     const auto v = parseVector(it->second, "--" + kind);
     ro.noise.push_back({kind, std::vector<double>(v.data(), v.data() + v.size())});
-  }
-  ro.gating.clear();
-  for (const auto& g : splitList(o.gating)) {
-    if (g != "none" && g != "window")
-      throw BadInput("--gating: '" + g + "' (expected none, window or none,window)");
-    ro.gating.push_back(core::gatingKindFromString(g));
   }
   ro.gate.ratio = o.gating_window;
   ro.gate.floor = o.gating_floor;
@@ -77,26 +63,15 @@ int runRobustnessCommand(RobustnessCliOptions& o) {
   ro.tail_fraction = o.tail;
   ro.v_sync = o.v_sync;
   ro.simulation = o.run.sim;
-  // The exact integrator unless --integrator says otherwise (both examples are linear).
-  if (!o.integrator_given) ro.simulation.integrator.kind = core::IntegratorKind::Exact;
-  if (!o.box.empty()) {
-    for (const auto& item : splitList(o.box)) {
-      const auto colon = item.find(':');
-      if (colon == std::string::npos) throw BadInput("--slave-box: '" + item + "' is not lo:hi");
-      const auto lo = parseVector(item.substr(0, colon), "--slave-box");
-      const auto hi = parseVector(item.substr(colon + 1), "--slave-box");
-      ro.box.emplace_back(lo(0), hi(0));
-    }
-  } else {
-    ro.box.assign(2 * static_cast<std::size_t>(system.dofs()), {-1.0, 1.0});
-  }
+  ro.box = parseBox(o.box, "--slave-box");
+  // The gates, the integrator (exact unless --integrator), the default box: shared with Python.
+  analysis::applyRobustnessSetup({{o.gating}, o.integrator_given}, system, ro);
   ro.figure = !o.run.no_figure;
   ro.resume = o.resume;
   ro.out = o.run.out_dir;
   ro.command_line = o.command_line;
   ro.distributor = mpi.distributor();
-  // One master and (sub-studies x trials) slave runs over t_end.
-  checkRunLimits(o.run.source.build(system), o.run.t_end, ro.simulation, true, true, o.run.force);
+  analysis::checkRobustnessLimits(o.run.source.build(system), ro, o.run.force);
   ro.stop = &installInterruptHandlers();
   analysis::RobustnessOutcome outcome;
   setPhase("running the study");

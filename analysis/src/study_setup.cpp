@@ -4,9 +4,11 @@
 
 #include <charconv>
 #include <cmath>
+#include <sstream>
 
 #include "impactkit/analysis/periodic_orbit.hpp"
 #include "impactkit/analysis/run_estimate.hpp"
+#include "impactkit/analysis/system_parameter.hpp"
 #include "impactkit/laws/errors.hpp"
 
 namespace impactkit::analysis {
@@ -140,6 +142,61 @@ void prepareLyapunovStudy(const core::LinearLagrangianSystem& system, LyapunovSt
     checkRunLimits(estimateRun(system, options.spectrum.t_end, options.tangent.simulation, true,
                                options.observer),
                    options.tangent.simulation);
+}
+
+void applyBifurcationSetup(const BifurcationSetup& setup, BifurcationOptions& options) {
+  options.section = parseSection(setup.section);
+  const std::string& d = setup.direction;
+  if (d != "up" && d != "down" && d != "both")
+    throw laws::InputError("bifurcation.direction", "'" + d + "' (expected up, down or both)");
+  options.up = d != "down";
+  options.down = d != "up";
+  options.simulation.integrator.kind =
+      core::integratorKindFromString(setup.integrator, "integrator.kind");
+  if (options.simulation.integrator.kind == core::IntegratorKind::TimeStep)
+    throw laws::InputError("integrator.kind",
+                           "timestep is not offered (the impact section needs located impacts): "
+                           "exact or cvode");
+}
+
+core::SystemDescription basinSystem(const BasinSetup& setup,
+                                    const core::SystemDescription& system) {
+  if (setup.parameter.has_value() != setup.value.has_value())
+    throw laws::InputError("continuation.parameter, basins.value", "give both or neither");
+  if (!setup.parameter) return system;
+  return withSystemParameter(parseSystemParameter(*setup.parameter), system, *setup.value);
+}
+
+void readBasinOrbits(const BasinSetup& setup, const core::SystemDescription& system,
+                     BasinOptions& options) {
+  // A periodic's summary.json: its orbit; a continue's: its stable orbits at this system's value.
+  for (const auto& f : setup.orbits)
+    for (auto& orbit : readKnownOrbits(f, system)) options.orbits.push_back(std::move(orbit));
+}
+
+void applyRobustnessSetup(const RobustnessSetup& setup, const core::SystemDescription& system,
+                          RobustnessOptions& options) {
+  options.gating.clear();
+  for (const auto& item : setup.gating) {
+    std::stringstream ss(item);
+    for (std::string g; std::getline(ss, g, ',');) {
+      if (g != "none" && g != "window")
+        throw laws::InputError("robustness.gating",
+                               "'" + g + "' (expected none, window or none,window)");
+      options.gating.push_back(core::gatingKindFromString(g));
+    }
+  }
+  if (!setup.integrator_given) options.simulation.integrator.kind = core::IntegratorKind::Exact;
+  if (options.box.empty())
+    options.box.assign(2 * static_cast<std::size_t>(system.dofs()), {-1.0, 1.0});
+}
+
+void checkRobustnessLimits(const core::LinearLagrangianSystem& system,
+                           const RobustnessOptions& options, bool force) {
+  // One master and (sub-studies x trials) slave runs over t_end.
+  if (!force)
+    checkRunLimits(estimateRun(system, options.t_end, options.simulation, true, true),
+                   options.simulation);
 }
 
 }  // namespace impactkit::analysis

@@ -42,6 +42,12 @@ class ProgressReport {
   void operator()(double done, double total) const;
   /// The last values recorded and whether any was.
   [[nodiscard]] std::optional<std::pair<double, double>> latest() const;
+  /// A study's progress sink (on_progress: done, total as counts) recording here.
+  [[nodiscard]] std::function<void(std::size_t, std::size_t)> sink() const {
+    return [report = *this](std::size_t done, std::size_t total) {
+      report(static_cast<double>(done), static_cast<double>(total));
+    };
+  }
 
  private:
   struct State;

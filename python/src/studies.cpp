@@ -53,6 +53,14 @@ StudyDirectory::~StudyDirectory() {
   if (temporary_) fs::remove_all(path_, ignored);
 }
 
+py::object studyResult(const StudyDirectory& dir, const nlohmann::json& summary) {
+  py::object r = py::cast(StudyResult{});
+  r.attr("summary") = jsonToPython(summary);
+  r.attr("out") =
+      dir.temporary() ? py::object(py::none()) : py::object(py::str(dir.path().string()));
+  return r;
+}
+
 nlohmann::json readJsonFile(const fs::path& file) {
   std::ifstream in(file);
   if (!in) throw core::IoError("cannot read " + file.string());
@@ -205,20 +213,16 @@ py::object montecarlo(py::handle system_obj, const py::kwargs& kwargs) {
         [&](const std::atomic<bool>& stop, ProgressReport report) {
           analysis::MonteCarloOptions options = mc;
           options.stop = &stop;
-          options.on_progress = [report](std::size_t done, std::size_t total) {
-            report(static_cast<double>(done), static_cast<double>(total));
-          };
+          options.on_progress = report.sink();
           return analysis::runMonteCarlo(description, options);
         },
         k.progress);
-    py::object r = py::cast(StudyResult{});
-    r.attr("summary") = jsonToPython(readJsonFile(dir.path() / "summary.json"));
+    py::object r = studyResult(dir, readJsonFile(dir.path() / "summary.json"));
     r.attr("trials") = jsonLinesColumns(dir.path() / "trials.jsonl", {"index"});
     r.attr("trials_done") = outcome.trials_done;
     r.attr("trials_failed") = outcome.trials_failed;
     r.attr("complete") = outcome.complete;
     r.attr("fraction_synchronized") = outcome.fraction_synchronized;
-    r.attr("out") = dir.temporary() ? py::object(py::none()) : py::object(py::str(k.out));
     return r;
   });
 }
@@ -368,9 +372,7 @@ py::object lyapunov(py::handle system_obj, const py::kwargs& kwargs) {
         [&](const std::atomic<bool>& stop, ProgressReport report) {
           analysis::LyapunovStudyOptions options = so;
           options.stop = &stop;
-          options.on_progress = [report](std::size_t done, std::size_t total) {
-            report(static_cast<double>(done), static_cast<double>(total));
-          };
+          options.on_progress = report.sink();
           return analysis::runLyapunovStudy(*system, master, options);
         },
         k.progress);
@@ -378,8 +380,7 @@ py::object lyapunov(py::handle system_obj, const py::kwargs& kwargs) {
       throw laws::NumericalError(
           "lyapunov: the study stopped before its end (checkpoint.json "
           "keeps the work; resume=True continues)");
-    py::object r = py::cast(StudyResult{});
-    r.attr("summary") = jsonToPython(readJsonFile(dir.path() / "summary.json"));
+    py::object r = studyResult(dir, readJsonFile(dir.path() / "summary.json"));
     r.attr("exponents") = toArray(outcome.spectrum.exponents);
     r.attr("uncertainty") = toArray(outcome.spectrum.uncertainty);
     r.attr("observer_exponent") =
@@ -387,7 +388,6 @@ py::object lyapunov(py::handle system_obj, const py::kwargs& kwargs) {
     r.attr("running") = csvArray(dir.path() / "running.csv");
     r.attr("windows") = csvArray(dir.path() / "windows.csv");
     r.attr("histogram") = csvArray(dir.path() / "histogram.csv");
-    r.attr("out") = dir.temporary() ? py::object(py::none()) : py::object(py::str(k.out));
     return r;
   });
 }

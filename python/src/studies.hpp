@@ -36,6 +36,11 @@ class StudyDirectory {
   bool temporary_ = false;
 };
 
+/// A StudyResult with `summary` (the study's summary.json or report.json) and `out` (None for a
+/// temporary directory).
+[[nodiscard]] pybind11::object studyResult(const StudyDirectory& dir,
+                                           const nlohmann::json& summary);
+
 /// A JSON file (summary.json, report.json) as parsed JSON; core::IoError when unreadable.
 [[nodiscard]] nlohmann::json readJsonFile(const std::filesystem::path& file);
 

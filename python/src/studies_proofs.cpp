@@ -90,15 +90,12 @@ py::object certify(py::handle system_obj, const py::kwargs& kwargs) {
     const proofs_checks::CertifyOutcome outcome = runInterruptibly(
         [&](const std::atomic<bool>&, ProgressReport report) {
           proofs_checks::CertifyRequest request = rq;
-          request.on_sweep_progress = [report](std::size_t done, std::size_t total) {
-            report(static_cast<double>(done), static_cast<double>(total));
-          };
+          request.on_sweep_progress = report.sink();
           return proofs_checks::runCertifyStudy(cs, request, dir.path());
         },
         progress);
     const auto& cert = outcome.certification;
-    py::object r = py::cast(StudyResult{});
-    r.attr("summary") = jsonToPython(readJsonFile(dir.path() / "report.json"));
+    py::object r = studyResult(dir, readJsonFile(dir.path() / "report.json"));
     r.attr("verdict") = proofs_checks::verdictString(cert);
     r.attr("monotone") = proofs_checks::verdictString(cert) == "monotone";
     r.attr("L_S") = cert.exact.L_S;
@@ -111,7 +108,6 @@ py::object certify(py::handle system_obj, const py::kwargs& kwargs) {
     } else {
       r.attr("sweep_L_S") = py::none();
     }
-    r.attr("out") = dir.temporary() ? py::object(py::none()) : py::object(py::str(out));
     return r;
   });
 }
@@ -137,17 +133,14 @@ py::object check(py::handle system_obj, const py::kwargs& kwargs) {
     const std::vector<proofs_checks::CheckResult> results = runInterruptibly(
         [&](const std::atomic<bool>&, ProgressReport report) {
           proofs_checks::CheckSuiteOptions options = suite;
-          options.on_progress = [report](std::size_t done, std::size_t total) {
-            report(static_cast<double>(done), static_cast<double>(total));
-          };
+          options.on_progress = report.sink();
           analysis::prepareOutputDirectory(options.out, proofs_checks::checkSuiteFiles());
           auto r = proofs_checks::runCheckSuite(*system, options);
           proofs_checks::writeCheckReport(*system, options, r);
           return r;
         },
         progress);
-    py::object r = py::cast(StudyResult{});
-    r.attr("summary") = jsonToPython(readJsonFile(dir.path() / "report.json"));
+    py::object r = studyResult(dir, readJsonFile(dir.path() / "report.json"));
     py::dict statuses;
     bool passed = true;
     for (const auto& c : results) {
@@ -156,7 +149,6 @@ py::object check(py::handle system_obj, const py::kwargs& kwargs) {
     }
     r.attr("checks") = statuses;
     r.attr("passed") = passed;
-    r.attr("out") = dir.temporary() ? py::object(py::none()) : py::object(py::str(out));
     return r;
   });
 }

@@ -3,8 +3,8 @@
 /// bifurcation diagram and the basins of attraction of the stroboscopic map P(x) (docs/
 /// periodic.md), and the observer's noise-level study (V of eq. 47 under noisy collision times,
 /// docs/robustness.md). Each runs the library function the CLI runs, in a study directory (the
-/// user's out, or a temporary one), without the GIL and interruptibly (interruptible.hpp); the
-/// options the CLI assembles in cli/ are assembled here in the CLI's order.
+/// user's out, or a temporary one), without the GIL and interruptibly (interruptible.hpp), its
+/// options assembled and checked by the CLI's functions (analysis/study_setup.hpp).
 
 #include <fmt/format.h>
 
@@ -13,7 +13,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <sstream>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -24,11 +23,8 @@
 #include "impactkit/analysis/basins.hpp"
 #include "impactkit/analysis/bifurcation_diagram.hpp"
 #include "impactkit/analysis/robustness_study.hpp"
-#include "impactkit/analysis/run_estimate.hpp"
 #include "impactkit/analysis/run_setup.hpp"
-#include "impactkit/analysis/system_parameter.hpp"
-#include "impactkit/core/engine/slave_simulation.hpp"
-#include "impactkit/core/integrators/integrator_options.hpp"
+#include "impactkit/analysis/study_setup.hpp"
 #include "interruptible.hpp"
 #include "json_to_python.hpp"
 #include "run_keywords.hpp"
@@ -39,34 +35,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// The progress sink of a study's options forwarding to runInterruptibly's report.
-std::function<void(std::size_t, std::size_t)> progressSink(const ProgressReport& report) {
-  return [report](std::size_t done, std::size_t total) {
-    report(static_cast<double>(done), static_cast<double>(total));
-  };
-}
-
-/// The integrator of bifurcation and basins: 'exact' (default) or 'cvode' (the CLI refuses
-/// 'timestep': the sections need located impacts).
-core::IntegratorKind sectionIntegrator(const std::string& name) {
-  const core::IntegratorKind kind = core::integratorKindFromString(name, "integrator.kind");
-  if (kind == core::IntegratorKind::TimeStep)
-    throw KeywordError("integrator",
-                       "timestep is not offered (the impact section needs located impacts): "
-                       "exact or cvode");
-  return kind;
-}
-
 /// A pair a,b of the CLI (--x-range): a sequence of two numbers.
 std::pair<double, double> rangeKeyword(KeywordOptions& o, const std::string& name,
                                        std::pair<double, double> fallback) {
   if (!o.has(name)) return fallback;
   const Eigen::VectorXd v = vectorArg(o.raw(name), name, 2);
   return {v(0), v(1)};
-}
-
-py::object outOrNone(const StudyDirectory& dir, const std::string& out) {
-  return dir.temporary() ? py::object(py::none()) : py::object(py::str(out));
 }
 
 py::object bifurcation(py::handle system_obj, const py::kwargs& kwargs) {
@@ -87,8 +61,9 @@ py::object bifurcation(py::handle system_obj, const py::kwargs& kwargs) {
     b.values = o.integer("values", 0);
     b.transient_periods = o.integer("transient_periods", b.transient_periods);
     b.sample_periods = o.integer("sample_periods", b.sample_periods);
-    const std::string section = o.text("section", "strobe");
-    const std::string direction = o.text("direction", "up");
+    analysis::BifurcationSetup setup;
+    setup.section = o.text("section", setup.section);
+    setup.direction = o.text("direction", setup.direction);
     b.blocks = o.integer("blocks", b.blocks);
     b.coordinate = o.text("coordinate", b.coordinate);
     b.threads = o.integer("threads", b.threads);
@@ -98,18 +73,10 @@ py::object bifurcation(py::handle system_obj, const py::kwargs& kwargs) {
     const std::string out = outKeyword(o);
     const bool figure = !o.flag("no_figure", false);
     const py::object progress = progressKeyword(o);
-    const std::string integrator = o.text("integrator", "exact");
+    setup.integrator = o.text("integrator", setup.integrator);
     o.finish();
-    // The CLI's order (cli/bifurcation_command.cpp): section, direction, integrator, then
-    // runBifurcationDiagram's own checks.
-    b.section = analysis::parseSection(section);
-    if (direction == "up" || direction == "down" || direction == "both") {
-      b.up = direction != "down";
-      b.down = direction != "up";
-    } else {
-      throw KeywordError("direction", "'" + direction + "' (expected up, down or both)");
-    }
-    b.simulation.integrator.kind = sectionIntegrator(integrator);
+    // The CLI's (analysis/study_setup.hpp), then runBifurcationDiagram's own checks.
+    analysis::applyBifurcationSetup(setup, b);
     if (b.resume && out.empty())
       throw KeywordError("resume", "needs out (the directory of the sweep to continue)");
     const StudyDirectory dir(out);
@@ -121,18 +88,16 @@ py::object bifurcation(py::handle system_obj, const py::kwargs& kwargs) {
         [&](const std::atomic<bool>& stop, ProgressReport report) {
           analysis::BifurcationOptions options = b;
           options.stop = &stop;
-          options.on_progress = progressSink(report);
+          options.on_progress = report.sink();
           return analysis::runBifurcationDiagram(system->description(), options);
         },
         progress);
-    py::object r = py::cast(StudyResult{});
-    r.attr("summary") = jsonToPython(readJsonFile(dir.path() / "summary.json"));
+    py::object r = studyResult(dir, readJsonFile(dir.path() / "summary.json"));
     r.attr("samples") = csvArray(dir.path() / "samples.csv");
     r.attr("values_done") = outcome.values_done;
     r.attr("values_failed") = outcome.values_failed;
     r.attr("values_total") = outcome.values_total;
     r.attr("complete") = outcome.complete;
-    r.attr("out") = outOrNone(dir, out);
     return r;
   });
 }
@@ -159,29 +124,23 @@ py::object basins(py::handle system_obj, const py::kwargs& kwargs) {
     b.transient_periods = o.integer("transient_periods", b.transient_periods);
     b.max_period = o.integer("max_period", b.max_period);
     b.tolerance = o.number("tolerance", b.tolerance);
-    const std::vector<std::string> orbits = textList(o, "orbits");
-    const bool has_parameter = o.has("parameter"), has_value = o.has("value");
-    const std::string parameter = o.text("parameter", "");
-    const double value = o.number("value", 0.0);
+    analysis::BasinSetup setup;
+    setup.orbits = textList(o, "orbits");
+    if (o.has("parameter")) setup.parameter = o.text("parameter", "");
+    if (o.has("value")) setup.value = o.number("value", 0.0);
     b.threads = o.integer("threads", b.threads);
     b.resume = o.flag("resume", false);
     const std::string out = outKeyword(o);
     const bool figure = !o.flag("no_figure", false);
     const py::object progress = progressKeyword(o);
     o.finish();
-    // The CLI's order (cli/basins_command.cpp): parameter with value, the system at the value,
-    // the orbits read on it, then runBasins' own checks.
-    if (has_parameter != has_value) throw KeywordError("parameter, value", "give both or neither");
+    // The CLI's (analysis/study_setup.hpp): the system at the parameter's value (validated, as
+    // the CLI's does), the orbits read on it, then runBasins' own checks.
+    const core::SystemDescription system = analysis::basinSystem(setup, h.system->description());
+    if (setup.parameter) (void)core::LinearLagrangianSystem(system);
     if (b.resume && out.empty())
       throw KeywordError("resume", "needs out (the directory of the grid to continue)");
-    const core::SystemDescription system =
-        has_parameter ? analysis::systemAtParameter(analysis::parseSystemParameter(parameter),
-                                                    h.system->description(), value,
-                                                    /*drop_initial_states=*/false)
-                            .description()
-                      : h.system->description();
-    for (const auto& f : orbits)
-      for (auto& orbit : analysis::readKnownOrbits(f, system)) b.orbits.push_back(std::move(orbit));
+    analysis::readBasinOrbits(setup, system, b);
     const StudyDirectory dir(out);
     b.out = dir.path();
     b.figure = figure && !dir.temporary();
@@ -190,12 +149,11 @@ py::object basins(py::handle system_obj, const py::kwargs& kwargs) {
         [&](const std::atomic<bool>& stop, ProgressReport report) {
           analysis::BasinOptions options = b;
           options.stop = &stop;
-          options.on_progress = progressSink(report);
+          options.on_progress = report.sink();
           return analysis::runBasins(system, options);
         },
         progress);
-    py::object r = py::cast(StudyResult{});
-    r.attr("summary") = jsonToPython(readJsonFile(dir.path() / "summary.json"));
+    py::object r = studyResult(dir, readJsonFile(dir.path() / "summary.json"));
     r.attr("cells") = csvArray(dir.path() / "cells.csv");
     r.attr("cells_done") = outcome.cells_done;
     r.attr("cells_total") = outcome.cells_total;
@@ -204,7 +162,6 @@ py::object basins(py::handle system_obj, const py::kwargs& kwargs) {
     r.attr("attractors") = outcome.attractors;
     r.attr("cells_per_attractor") = outcome.cells_per_attractor;
     r.attr("complete") = outcome.complete;
-    r.attr("out") = outOrNone(dir, out);
     return r;
   });
 }
@@ -237,7 +194,8 @@ py::object robustness(py::handle system_obj, const py::kwargs& kwargs) {
   const SystemHandle& h = systemArg(system_obj);
   return withKeywords("robustness", [&] {
     KeywordOptions o("robustness", kwargs);
-    const bool integrator_given = o.has("integrator");
+    analysis::RobustnessSetup setup;
+    setup.integrator_given = o.has("integrator");
     RunKeywords k = runKeywords(o);
     analysis::RobustnessOptions ro;
     for (const auto& kind : analysis::robustnessKinds()) {
@@ -246,8 +204,7 @@ py::object robustness(py::handle system_obj, const py::kwargs& kwargs) {
       const Eigen::VectorXd v = vectorArg(o.raw(name), name);
       ro.noise.push_back({kind, std::vector<double>(v.data(), v.data() + v.size())});
     }
-    const std::vector<std::string> gating = textList(o, "gating");
-    const bool gating_given = o.has("gating");
+    if (o.has("gating")) setup.gating = textList(o, "gating");
     gateKeywords(o, ro.gate);
     ro.trials = o.integer("trials", ro.trials);
     ro.seed = seedKeyword(o, "seed", ro.seed);
@@ -257,33 +214,17 @@ py::object robustness(py::handle system_obj, const py::kwargs& kwargs) {
     ro.v_sync = o.number("v_sync", ro.v_sync);
     ro.resume = o.flag("resume", false);
     o.finish();
-    // The CLI's order (cli/robustness_command.cpp): the run options, the levels, the gates, the
-    // slave box, the run limits, then runRobustnessStudy's own checks.
+    // The CLI's order (cli/robustness_command.cpp): the run options, the gates, the integrator
+    // and the default box, the run limits (analysis/study_setup.hpp), then
+    // runRobustnessStudy's own checks. gating: a list, or one string (commas allowed).
     analysis::checkRunOptions(k.t_end, k.names, k.sim);
     if (ro.resume && k.out.empty())
       throw KeywordError("resume", "needs out (the directory of the study to continue)");
-    ro.gating.clear();
-    // The CLI's --gating none,window: a list here, or one string (which may hold commas).
-    for (const auto& item : gating) {
-      std::stringstream ss(item);
-      for (std::string g; std::getline(ss, g, ',');) {
-        if (g != "none" && g != "window")
-          throw KeywordError("gating", "'" + g + "' (expected none or window)");
-        ro.gating.push_back(core::gatingKindFromString(g));
-      }
-    }
-    if (!gating_given) ro.gating = {core::GatingKind::None, core::GatingKind::Window};
     ro.t_end = k.t_end;
     ro.simulation = k.sim;
-    // The exact integrator unless integrator= says otherwise (both examples are linear).
-    if (!integrator_given) ro.simulation.integrator.kind = core::IntegratorKind::Exact;
     const core::SystemDescription& description = h.system->description();
-    if (ro.box.empty())
-      ro.box.assign(2 * static_cast<std::size_t>(description.dofs()), {-1.0, 1.0});
-    // One master and (sub-studies x trials) slave runs over t_end.
-    if (!k.force)
-      analysis::checkRunLimits(analysis::estimateRun(*h.system, k.t_end, ro.simulation, true, true),
-                               ro.simulation);
+    analysis::applyRobustnessSetup(setup, description, ro);
+    analysis::checkRobustnessLimits(*h.system, ro, k.force);
     const StudyDirectory dir(k.out);
     ro.out = dir.path();
     ro.figure = k.figure && !dir.temporary();
@@ -292,19 +233,17 @@ py::object robustness(py::handle system_obj, const py::kwargs& kwargs) {
         [&](const std::atomic<bool>& stop, ProgressReport report) {
           analysis::RobustnessOptions options = ro;
           options.stop = &stop;
-          options.on_progress = progressSink(report);
+          options.on_progress = report.sink();
           return analysis::runRobustnessStudy(description, options);
         },
         k.progress);
     const nlohmann::json summary = readJsonFile(dir.path() / "summary.json");
-    py::object r = py::cast(StudyResult{});
-    r.attr("summary") = jsonToPython(summary);
+    py::object r = studyResult(dir, summary);
     r.attr("levels") = jsonColumns(flattenedRows(summary.at("results").at("levels")));
     r.attr("trials") = jsonLinesColumns(dir.path() / "trials.jsonl", {"study", "trial"});
     r.attr("trials_done") = outcome.trials_done;
     r.attr("trials_failed") = outcome.trials_failed;
     r.attr("complete") = outcome.complete;
-    r.attr("out") = outOrNone(dir, k.out);
     return r;
   });
 }

@@ -29,6 +29,7 @@
 #include "impactkit/analysis/run_directory.hpp"
 #include "impactkit/analysis/run_estimate.hpp"
 #include "impactkit/analysis/run_setup.hpp"
+#include "impactkit/analysis/study_setup.hpp"
 #include "impactkit/analysis/system_parameter.hpp"
 #include "impactkit/core/examples/examples.hpp"
 #include "impactkit/core/integrators/integrator_options.hpp"
@@ -498,6 +499,20 @@ std::vector<std::pair<std::string, std::string>> thrownPaths() {
   bas([](auto& o) { o.orbits.push_back({"x", Eigen::Vector3d(0, 0, 0), 1}); });
   out.emplace_back("basins", fieldOf([] { (void)analysis::readKnownOrbit("/nonexistent.json"); }));
   for (const std::string f : {"basins.out", "monte_carlo.resume"}) out.emplace_back("basins", f);
+  // The front ends' assembly of the sweeping studies (analysis/study_setup.hpp).
+  analysis::BifurcationOptions bo;
+  for (const char* d : {"sideways", "up"})
+    out.emplace_back("bifurcation", fieldOf([&] {
+                       analysis::applyBifurcationSetup({"strobe", d, "timestep"}, bo);
+                     }));
+  const auto oscillator = core::impactOscillatorExample();
+  analysis::BasinSetup without_value;
+  without_value.parameter = "omega";
+  out.emplace_back("basins",
+                   fieldOf([&] { (void)analysis::basinSystem(without_value, oscillator); }));
+  analysis::RobustnessOptions ro;
+  out.emplace_back("robustness",
+                   fieldOf([&] { analysis::applyRobustnessSetup({{"x"}}, oscillator, ro); }));
   return out;
 }
 

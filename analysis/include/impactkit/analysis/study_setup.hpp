@@ -4,7 +4,8 @@
 /// the Python module's keywords; docs/python.md): one function per study, so that both front
 /// ends check the same things in the same order and name the same field paths
 /// (laws::InputError "monte_carlo.path", "monte_carlo.box", ...; cli/field_flags.cpp names their
-/// flags). The Monte-Carlo study is Theorem 1 sampled over slave initial states (eq. 47's V).
+/// flags). The Monte-Carlo study is Theorem 1 sampled over slave initial states (eq. 47's V), as
+/// robustness is under noisy collision times; bifurcation and basins sample P(x).
 
 #include <Eigen/Core>
 #include <optional>
@@ -12,9 +13,12 @@
 #include <utility>
 #include <vector>
 
+#include "impactkit/analysis/basins.hpp"
+#include "impactkit/analysis/bifurcation_diagram.hpp"
 #include "impactkit/analysis/lyapunov_study.hpp"
 #include "impactkit/analysis/monte_carlo.hpp"
 #include "impactkit/analysis/poincare_map.hpp"
+#include "impactkit/analysis/robustness_study.hpp"
 #include "impactkit/core/model/linear_lagrangian_system.hpp"
 
 namespace impactkit::analysis {
@@ -82,5 +86,49 @@ struct PeriodicGuess {
 /// checks stay in runLyapunovStudy.
 void prepareLyapunovStudy(const core::LinearLagrangianSystem& system, LyapunovStudyOptions& options,
                           bool force);
+
+/// A bifurcation diagram's choices beyond BifurcationOptions' numbers (the CLI's defaults).
+struct BifurcationSetup {
+  std::string section = "strobe", direction = "up", integrator = "exact";
+};
+
+/// Fills options.section (parseSection), .up and .down ("up" | "down" | "both", field
+/// bifurcation.direction), .simulation.integrator.kind ("exact" | "cvode": the impact section
+/// needs located impacts; field integrator.kind), in this order (laws::InputError).
+void applyBifurcationSetup(const BifurcationSetup& setup, BifurcationOptions& options);
+
+/// A basins grid's choices beyond BasinOptions' numbers.
+struct BasinSetup {
+  std::optional<std::string> parameter;  ///< a system parameter (parseSystemParameter) ...
+  std::optional<double> value;           ///< ... set to this value first (both or neither)
+  std::vector<std::string> orbits;       ///< summary.json files classified by (readKnownOrbits)
+};
+
+/// `system` with setup.parameter at setup.value (withSystemParameter; not validated: the front
+/// end validates it); laws::InputError "continuation.parameter, basins.value" unless both or
+/// neither are given.
+[[nodiscard]] core::SystemDescription basinSystem(const BasinSetup& setup,
+                                                  const core::SystemDescription& system);
+
+/// Appends to options.orbits those of setup.orbits' files, read on the validated basinSystem.
+void readBasinOrbits(const BasinSetup& setup, const core::SystemDescription& system,
+                     BasinOptions& options);
+
+/// A robustness study's choices beyond RobustnessOptions' numbers.
+struct RobustnessSetup {
+  /// The gates, each a sub-study: "none" | "window", several per item separated by commas.
+  std::vector<std::string> gating = {"none,window"};
+  bool integrator_given = false;  ///< else the study runs exact (both examples are linear)
+};
+
+/// Fills options.gating (laws::InputError at "robustness.gating" for an unknown gate),
+/// .simulation.integrator.kind and, when options.box is empty, a box of +-1 on each of the 2f
+/// components of (q0, u0).
+void applyRobustnessSetup(const RobustnessSetup& setup, const core::SystemDescription& system,
+                          RobustnessOptions& options);
+
+/// Unless `force`, the run limits of a master and its slave over options.t_end (RunTooLarge).
+void checkRobustnessLimits(const core::LinearLagrangianSystem& system,
+                           const RobustnessOptions& options, bool force);
 
 }  // namespace impactkit::analysis
