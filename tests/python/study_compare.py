@@ -8,6 +8,8 @@ import signal
 import subprocess
 import threading
 
+import pytest
+
 # Keys of a summary that measure the machine or name the front end, not the study.
 MACHINE_KEYS = {"wall_time_s", "trials_per_second", "command_line", "command"}
 
@@ -47,3 +49,20 @@ def sigint_once(started):
     finally:
         started.set()
         killer.join()
+
+
+def interrupt_after(study, system, after, **options):
+    """Runs study(system, progress=..., **options) and sends SIGINT once its progress callback
+    has counted `after` units (trials, values, cells, ...); the call must raise
+    KeyboardInterrupt. Returns the last (done, total) the study reported."""
+    started = threading.Event()
+    last = []
+
+    def progress(done, total):
+        last[:] = [(done, total)]
+        if done >= after:
+            started.set()
+
+    with sigint_once(started), pytest.raises(KeyboardInterrupt):
+        study(system, progress=progress, **options)
+    return last[0]

@@ -5,7 +5,6 @@ naming the keyword)."""
 
 import json
 import subprocess
-import threading
 import time
 
 import numpy as np
@@ -13,7 +12,7 @@ import pytest
 
 import impactkit
 
-from study_compare import MACHINE_KEYS, assert_same_summary, run_cli, sigint_once
+from study_compare import MACHINE_KEYS, assert_same_summary, interrupt_after, run_cli
 
 
 def read_trials(path):
@@ -80,16 +79,9 @@ def test_montecarlo_ctrl_c_leaves_a_resumable_study(tmp_path):
     # the signal arrives in the middle of it.
     options = dict(t_end=20.0, trials=100, seed=11, threads=1, path="per-trial",
                    integrator="cvode", no_figure=True)
-    started = threading.Event()
-
-    def progress(done, total):
-        if done >= 3:
-            started.set()
-
     out = tmp_path / "study"
     begin = time.monotonic()
-    with sigint_once(started), pytest.raises(KeyboardInterrupt):
-        impactkit.montecarlo(system, out=out, progress=progress, **options)
+    interrupt_after(impactkit.montecarlo, system, 3, out=out, **options)
     assert time.monotonic() - begin < 120  # safety bound
     kept = read_trials(out / "trials.jsonl")
     assert 3 <= len(kept) < options["trials"]  # whole lines only (json.loads read each)
@@ -256,6 +248,26 @@ def test_lyapunov_bad_input_names_the_keyword(kwargs, field):
     with pytest.raises(impactkit.InputError) as e:
         impactkit.lyapunov(impactkit.System.example("double-mass"), **options)
     assert e.value.field == field, str(e.value)
+
+
+def test_lyapunov_ctrl_c_leaves_a_checkpoint_that_resume_finishes(tmp_path):
+    # 3000 re-orthonormalisation intervals in about a second: the signal, sent after the 300th,
+    # arrives in the middle; the study stops between two intervals.
+    system = impactkit.System.example("double-mass")
+    options = dict(t_end=1500.0, checkpoint_every=10, no_figure=True)
+    out = tmp_path / "study"
+    done, total = interrupt_after(impactkit.lyapunov, system, 300, out=str(out), **options)
+    assert 300 <= done < total
+    # Nothing half-written: the last checkpoint and running.csv, no summary.json.
+    assert (out / "checkpoint.json").exists() and not (out / "summary.json").exists()
+    resumed = impactkit.lyapunov(system, out=str(out), resume=True, **options)
+    reference = impactkit.lyapunov(system, **options)
+    # The same study; the resumed run's record says where it took over (run.resumed_from_t).
+    assert 0 < resumed.summary["run"]["resumed_from_t"] < options["t_end"]
+    for key in ("options", "spectrum"):
+        assert_same_summary(reference.summary[key], resumed.summary[key], key)
+    np.testing.assert_array_equal(reference.exponents, resumed.exponents)
+    np.testing.assert_array_equal(reference.uncertainty, resumed.uncertainty)
 
 
 def test_lyapunov_needs_a_master_state():

@@ -3,14 +3,13 @@ the CLI on the same input (summary.json field by field, the tables byte for byte
 CLI's files and as arrays equal to them), and on bad input (InputError naming the keyword)."""
 
 import json
-import threading
 
 import numpy as np
 import pytest
 
 import impactkit
 
-from study_compare import assert_same_summary, run_cli, sigint_once
+from study_compare import assert_same_summary, interrupt_after, run_cli
 
 
 def read_json(path):
@@ -205,15 +204,8 @@ def test_bifurcation_ctrl_c_leaves_a_resumable_sweep(tmp_path):
     # so the signal (sent after the second value, acted on within 50 ms) arrives in the middle.
     options = dict(BIFURCATION, values=24, transient_periods=80, direction="up", threads=1,
                    integrator="cvode", no_figure=True)
-    started = threading.Event()
-
-    def progress(done, total):
-        if done >= 2:
-            started.set()
-
     out = tmp_path / "sweep"
-    with sigint_once(started), pytest.raises(KeyboardInterrupt):
-        impactkit.bifurcation(oscillator(), out=str(out), progress=progress, **options)
+    interrupt_after(impactkit.bifurcation, oscillator(), 2, out=str(out), **options)
     with open(out / "values.jsonl") as f:
         kept = [json.loads(line) for line in f if line.strip()]  # whole lines only
     assert 2 <= len(kept) < options["values"]
@@ -222,3 +214,37 @@ def test_bifurcation_ctrl_c_leaves_a_resumable_sweep(tmp_path):
     reference = impactkit.bifurcation(oscillator(), out=str(tmp_path / "ref"), **options)
     assert_same_summary(reference.summary, resumed.summary)
     assert_same_files(tmp_path / "ref", out, ["samples.csv", "values.jsonl"])
+
+
+def test_basins_ctrl_c_leaves_a_resumable_grid(tmp_path):
+    # 32 x 32 cells, the feasible ones about 2 ms each on one thread (the grid about a second):
+    # the signal, sent after the 20th cell and acted on within 50 ms, arrives in the middle.
+    options = dict(resolution=(32, 32), transient_periods=100, threads=1, no_figure=True)
+    out = tmp_path / "grid"
+    interrupt_after(impactkit.basins, oscillator(), 20, out=str(out), **options)
+    with open(out / "cells.csv") as f:
+        kept = [line for line in f.read().splitlines()[1:] if line]  # after the header
+    assert all(len(line.split(",")) == 9 for line in kept)  # whole lines only
+    assert 20 <= len(kept) < 32 * 32
+    assert read_json(out / "summary.json")["status"] == "interrupted"
+    resumed = impactkit.basins(oscillator(), out=str(out), resume=True, **options)
+    assert resumed.complete and resumed.cells_done == 32 * 32
+    reference = impactkit.basins(oscillator(), out=str(tmp_path / "ref"), **options)
+    assert_same_summary(reference.summary, resumed.summary)
+    assert_same_files(tmp_path / "ref", out, ["cells.csv"])
+
+
+def test_robustness_ctrl_c_leaves_a_resumable_study(tmp_path):
+    # 2 levels x 2 gates x 40 trials of about 6 ms each on one thread (the study about a
+    # second): the signal, sent after the 4th trial, arrives in the middle.
+    options = dict(t_end=100, jitter=[0, 1e-3], trials=40, threads=1, no_figure=True)
+    out = tmp_path / "study"
+    interrupt_after(impactkit.robustness, oscillator(), 4, out=str(out), **options)
+    with open(out / "trials.jsonl") as f:
+        kept = [json.loads(line) for line in f if line.strip()]  # whole lines only
+    assert 4 <= len(kept) < 160
+    resumed = impactkit.robustness(oscillator(), out=str(out), resume=True, **options)
+    assert resumed.complete and resumed.trials_done == 160
+    reference = impactkit.robustness(oscillator(), out=str(tmp_path / "ref"), **options)
+    assert_same_summary(reference.summary, resumed.summary)
+    assert sorted_lines(tmp_path / "ref" / "trials.jsonl") == sorted_lines(out / "trials.jsonl")
