@@ -477,7 +477,9 @@ LyapunovStudyOutcome runLyapunovStudy(const core::LinearLagrangianSystem& system
     if (observer != nullptr) c["observer"] = progressJson(*observer);
     writeFileAtomically(checkpoint_path, c.dump() + "\n");
   };
-  std::size_t since_checkpoint = steps % static_cast<std::size_t>(every);
+  // Every checkpoint is written at a restart, where the count starts again: 0 on a resume too
+  // (steps % every is not, after a checkpoint a persistent contact deferred).
+  std::size_t since_checkpoint = 0;
   bool stopped = false;
   while (!spectrum.done()) {
     if (o.stop && o.stop->load()) {

@@ -2,6 +2,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -211,4 +212,42 @@ BOOST_AUTO_TEST_CASE(summary_running_and_resume_fingerprint) {
     BOOST_CHECK_EQUAL(e.field(), "lyapunov.resume");
     BOOST_CHECK(std::string(e.message()).find("renormalise") != std::string::npos);
   }
+}
+
+// A checkpoint deferred by a persistent contact falls on a step that is not a multiple of
+// checkpoint_every; a resume from it must restart at the same steps as the uninterrupted run
+// (whose count restarts at every checkpoint), or the chaotic master diverges from the reference.
+// The study stops (its stop flag) at the first such checkpoint; the resume ends with the
+// uninterrupted run's exponents bit for bit.
+BOOST_AUTO_TEST_CASE(resume_from_a_deferred_checkpoint_is_bit_for_bit) {
+  const core::SystemDescription d = core::doubleMassExample();
+  const core::LinearLagrangianSystem system(d);
+  const auto out = test::scratchPath("lyapunov_study", "deferred");
+  auto o = studyOptions(out, 1500.0, 0.0);
+  o.checkpoint_every = 10;
+  std::atomic<bool> stop{false};
+  std::size_t deferred_at = 0;
+  auto interrupted = o;
+  interrupted.stop = &stop;
+  interrupted.on_progress = [&](std::size_t, std::size_t) {
+    std::ifstream in(out / "checkpoint.json");
+    if (!in || stop) return;
+    const auto steps = nlohmann::json::parse(in)["steps"].get<std::size_t>();
+    if (steps % 10 != 0) {
+      deferred_at = steps;
+      stop = true;
+    }
+  };
+  const auto first = analysis::runLyapunovStudy(system, *d.master, interrupted);
+  BOOST_TEST_REQUIRE(!first.complete, "a checkpoint was deferred before t_end");
+  auto resumed = o;
+  resumed.resume = true;
+  const auto r = analysis::runLyapunovStudy(system, *d.master, resumed);
+  BOOST_TEST_REQUIRE(r.complete);
+  auto uninterrupted = o;  // the same restarts (one at every checkpoint)
+  uninterrupted.out = test::scratchPath("lyapunov_study", "reference");
+  const auto reference = analysis::runLyapunovStudy(system, *d.master, uninterrupted);
+  for (Eigen::Index i = 0; i < 4; ++i)
+    BOOST_TEST(r.spectrum.exponents(i) == reference.spectrum.exponents(i),
+               "exponent " << i << " after a resume at step " << deferred_at);
 }
