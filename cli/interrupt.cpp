@@ -80,6 +80,12 @@ int interruptExitCode() {
   return 128 + interruptSignal();
 }
 
+int reportStudyInterrupted(const std::string& what, const std::string& dir) {
+  std::cerr << "impactkit: " << (interruptSignal() == SIGTERM ? "SIGTERM" : "SIGINT") << ": "
+            << oneLine(what) << "; no report written in " << dir << '\n';
+  return interruptExitCode();
+}
+
 int runInterruptibly(const core::LinearLagrangianSystem& system, analysis::RunRequest request,
                      const RunOptions& options) {
   request.stop = &installInterruptHandlers();

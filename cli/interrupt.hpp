@@ -4,6 +4,7 @@
 // the subcommand exits with 128 + the signal number (the shell's convention).
 
 #include <atomic>
+#include <string>
 
 #include "impactkit/analysis/run_directory.hpp"
 #include "impactkit/core/model/linear_lagrangian_system.hpp"
@@ -32,6 +33,10 @@ class LoadPhase {
 
 /// 128 + interruptSignal(): the exit code of an interrupted run (130 for SIGINT, 143 for SIGTERM).
 [[nodiscard]] int interruptExitCode();
+
+/// A study stopped by the flag before writing its report (certify, check): one line on stderr,
+/// "impactkit: SIGINT: <what>; no report written in DIR", and returns interruptExitCode().
+[[nodiscard]] int reportStudyInterrupted(const std::string& what, const std::string& dir);
 
 /// simulate/observe: runs `request` with the interrupt flag installed and returns the exit code:
 /// reportRun's 0, or 128 + signo for an interrupted run, with one line on stderr (the partial

@@ -9,6 +9,8 @@
 
 #include "cli_support.hpp"
 #include "impactkit/proofs_checks/certify_study.hpp"
+#include "impactkit/proofs_checks/study_interrupted.hpp"
+#include "interrupt.hpp"
 #include "progress.hpp"
 #include "proofs_plugin.hpp"
 
@@ -43,7 +45,14 @@ int runCertify(const CertifyOptions& o) {
     if (progress) progress->update(done, total);
   };
   const pc::CertifySystem cs{system.M(), system.W(), system.impactLaw(), system.name()};
-  const pc::CertifyOutcome outcome = pc::runCertifyStudy(cs, rq, o.out);
+  rq.stop = &installInterruptHandlers();  // polled between samples, margin starts, columns
+  pc::CertifyOutcome outcome;
+  try {
+    outcome = pc::runCertifyStudy(cs, rq, o.out);
+  } catch (const pc::StudyInterrupted& e) {
+    progress.reset();
+    return reportStudyInterrupted(e.what(), o.out);
+  }
   progress.reset();
   std::cout << outcome.verdict_line << std::endl;
   return kOk;

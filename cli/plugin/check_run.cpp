@@ -10,6 +10,8 @@
 #include "cli_support.hpp"
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/proofs_checks/check_suite.hpp"
+#include "impactkit/proofs_checks/study_interrupted.hpp"
+#include "interrupt.hpp"
 #include "progress.hpp"
 #include "proofs_plugin.hpp"
 
@@ -30,10 +32,13 @@ int runCheck(CheckOptions& o) {
   }
   analysis::prepareOutputDirectory(o.suite.out, proofs_checks::checkSuiteFiles());
   std::vector<proofs_checks::CheckResult> results;
-  {
+  o.suite.stop = &installInterruptHandlers();  // polled between checks and in the observer run
+  try {
     Progress progress("check", "checks", o.quiet);
     o.suite.on_progress = progress.sink();
     results = proofs_checks::runCheckSuite(system, o.suite);
+  } catch (const proofs_checks::StudyInterrupted& e) {
+    return reportStudyInterrupted(e.what(), o.out);
   }
   proofs_checks::writeCheckReport(system, o.suite, results);
   bool failed = false;

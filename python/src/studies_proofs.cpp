@@ -86,10 +86,12 @@ py::object certify(py::handle system_obj, const py::kwargs& kwargs) {
     const StudyDirectory dir(out);
     const proofs_checks::CertifySystem cs{system->M(), system->W(), system->impactLaw(),
                                           system->name()};
-    // The certificate has no stop flag: Ctrl-C is raised when it ends.
+    // Ctrl-C: the study stops at its next sample, margin start or sweep column, writing no
+    // report, and KeyboardInterrupt is raised.
     const proofs_checks::CertifyOutcome outcome = runInterruptibly(
-        [&](const std::atomic<bool>&, ProgressReport report) {
+        [&](const std::atomic<bool>& stop, ProgressReport report) {
           proofs_checks::CertifyRequest request = rq;
+          request.stop = &stop;
           request.on_sweep_progress = report.sink();
           return proofs_checks::runCertifyStudy(cs, request, dir.path());
         },
@@ -129,10 +131,12 @@ py::object check(py::handle system_obj, const py::kwargs& kwargs) {
     proofs_checks::checkCheckSuiteOptions(*system, suite, force);
     const StudyDirectory dir(out);
     suite.out = dir.path();
-    // The checks run to their end (the suite has no stop flag): Ctrl-C is raised after it.
+    // Ctrl-C: the suite stops before its next check (or at the observer run's next sample),
+    // writing no report, and KeyboardInterrupt is raised.
     const std::vector<proofs_checks::CheckResult> results = runInterruptibly(
-        [&](const std::atomic<bool>&, ProgressReport report) {
+        [&](const std::atomic<bool>& stop, ProgressReport report) {
           proofs_checks::CheckSuiteOptions options = suite;
+          options.stop = &stop;
           options.on_progress = report.sink();
           analysis::prepareOutputDirectory(options.out, proofs_checks::checkSuiteFiles());
           auto r = proofs_checks::runCheckSuite(*system, options);
@@ -181,8 +185,9 @@ monotonicity_tolerance={:g}: monotone iff L_S <= 1 + tol, in [0, {:g}].
 full_dimension_tolerance={:g}: a piece is full-dimensional iff its inscribed radius exceeds it,
   in (0, {:g}].
 out=None: report.md, report.json (and sweep.*); None: a temporary directory, removed.
-progress=None: a callable progress(done, total) in sweep columns. The GIL is released; the
-  certificate has no stop flag, so Ctrl-C raises KeyboardInterrupt when it ends.
+progress=None: a callable progress(done, total) in sweep columns. The GIL is released; Ctrl-C
+  stops the study at its next sampled pair, margin start or sweep column and raises
+  KeyboardInterrupt (no report is written).
 Unknown options raise impactkit.InputError naming them.)doc",
         d.domain, d.samples, d.seed, d.margin_starts, d.sweep_resolution,
         proofs_checks::kMaxSweepResolution, d.monotonicity_tolerance,
@@ -207,8 +212,9 @@ seed={}: the seed of every random draw.
 only=None: run only these checks ('a,b' or a list of names).
 out=None: report.md, report.json and the observer/ run; None: a temporary directory, removed.
 force=False: run although the observer run exceeds the limits of docs/simulation.md.
-progress=None: a callable progress(done, total) in checks. The GIL is released; the suite has
-  no stop flag, so Ctrl-C raises KeyboardInterrupt when it ends.
+progress=None: a callable progress(done, total) in checks. The GIL is released; Ctrl-C stops
+  the suite before its next check (or at the observer run's next sample) and raises
+  KeyboardInterrupt (no report is written).
 Unknown options raise impactkit.InputError naming them.)doc",
         d.t_end, d.samples, d.seed, d.t_end, d.samples, d.seed);
   }();

@@ -1,6 +1,6 @@
 // SIGINT/SIGTERM on `impactkit observe`: the run stops cleanly, trajectory.csv keeps whole
 // lines, summary.json says "interrupted" with the time reached, the exit status is 128 + signo
-// (the shell's convention: 130, 143).
+// (the shell's convention: 130, 143); on certify and check: no report is written.
 
 #define BOOST_TEST_MODULE cli.interrupt
 #include <boost/test/unit_test.hpp>
@@ -111,7 +111,47 @@ void interruptObserve(int signo, const std::string& name) {
   fs::remove_all(dir);
 }
 
+/// certify and check: SIGINT once the study owns its directory (created after the system
+/// loaded) and catches the signal; the study stops at its next sample, sweep column or check:
+/// exit 130, one line, no report written.
+void interruptStudy(std::vector<std::string> args, const std::string& name) {
+  const auto dir = scratchDirectory("interrupt_" + name);
+  const auto err = dir / "stderr.txt";
+  const auto out = dir / "study";
+  args.insert(args.end(), {"--quiet", "--out", out.string()});
+  const pid_t pid = startCli(args, err);
+  BOOST_TEST_REQUIRE(pid > 0);
+  for (int k = 0; k < 6000 && !fs::exists(out); ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  BOOST_TEST_REQUIRE(fs::exists(out), "the study created its directory");
+  BOOST_TEST_REQUIRE(waitForHandler(pid, SIGINT, 60), "the study polls the signal");
+  BOOST_TEST_REQUIRE(::kill(pid, SIGINT) == 0);
+  const int status = waitExit(pid, 60);  // uninterrupted, either runs for tens of seconds
+  BOOST_TEST_REQUIRE(status != -1, name << " ended after SIGINT");
+  BOOST_TEST(WIFEXITED(status), "exited (not killed by the signal)");
+  BOOST_TEST(WEXITSTATUS(status) == 130);
+  const std::string message = readText(err);
+  BOOST_TEST(lineCount(message) == 1, message);
+  // "impactkit: SIGINT: <the phase stopped>: interrupted; no report written in DIR".
+  BOOST_TEST(message.rfind("impactkit: SIGINT: ", 0) == 0, message);
+  BOOST_TEST(
+      message.find(": interrupted; no report written in " + out.string()) != std::string::npos,
+      message);
+  BOOST_TEST(!fs::exists(out / "report.json"));
+  BOOST_TEST(!fs::exists(out / "report.md"));
+  fs::remove_all(dir);
+}
+
 }  // namespace
+
+BOOST_AUTO_TEST_CASE(sigint_stops_certify_and_check_before_their_reports) {
+  // The restitution sweep at 401 x 401 points (about 30 s uninterrupted); the check suite over
+  // t_end = 2000 s (about 20 s).
+  interruptStudy({"certify", "--example", "double-mass", "--samples", "1000", "--sweep",
+                  "--sweep-resolution", "401"},
+                 "certify");
+  interruptStudy({"check", "--example", "double-mass", "--t-end", "2000"}, "check");
+}
 
 BOOST_AUTO_TEST_CASE(sigint_stops_observe_cleanly) {
   interruptObserve(SIGINT, "SIGINT");

@@ -6,9 +6,11 @@
 #include <unistd.h>
 #include <Eigen/Cholesky>
 #include <Eigen/SVD>
+#include <atomic>
 #include <filesystem>
 
 #include "impactkit/proofs_checks/restitution_sweep.hpp"
+#include "impactkit/proofs_checks/study_interrupted.hpp"
 
 namespace pc = impactkit::proofs_checks;
 namespace laws = impactkit::laws;
@@ -87,4 +89,21 @@ BOOST_AUTO_TEST_CASE(needs_two_contacts) {
       laws::ImpactLaw{laws::ImpactLawKind::Newton, VectorXd::Constant(1, 0.5)},
       pc::CertificationDomain::Switched, {laws::ContactSet::all(1)});
   BOOST_CHECK_THROW((void)pc::sweepRestitution(one), std::invalid_argument);
+}
+
+// The stop flag (a front end's Ctrl-C) is polled before every column: set by the progress
+// callback after column 3 of 11, the sweep throws StudyInterrupted before a 4th column.
+BOOST_AUTO_TEST_CASE(a_stop_flag_ends_the_sweep_before_the_next_column) {
+  std::atomic<bool> stop{false};
+  std::size_t columns = 0;
+  pc::SweepOptions o;
+  o.resolution = 11;
+  o.stop = &stop;
+  o.on_progress = [&](std::size_t done, std::size_t) {
+    columns = done;
+    if (done == 3) stop = true;
+  };
+  BOOST_CHECK_THROW((void)pc::sweepRestitution(problem(0.8, laws::ImpactLawKind::Newton), o),
+                    pc::StudyInterrupted);
+  BOOST_TEST(columns == 3u);
 }

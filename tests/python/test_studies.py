@@ -386,6 +386,27 @@ def test_certify_bad_input_names_the_keyword(example, kwargs, field):
     assert e.value.field == field, str(e.value)
 
 
+def test_certify_ctrl_c_stops_the_sweep_and_writes_nothing(tmp_path):
+    # The (eps1, eps2) sweep at resolution 151: 151 columns of 151 exact certificates, about
+    # 30 ms each (the run about 4 s). The signal, sent after the 3rd column, stops it at the next
+    # column: KeyboardInterrupt long before the last one, and no report.
+    out = tmp_path / "certify"
+    done, total = interrupt_after(impactkit.certify, impactkit.System.example("double-mass"), 3,
+                                  samples=1000, sweep=True, sweep_resolution=151, out=str(out))
+    assert total == 151 and 3 <= done < total // 2
+    assert list(out.iterdir()) == []  # no report.json, report.md or sweep.*
+
+
+def test_check_ctrl_c_stops_between_checks_and_writes_no_report(tmp_path):
+    # At t_end = 500 the suite takes about 4 s (the Theorem 1 and observer runs); the signal,
+    # sent after the first of its 8 checks, stops it before the next one it reaches.
+    out = tmp_path / "check"
+    done, total = interrupt_after(impactkit.check, impactkit.System.example("double-mass"), 1,
+                                  t_end=500.0, out=str(out))
+    assert total == 8 and 1 <= done < total
+    assert not (out / "report.json").exists() and not (out / "report.md").exists()
+
+
 STUDY_CALLS = {
     # The study, its example and the sizes that keep the call short (the stub's other defaults
     # are passed as they are).

@@ -90,6 +90,7 @@ CertifyOutcome runCertifyStudy(const CertifySystem& system, const CertifyRequest
   copt.exact.region.full_dimension_tolerance = rq.full_dimension_tolerance;
   copt.sampled.samples = rq.samples;
   copt.sampled.seed = rq.seed;
+  copt.sampled.stop = rq.stop;
   phase("certifying");
   outcome.certification = certify(problem, copt);
   const Certification& cert = outcome.certification;
@@ -100,6 +101,7 @@ CertifyOutcome runCertifyStudy(const CertifySystem& system, const CertifyRequest
     mopt.starts = rq.margin_starts;
     mopt.seed = rq.seed;
     mopt.exact = copt.exact;
+    mopt.stop = rq.stop;
     margin = robustnessMargin(problem, mopt);
   }
   std::optional<RestitutionSweep>& sweep = outcome.sweep;
@@ -109,8 +111,10 @@ CertifyOutcome runCertifyStudy(const CertifySystem& system, const CertifyRequest
     sopt.exact = copt.exact;
     phase(fmt::format("sweeping the restitution square ({0} x {0} points)", rq.sweep_resolution));
     sopt.on_progress = rq.on_sweep_progress;
+    sopt.stop = rq.stop;
     sweep = sweepRestitution(problem, sopt);
   }
+  throwIfStopped(rq.stop, "certify");  // a stop during the last phase: still no report
   CertificationReport report;
   report.system_name = system.name;
   report.problem = &problem;

@@ -7,6 +7,7 @@
 
 #include "impactkit/analysis/atomic_file.hpp"
 #include "impactkit/analysis/gnuplot.hpp"
+#include "impactkit/proofs_checks/study_interrupted.hpp"
 
 namespace impactkit::proofs_checks {
 
@@ -27,6 +28,7 @@ RestitutionSweep sweepRestitution(const CertificationProblem& problem,
   RegionInteriorSolver solver(exact.region);
   Eigen::VectorXd eps(2);
   for (int i = 0; i < options.resolution; ++i) {
+    throwIfStopped(options.stop, "restitution sweep");
     for (int j = 0; j < options.resolution; ++j) {
       eps << sweep.eps(i), sweep.eps(j);
       const auto cert = certifyExactly(problem.withRestitution(eps), solver, exact);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "impactkit/proofs_checks/linear_pieces.hpp"
+#include "impactkit/proofs_checks/study_interrupted.hpp"
 
 namespace impactkit::proofs_checks {
 namespace {
@@ -338,6 +339,7 @@ RobustnessMargin breakMonotonicity(const CertificationProblem& problem, const Ma
         continue;
       }
       for (int s = 0; s < o.starts; ++s) {
+        throwIfStopped(o.stop, "robustness margin");
         Eigen::VectorXd start(2 * m);
         if (s == 0) {
           // From eps along the piece's current worst direction.
@@ -400,6 +402,7 @@ RobustnessMargin restoreMonotonicity(const CertificationProblem& problem, const 
   addCuts(certifyExactly(problem, solver, exact));
   Eigen::VectorXd start = eps;
   for (int round = 0; round < o.max_rounds; ++round) {
+    throwIfStopped(o.stop, "robustness margin");
     Ipopt::SmartPtr<RestoreMonotonicityNlp> nlp = new RestoreMonotonicityNlp(cuts, eps, start);
     app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
     ++r.ipopt_solves;

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "impactkit/laws/impact_map.hpp"
+#include "impactkit/proofs_checks/study_interrupted.hpp"
 
 namespace impactkit::proofs_checks {
 
@@ -63,6 +64,7 @@ SampledResult sampleMonotonicity(const CertificationProblem& problem,
   };
 
   for (int s = 0; s < options.samples; ++s) {
+    throwIfStopped(options.stop, "sampled monotonicity");
     const std::size_t set = static_cast<std::size_t>(s) % sets.size();
     const auto& J = sets[set];
     for (int i = 0; i < m; ++i) g1(i) = unit(rng);

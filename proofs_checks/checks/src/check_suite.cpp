@@ -15,6 +15,7 @@
 #include "impactkit/proofs_checks/corollary1_continuity.hpp"
 #include "impactkit/proofs_checks/energy_identity.hpp"
 #include "impactkit/proofs_checks/proposition2_bounds.hpp"
+#include "impactkit/proofs_checks/study_interrupted.hpp"
 #include "impactkit/proofs_checks/theorem1_ais.hpp"
 #include "impactkit/version.hpp"
 
@@ -163,7 +164,14 @@ CheckResult observerCheck(const core::LinearLagrangianSystem& s, const CheckSuit
   req.t_end = o.t_end;
   req.out_dir = o.out / "observer";
   req.system_label = s.name();
-  const auto outcome = analysis::runToDirectory(s, req);
+  req.stop = o.stop;
+  const auto outcome = [&] {
+    try {
+      return analysis::runToDirectory(s, req);
+    } catch (const analysis::RunInterrupted&) {
+      throw StudyInterrupted("check: interrupted (observer run)");
+    }
+  }();
   const auto& sm = outcome.summary;
   // "Non-increasing" up to the integration error: 1e-6 V0 (the default tolerances' target).
   const double tol = 1e-6 * sm.V0;
@@ -215,8 +223,10 @@ std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& s,
   auto add = [&](CheckResult r) {
     out.push_back(std::move(r));
     if (o.on_progress) o.on_progress(out.size(), total);
+    throwIfStopped(o.stop, "check");  // before the next check
   };
   if (o.on_progress) o.on_progress(0, total);
+  throwIfStopped(o.stop, "check");
   if (wanted("energy_identity")) add(energyCheck(s, o, false));
   if (wanted("dissipativity")) add(energyCheck(s, o, true));
   bool a3 = false;

@@ -7,6 +7,7 @@
 /// (and sweep.*) in a directory the study owns.
 
 #include <Eigen/Core>
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -17,6 +18,7 @@
 #include "impactkit/laws/impact_law.hpp"
 #include "impactkit/proofs_checks/certification.hpp"
 #include "impactkit/proofs_checks/restitution_sweep.hpp"
+#include "impactkit/proofs_checks/study_interrupted.hpp"
 
 namespace impactkit::proofs_checks {
 
@@ -46,6 +48,10 @@ struct CertifyRequest {
   double full_dimension_tolerance = 1e-9;      ///< in (0, kMaxFullDimensionTolerance]
   std::function<void(const std::string&)> on_phase;  ///< "certifying", "sweeping ..."
   std::function<void(std::size_t, std::size_t)> on_sweep_progress;  ///< columns of the sweep
+  /// A front end's interrupt (null: none), polled before every sampled pair, margin start and
+  /// sweep column, and before the report is written: set, StudyInterrupted is thrown and no
+  /// report is written (the directory holds none of a certify run's files).
+  const std::atomic<bool>* stop = nullptr;
 };
 
 /// The system the study certifies: its mass matrix, constraint directions, law and name.
@@ -65,7 +71,8 @@ struct CertifyOutcome {
 };
 
 /// Checks the request (laws::InputError naming the field), owns `dir` (removes every file a
-/// certify run writes; core::IoError when it cannot), certifies, and writes report.json,
+/// certify run writes; core::IoError when it cannot), certifies (StudyInterrupted when
+/// request.stop is set: nothing written), and writes report.json,
 /// report.md and, with the sweep, its files and figure (analysis::GnuplotError if gnuplot fails,
 /// after every data file is written).
 CertifyOutcome runCertifyStudy(const CertifySystem& system, const CertifyRequest& request,

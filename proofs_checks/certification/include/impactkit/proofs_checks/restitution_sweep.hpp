@@ -8,6 +8,7 @@
 /// region around the diagonal.
 
 #include <Eigen/Core>
+#include <atomic>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -23,6 +24,8 @@ struct SweepOptions {
   /// Progress: (eps1 columns done, resolution), after every column, from the calling thread;
   /// the library draws nothing (cli/progress.hpp does).
   std::function<void(std::size_t done, std::size_t total)> on_progress;
+  /// Polled before every column (null: never): set, StudyInterrupted is thrown.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct RestitutionSweep {

@@ -23,6 +23,7 @@
 /// on the true margin (Ipopt is local), and eps' is verified.
 
 #include <Eigen/Core>
+#include <atomic>
 #include <cstdint>
 #include <string>
 
@@ -40,6 +41,8 @@ struct MarginOptions {
   double ipopt_tolerance = 1e-10;
   int ipopt_max_iterations = 200;
   ExactCertificateOptions exact;
+  /// Polled before every Ipopt start and round (null: never): set, StudyInterrupted is thrown.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct RobustnessMargin {

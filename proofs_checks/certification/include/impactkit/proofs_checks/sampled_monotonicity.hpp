@@ -13,6 +13,7 @@
 /// with xi uniform in [-1, 1]^f: every u in the domain is reachable. Pairs go round-robin
 /// over the closed sets. Reproducible: one std::mt19937_64 seeded with `seed`.
 
+#include <atomic>
 #include <cstdint>
 
 #include "impactkit/proofs_checks/certification_problem.hpp"
@@ -25,6 +26,8 @@ struct SampledOptions {
   std::uint64_t seed = 1;       ///< seed of the std::mt19937_64
   double near_fraction = 0.5;   ///< share of nearby pairs, in [0, 1]
   double near_distance = 1e-3;  ///< step of a nearby pair (velocities are O(1))
+  /// Polled before every pair (null: never): set, StudyInterrupted is thrown.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct SampledResult {

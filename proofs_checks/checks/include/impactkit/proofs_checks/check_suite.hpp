@@ -3,6 +3,7 @@
 /// \brief `impactkit check`: every claim of the paper checked numerically on one system, and the
 /// certification report (report.md with pictures, report.json) that collects them.
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -27,6 +28,10 @@ struct CheckSuiteOptions {
   /// Progress: (checks done, checks to run), once with 0 and after every check, from the
   /// calling thread; the library draws nothing (cli/progress.hpp does).
   std::function<void(std::size_t done, std::size_t total)> on_progress;
+  /// A front end's interrupt (null: none), polled before every check and at every sample of
+  /// the observer check's run: set, runCheckSuite throws StudyInterrupted
+  /// (impactkit/proofs_checks/study_interrupted.hpp) and the caller writes no report.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 /// What a front end checks before running the suite (the CLI's `check` and Python's
@@ -38,7 +43,8 @@ void checkCheckSuiteOptions(const core::LinearLagrangianSystem& system,
                             const CheckSuiteOptions& options, bool force);
 
 /// Runs the checks; throws laws::InputError (field "check_suite.only") for an unknown name in
-/// `only`.
+/// `only`, StudyInterrupted when options.stop is set (the observer check's run directory then
+/// holds a run stopped at a sample, summary.json "interrupted").
 [[nodiscard]] std::vector<CheckResult> runCheckSuite(const core::LinearLagrangianSystem& system,
                                                      const CheckSuiteOptions& options);
 
