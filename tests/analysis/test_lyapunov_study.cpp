@@ -20,8 +20,9 @@ using namespace impactkit;
 namespace {
 
 analysis::LyapunovStudyOptions studyOptions(const std::filesystem::path& out, double t_end,
-                                            double transient) {
+                                            double transient, int checkpoint_every = 0) {
   analysis::LyapunovStudyOptions o;
+  o.checkpoint_every = checkpoint_every;
   o.spectrum.t_end = t_end;
   o.spectrum.transient = transient;
   o.spectrum.renormalise = 0.5;
@@ -178,8 +179,7 @@ BOOST_AUTO_TEST_CASE(summary_running_and_resume_fingerprint) {
   const core::SystemDescription d = core::doubleMassExample();
   const core::LinearLagrangianSystem system(d);
   const auto out = test::scratchPath("lyapunov_study", "files");
-  auto o = studyOptions(out, 80.0, 10.0);
-  o.checkpoint_every = 10;
+  auto o = studyOptions(out, 80.0, 10.0, 10);
   const auto r = analysis::runLyapunovStudy(system, *d.master, o);
   std::ifstream in(out / "summary.json");
   const auto s = nlohmann::json::parse(in);
@@ -223,8 +223,7 @@ BOOST_AUTO_TEST_CASE(resume_from_a_deferred_checkpoint_is_bit_for_bit) {
   const core::SystemDescription d = core::doubleMassExample();
   const core::LinearLagrangianSystem system(d);
   const auto out = test::scratchPath("lyapunov_study", "deferred");
-  auto o = studyOptions(out, 1500.0, 0.0);
-  o.checkpoint_every = 10;
+  const auto o = studyOptions(out, 1500.0, 0.0, 10);
   std::atomic<bool> stop{false};
   std::size_t deferred_at = 0;
   auto interrupted = o;
