@@ -5,14 +5,13 @@ naming the keyword)."""
 
 import json
 import subprocess
-import threading
 
 import numpy as np
 import pytest
 
 import impactkit
 
-from study_compare import MACHINE_KEYS, assert_same_summary, run_cli, sigint_once
+from study_compare import MACHINE_KEYS, assert_same_summary, interrupt_after, run_cli
 
 
 def read_trials(path):
@@ -79,15 +78,8 @@ def test_montecarlo_ctrl_c_leaves_a_resumable_study(tmp_path):
     # the signal arrives in the middle of it.
     options = dict(t_end=20.0, trials=100, seed=11, threads=1, path="per-trial",
                    integrator="cvode", no_figure=True)
-    started = threading.Event()
-
-    def progress(done, total):
-        if done >= 3:
-            started.set()
-
     out = tmp_path / "study"
-    with sigint_once(started), pytest.raises(KeyboardInterrupt):
-        impactkit.montecarlo(system, out=out, progress=progress, **options)
+    interrupt_after(impactkit.montecarlo, system, 3, out=out, **options)
     kept = read_trials(out / "trials.jsonl")
     assert 3 <= len(kept) < options["trials"]  # whole lines only (json.loads read each)
     resumed = impactkit.montecarlo(system, out=out, resume=True, **options)
@@ -255,6 +247,26 @@ def test_lyapunov_bad_input_names_the_keyword(kwargs, field):
     assert e.value.field == field, str(e.value)
 
 
+def test_lyapunov_ctrl_c_leaves_a_checkpoint_that_resume_finishes(tmp_path):
+    # 3000 re-orthonormalisation intervals in about a second: the signal, sent after the 300th,
+    # arrives in the middle; the study stops between two intervals.
+    system = impactkit.System.example("double-mass")
+    options = dict(t_end=1500.0, checkpoint_every=10, no_figure=True)
+    out = tmp_path / "study"
+    done, total = interrupt_after(impactkit.lyapunov, system, 300, out=str(out), **options)
+    assert 300 <= done < total
+    # Nothing half-written: the last checkpoint and running.csv, no summary.json.
+    assert (out / "checkpoint.json").exists() and not (out / "summary.json").exists()
+    resumed = impactkit.lyapunov(system, out=str(out), resume=True, **options)
+    reference = impactkit.lyapunov(system, **options)
+    # The same study; the resumed run's record says where it took over (run.resumed_from_t).
+    assert 0 < resumed.summary["run"]["resumed_from_t"] < options["t_end"]
+    for key in ("options", "spectrum"):
+        assert_same_summary(reference.summary[key], resumed.summary[key], key)
+    np.testing.assert_array_equal(reference.exponents, resumed.exponents)
+    np.testing.assert_array_equal(reference.uncertainty, resumed.uncertainty)
+
+
 def test_lyapunov_needs_a_master_state():
     s = impactkit.System(M=[[1.0]], C=[[0.1]], K=[[1.0]], W=[[1.0]], g_r=[1.0], restitution=[0.5])
     with pytest.raises(impactkit.InputError) as e:
@@ -369,6 +381,27 @@ def test_certify_bad_input_names_the_keyword(example, kwargs, field):
         impactkit.certify(impactkit.System.example(example), samples=kwargs.pop("samples", 100),
                           **kwargs)
     assert e.value.field == field, str(e.value)
+
+
+def test_certify_ctrl_c_stops_the_sweep_and_writes_nothing(tmp_path):
+    # The (eps1, eps2) sweep at resolution 151: 151 columns of 151 exact certificates, about
+    # 30 ms each (the run about 4 s). The signal, sent after the 3rd column, stops it at the next
+    # column: KeyboardInterrupt long before the last one, and no report.
+    out = tmp_path / "certify"
+    done, total = interrupt_after(impactkit.certify, impactkit.System.example("double-mass"), 3,
+                                  samples=1000, sweep=True, sweep_resolution=151, out=str(out))
+    assert total == 151 and 3 <= done < total // 2
+    assert list(out.iterdir()) == []  # no report.json, report.md or sweep.*
+
+
+def test_check_ctrl_c_stops_between_checks_and_writes_no_report(tmp_path):
+    # At t_end = 500 the suite takes about 4 s (the Theorem 1 and observer runs); the signal,
+    # sent after the first of its 8 checks, stops it before the next one it reaches.
+    out = tmp_path / "check"
+    done, total = interrupt_after(impactkit.check, impactkit.System.example("double-mass"), 1,
+                                  t_end=500.0, out=str(out))
+    assert total == 8 and 1 <= done < total
+    assert not (out / "report.json").exists() and not (out / "report.md").exists()
 
 
 STUDY_CALLS = {
