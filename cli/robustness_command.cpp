@@ -9,6 +9,7 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "impactkit/analysis/robustness_study.hpp"
+#include "impactkit/analysis/run_setup.hpp"
 #include "impactkit/analysis/study_setup.hpp"
 #include "interrupt.hpp"
 #include "progress.hpp"
@@ -26,11 +27,7 @@ struct RobustnessCliOptions {
   std::map<std::string, std::string> levels;  // kind -> "L1,L2,..."
   std::string gating = "none,window";
   bool integrator_given = false;
-  double gating_window = 10.0, gating_floor = 0.0;
-  int gating_memory = 16;
-  int gating_reopen = 2;
-  std::string gating_move = "off", gating_fill = "off";
-  double gating_sync_v = 1e-6;
+  analysis::GateSettings gate;  // --gating-window, ... --gating-sync-v (as observe's)
   std::string box;
   double tail = 1.0 / 3.0, v_sync = 1e-6;
   bool resume = false;
@@ -49,13 +46,8 @@ int runRobustnessCommand(RobustnessCliOptions& o) {
     const auto v = parseVector(it->second, "--" + kind);
     ro.noise.push_back({kind, std::vector<double>(v.data(), v.data() + v.size())});
   }
-  ro.gate.ratio = o.gating_window;
-  ro.gate.floor = o.gating_floor;
-  ro.gate.memory = o.gating_memory;
-  ro.gate.reopen_after = o.gating_reopen;
-  ro.gate.move = core::gatingSwitchFromString(o.gating_move, "slave_options.gating.move");
-  ro.gate.fill = core::gatingSwitchFromString(o.gating_fill, "slave_options.gating.fill");
-  ro.gate.sync_v = o.gating_sync_v;
+  // The gate's settings; its kind is each sub-study's (applyRobustnessSetup, --gating).
+  ro.gate = analysis::gatingOptions(core::GatingKind::None, o.gate);
   ro.trials = o.trials;
   ro.t_end = o.run.t_end;
   ro.seed = o.seed;
@@ -113,22 +105,22 @@ Runner addRobustnessCommand(CLI::App& app) {
   }
   cmd->add_option("--gating", o->gating, "Gates, each a sub-study: none | window | none,window")
       ->capture_default_str();
-  cmd->add_option("--gating-window", o->gating_window, "Window gate ratio W (> 0)")
+  cmd->add_option("--gating-window", o->gate.window, "Window gate ratio W (> 0)")
       ->capture_default_str();
-  cmd->add_option("--gating-floor", o->gating_floor, "Window gate floor F (>= 0, gap units)")
+  cmd->add_option("--gating-floor", o->gate.floor, "Window gate floor F (>= 0, gap units)")
       ->capture_default_str();
-  cmd->add_option("--gating-memory", o->gating_memory, "Window gate memory N (>= 1)")
+  cmd->add_option("--gating-memory", o->gate.memory, "Window gate memory N (>= 1)")
       ->capture_default_str();
-  cmd->add_option("--gating-reopen", o->gating_reopen,
+  cmd->add_option("--gating-reopen", o->gate.reopen,
                   "Consecutive rejections after which the gate warms up again (>= 0; 0: never)")
       ->capture_default_str();
-  cmd->add_option("--gating-move", o->gating_move,
+  cmd->add_option("--gating-move", o->gate.move,
                   "on | off: the window gate moves accepted impacts to the slave's own crossing")
       ->capture_default_str();
-  cmd->add_option("--gating-fill", o->gating_fill,
+  cmd->add_option("--gating-fill", o->gate.fill,
                   "on | off: the window gate fills in crossings the sensor did not report")
       ->capture_default_str();
-  cmd->add_option("--gating-sync-v", o->gating_sync_v,
+  cmd->add_option("--gating-sync-v", o->gate.sync_v,
                   "V_hat at or below which moves and fills act (>= 0)")
       ->capture_default_str();
   cmd->add_option("--trials", o->trials, "Trials per level and gate (>= 1)")->capture_default_str();
