@@ -31,6 +31,18 @@ if(IMPACTKIT_SANITIZE)
     add_compile_options(-gline-tables-only)
   endif()
 endif()
+# Code that checks and drives rather than computes is built with less optimisation than the
+# libraries (laws, core, analysis, proofs_checks), which keep the tree's own level: the tests' own
+# code at -O1 in Release; in the sanitized tree the tests' code and the CLI's (flag parsing,
+# orchestration) at -O0, which keeps every sanitizer check at about half the compile time of -O2
+# (docs/benchmarks.md, "Build time").
+if(IMPACTKIT_SANITIZE)
+  set(IMPACTKIT_CHECK_CODE_OPT -O0)
+  set(IMPACTKIT_CLI_CODE_OPT -O0)
+else()
+  set(IMPACTKIT_CHECK_CODE_OPT $<$<CONFIG:Release>:-O1>)
+  set(IMPACTKIT_CLI_CODE_OPT "")
+endif()
 if(IMPACTKIT_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "IMPACTKIT_FUZZ needs clang (configure with -DCMAKE_CXX_COMPILER=clang++)")

@@ -13,6 +13,7 @@ target_include_directories(impactkit_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PR
 target_link_libraries(impactkit_cli PUBLIC impactkit::analysis impactkit::core
   impactkit::laws CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt ${CMAKE_DL_LIBS}
   PRIVATE impactkit_warnings)
+target_compile_options(impactkit_cli PRIVATE ${IMPACTKIT_CLI_CODE_OPT})  # -O0 when sanitized
 # The options of certify and check hold CheckSuiteOptions (plain data): headers only.
 target_include_directories(impactkit_cli PUBLIC
   $<TARGET_PROPERTY:impactkit_checks,INTERFACE_INCLUDE_DIRECTORIES>
@@ -22,6 +23,7 @@ if(IMPACTKIT_WITH_MPI)  # study_mpi.cpp opens impactkit-mpi.so under mpirun (bel
 endif()
 add_executable(impactkit ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 target_link_libraries(impactkit PRIVATE impactkit_cli impactkit_warnings)
+target_compile_options(impactkit PRIVATE ${IMPACTKIT_CLI_CODE_OPT})
 # The plugin resolves the executable's cli_support symbols (BadInput, setPhase, Progress, ...):
 # one copy of the CLI's state. --as-needed: no DT_NEEDED entry for a library nothing calls.
 set_target_properties(impactkit PROPERTIES ENABLE_EXPORTS ON)
@@ -37,6 +39,7 @@ target_include_directories(impactkit_certify_plugin PRIVATE ${CMAKE_CURRENT_SOUR
 target_link_libraries(impactkit_certify_plugin PRIVATE impactkit::proofs_checks impactkit::analysis
   impactkit::core impactkit::laws CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
   impactkit_warnings)
+target_compile_options(impactkit_certify_plugin PRIVATE ${IMPACTKIT_CLI_CODE_OPT})
 add_dependencies(impactkit impactkit_certify_plugin)
 # Next to the executable, where proofsPluginSymbol looks (the directory of /proc/self/exe); its
 # RUNPATH $ORIGIN/../lib finds the toolkit's libraries as the executable's does.

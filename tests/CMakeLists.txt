@@ -50,8 +50,9 @@ foreach(src IN LISTS test_sources)
     add_dependencies(test_${name} impactkit)
   endif()
   # A test's own code is checks and set-up: in Release it is built at -O1 (10-20 % less compile
-  # time, docs/benchmarks.md); the libraries it tests keep the tree's optimisation.
-  target_compile_options(test_${name} PRIVATE $<$<CONFIG:Release>:-O1>)
+  # time), in the sanitized tree at -O0 (every sanitizer check kept, about half the compile time;
+  # docs/benchmarks.md, "Build time"); the libraries it tests keep the tree's optimisation.
+  target_compile_options(test_${name} PRIVATE ${IMPACTKIT_CHECK_CODE_OPT})
   add_test(NAME ${name} COMMAND test_${name} --report_level=short)
   set_tests_properties(${name} PROPERTIES LABELS ${module})
 endforeach()
