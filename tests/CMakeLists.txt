@@ -18,6 +18,8 @@ set(impactkit_check_units check_suite theorem1_ais corollary1_continuity proposi
     energy_identity)
 # The CLI's own units (the field-flag table, the error report) link the CLI minus main.cpp.
 set(impactkit_cli_units field_flags)
+# Tests whose own code does the heavy computing: built at the tree's optimisation (see below).
+set(impactkit_tests_computing analysis.gated_observer)
 set(impactkit_test_libs_all impactkit::proofs_checks impactkit::analysis impactkit::core
     impactkit::laws)
 foreach(src IN LISTS test_sources)
@@ -52,7 +54,11 @@ foreach(src IN LISTS test_sources)
   # A test's own code is checks and set-up: in Release it is built at -O1 (10-20 % less compile
   # time), in the sanitized tree at -O0 (every sanitizer check kept, about half the compile time;
   # docs/benchmarks.md, "Build time"); the libraries it tests keep the tree's optimisation.
-  target_compile_options(test_${name} PRIVATE ${IMPACTKIT_CHECK_CODE_OPT})
+  # A test whose own code is its hot path keeps the tree's level (sanitized analysis.gated_observer:
+  # 58.7 s at -O0 against 43.6 s at -O2, for 9 s more compile time).
+  if(NOT name IN_LIST impactkit_tests_computing)
+    target_compile_options(test_${name} PRIVATE ${IMPACTKIT_CHECK_CODE_OPT})
+  endif()
   add_test(NAME ${name} COMMAND test_${name} --report_level=short)
   set_tests_properties(${name} PROPERTIES LABELS ${module})
 endforeach()
