@@ -6,7 +6,6 @@ import csv
 import json
 import os
 import signal
-import subprocess
 import threading
 import time
 
@@ -15,14 +14,10 @@ import pytest
 
 import impactkit
 
+from study_compare import run_cli
+
 # Keys of summary.json that measure the machine, not the run.
 WALL_CLOCK_KEYS = {"wall_time_s", "simulated_seconds_per_wall_second"}
-
-
-def run_cli(cli, *args):
-    r = subprocess.run([cli, *args], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    return r
 
 
 def read_trajectory(path):
